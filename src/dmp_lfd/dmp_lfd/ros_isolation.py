@@ -1,0 +1,69 @@
+"""Keep DDS on this machine and give each run a ROS domain of its own.
+
+Every ROS process the tests, the demo and the benchmarks start must use loopback discovery only, no
+static peers, and a domain no concurrent run uses. `isolate_ros_environment` sets all three in an
+environment mapping (default: this process's), before rclpy is initialised.
+"""
+from __future__ import annotations
+
+import fcntl
+import os
+import tempfile
+from collections.abc import MutableMapping
+
+#: Domains claimed by runs of this workspace; 0 (the ROS default) is left to other software.
+DOMAIN_RANGE = range(1, 101)
+_LOCK_DIR = os.path.join(tempfile.gettempdir(), "lfd_dmp_ros_domains")
+_held_locks: dict[int, int] = {}
+
+
+def claim_domain_id() -> int:
+    """Claim a ROS domain id no other live run of this workspace holds.
+
+    The claim is an exclusive ``flock`` on a file per domain, held until this process exits, so two
+    test runs or demos started at the same moment never share a domain.
+
+    Returns
+    -------
+    int
+        A domain id in `DOMAIN_RANGE`.
+
+    Raises
+    ------
+    RuntimeError
+        If every domain in `DOMAIN_RANGE` is held.
+    """
+    os.makedirs(_LOCK_DIR, exist_ok=True)
+    for domain_id in DOMAIN_RANGE:
+        if domain_id in _held_locks:
+            return domain_id
+        fd = os.open(os.path.join(_LOCK_DIR, f"{domain_id}.lock"), os.O_CREAT | os.O_RDWR, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            continue
+        _held_locks[domain_id] = fd
+        return domain_id
+    raise RuntimeError(f"all ROS domains {DOMAIN_RANGE.start}..{DOMAIN_RANGE.stop - 1} are in use")
+
+
+def isolate_ros_environment(env: MutableMapping[str, str] | None = None) -> int:
+    """Set loopback-only discovery, drop static peers and claim a domain in ``env``.
+
+    Parameters
+    ----------
+    env
+        Environment to change; default ``os.environ`` (so child processes inherit it).
+
+    Returns
+    -------
+    int
+        The ROS domain id now set in ``ROS_DOMAIN_ID``.
+    """
+    env = os.environ if env is None else env
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.pop("ROS_STATIC_PEERS", None)
+    domain_id = claim_domain_id()
+    env["ROS_DOMAIN_ID"] = str(domain_id)
+    return domain_id

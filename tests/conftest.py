@@ -1,0 +1,58 @@
+"""Fixtures for tests that talk to ROS nodes: a private rclpy context and node processes."""
+import os
+import signal
+import subprocess
+import sys
+
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+
+
+@pytest.fixture
+def ros_node():
+    """An rclpy node on a context of its own, with an executor; torn down after the test."""
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("test_client", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    node.executor_for_test = executor
+    try:
+        yield node
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+@pytest.fixture
+def start_process():
+    """Start ROS processes that inherit this run's DDS isolation; SIGTERM (then kill) them after."""
+    processes = []
+
+    def start(*args, **kwargs):
+        process = subprocess.Popen([*args], env=dict(os.environ), stdout=subprocess.PIPE,
+                                   stderr=subprocess.STDOUT, text=True, **kwargs)
+        processes.append(process)
+        return process
+
+    yield start
+    for process in processes:
+        if process.poll() is None:
+            process.send_signal(signal.SIGTERM)
+            try:
+                process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+
+
+def spin_until(node, future, timeout_sec=10.0):
+    """Spin ``node``'s executor until ``future`` is done; fail the test on timeout."""
+    node.executor_for_test.spin_until_future_complete(future, timeout_sec=timeout_sec)
+    assert future.done(), f"no answer within {timeout_sec} s"
+    return future.result()
+
+
+PYTHON = sys.executable

@@ -1,0 +1,52 @@
+"""A second process that serves the lfd_msgs service and action, for cross-process interface tests.
+
+Serves ``/learn_dmp_lfd`` (answers with the request's task name and a NO_GRIPPER_EVENT error) and
+``/execute_task`` (two feedback messages, then a result naming the goal's task). Exits on SIGTERM.
+"""
+import rclpy
+from rclpy.action import ActionServer
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from lfd_msgs.action import ExecuteTask
+from lfd_msgs.srv import LearnDMPLfD
+
+
+class InterfacePeer(Node):
+    def __init__(self):
+        super().__init__("interface_peer")
+        self.create_service(LearnDMPLfD, "learn_dmp_lfd", self._learn)
+        self._action = ActionServer(self, ExecuteTask, "execute_task", self._execute)
+
+    def _learn(self, request, response):
+        response.success = False
+        response.error_code = LearnDMPLfD.Response.NO_GRIPPER_EVENT
+        response.error_msg = f"echo {request.task_name} with {len(request.demonstration.gripper_width)} samples"
+        response.task.name = request.task_name
+        return response
+
+    def _execute(self, goal_handle):
+        count = len(goal_handle.request.task.segments)
+        for index in range(count):
+            feedback = ExecuteTask.Feedback(segment_index=index, segment_count=count, phase=0.5)
+            goal_handle.publish_feedback(feedback)
+        goal_handle.succeed()
+        return ExecuteTask.Result(success=True, error_msg=goal_handle.request.task.name,
+                                  segments_completed=count)
+
+
+def main():
+    rclpy.init()
+    node = InterfacePeer()
+    try:
+        print("ready", flush=True)
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
