@@ -2,7 +2,6 @@
 import os
 import signal
 import subprocess
-import sys
 
 import pytest
 import rclpy
@@ -46,13 +45,3 @@ def start_process():
             except subprocess.TimeoutExpired:
                 process.kill()
                 process.wait()
-
-
-def spin_until(node, future, timeout_sec=10.0):
-    """Spin ``node``'s executor until ``future`` is done; fail the test on timeout."""
-    node.executor_for_test.spin_until_future_complete(future, timeout_sec=timeout_sec)
-    assert future.done(), f"no answer within {timeout_sec} s"
-    return future.result()
-
-
-PYTHON = sys.executable

@@ -10,7 +10,7 @@ from lfd_msgs.msg import (DMP, DMPLfDTask, DMPLfDTaskSegment, LfDDemonstration, 
                           SegmentationParameters, TrackedObjects)
 from lfd_msgs.srv import LearnDMPLfD, MoveObject, ResetScene
 
-from conftest import PYTHON, spin_until
+from ros_testing import PYTHON, spin_until
 from message_fill import filled
 
 HERE = pathlib.Path(__file__).parent
