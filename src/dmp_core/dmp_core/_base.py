@@ -1,0 +1,197 @@
+"""Configuration and learning shared by :class:`DMP` and :class:`CartesianDMP`."""
+import math
+
+import numpy as np
+
+from . import _kernels as kn
+from ._basis import basis_centers, basis_widths, WIDTH_HEURISTICS
+from ._canonical_system import canonical_system_alpha
+from ._lwr import lwr_weights, ridge_weights
+from ._transformation import (FORMULATIONS, critical_damping,
+                              forcing_target_modified, forcing_target_original)
+from ._validation import check_scalar
+
+REGRESSIONS = ("ridge", "lwr")
+DEFAULT_K = 156.25          # = 25^2 / 4, critically damped with D = 25
+DEFAULT_ALPHA_S = canonical_system_alpha(1e-3)
+
+
+class DMPBase:
+    """Common configuration; see :class:`DMP` for the parameters."""
+
+    _n_forcing = None  # number of forcing dimensions, set by subclasses
+
+    def __init__(self, n_basis: int = 30, formulation: str = "modified",
+                 k: float = DEFAULT_K, d: float = None,
+                 alpha_s: float = DEFAULT_ALPHA_S,
+                 width_heuristic: str = "overlap", basis_overlap: float = 0.5,
+                 regression: str = "ridge", regularization: float = 1e-10,
+                 goal_filter_gain: float = 0.0, phase_stop_gain: float = 0.0):
+        if isinstance(n_basis, bool) or int(n_basis) != n_basis or n_basis < 1:
+            raise ValueError(f"n_basis must be a positive integer, got {n_basis!r}")
+        if formulation not in FORMULATIONS:
+            raise ValueError(
+                f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
+        if regression not in REGRESSIONS:
+            raise ValueError(
+                f"regression must be one of {REGRESSIONS}, got {regression!r}")
+        if width_heuristic not in WIDTH_HEURISTICS:
+            raise ValueError(f"width_heuristic must be one of {WIDTH_HEURISTICS}, "
+                             f"got {width_heuristic!r}")
+        self.n_basis = int(n_basis)
+        self.formulation = formulation
+        self.k = check_scalar(k, "k", positive=True)
+        self.d = critical_damping(self.k) if d is None else check_scalar(
+            d, "d", nonnegative=True)
+        self.alpha_s = check_scalar(alpha_s, "alpha_s", positive=True)
+        self.width_heuristic = width_heuristic
+        self.basis_overlap = check_scalar(basis_overlap, "basis_overlap",
+                                          positive=True)
+        self.regression = regression
+        self.regularization = check_scalar(regularization, "regularization",
+                                           nonnegative=True)
+        self._goal_filter_gain = check_scalar(
+            goal_filter_gain, "goal_filter_gain", nonnegative=True)
+        self._phase_stop_gain = check_scalar(
+            phase_stop_gain, "phase_stop_gain", nonnegative=True)
+        self.centers_ = basis_centers(self.n_basis, self.alpha_s)
+        self.widths_ = basis_widths(self.centers_, self.width_heuristic,
+                                    self.basis_overlap, self.alpha_s)
+        self._params = None
+        self._state = None
+
+    # ------------------------------------------------------------------
+    def _head(self, params, tau):
+        params[kn.P_K] = self.k
+        params[kn.P_D] = self.d
+        params[kn.P_ALPHA] = self.alpha_s
+        params[kn.P_ALPHA_G] = self._goal_filter_gain
+        params[kn.P_ALPHA_E] = self._phase_stop_gain
+        params[kn.P_TAU] = tau
+        params[kn.P_FORM] = 1.0 if self.formulation == "modified" else 0.0
+
+    def _make_basis(self, weights):
+        basis = np.empty((2 + weights.shape[0], self.n_basis))
+        basis[0] = self.centers_
+        basis[1] = self.widths_
+        basis[2:] = weights
+        return np.ascontiguousarray(basis)
+
+    def _learn_weights(self, s, goal_error, yd, ydd, amplitude, tau):
+        """Weights (n_dims, n_basis) from demo quantities (eqs. 2.4/2.6)."""
+        if self.formulation == "modified":
+            f = forcing_target_modified(goal_error, yd, ydd, s, amplitude, tau,
+                                        self.k, self.d)
+        else:
+            f = forcing_target_original(goal_error, yd, ydd, s, amplitude, tau,
+                                        self.k, self.d)
+        if self.regression == "lwr":
+            return lwr_weights(s, f, self.centers_, self.widths_)
+        return ridge_weights(s, f, self.centers_, self.widths_,
+                             self.regularization)
+
+    def _check_fitted(self):
+        if self._params is None:
+            raise RuntimeError(
+                f"{type(self).__name__} is not configured: call fit() first")
+
+    # ------------------------------------------------------------------
+    @property
+    def tau(self) -> float:
+        """Temporal scaling = movement duration [s]; settable at any step.
+
+        Defaults to the demonstration's duration ``duration_``. The state keeps
+        the actual (unscaled) velocity, so changing ``tau`` mid-run changes
+        the speed of the remaining movement without a velocity jump.
+        """
+        self._check_fitted()
+        return float(self._params[kn.P_TAU])
+
+    @tau.setter
+    def tau(self, value):
+        self._check_fitted()
+        self._params[kn.P_TAU] = check_scalar(value, "tau", positive=True)
+
+    @property
+    def goal_filter_gain(self) -> float:
+        """Goal filter gain ``alpha_g`` (``tau gdot = alpha_g (g_target - g)``).
+
+        0 disables the filter (goal changes act immediately)."""
+        return self._goal_filter_gain
+
+    @goal_filter_gain.setter
+    def goal_filter_gain(self, value):
+        self._goal_filter_gain = check_scalar(value, "goal_filter_gain",
+                                              nonnegative=True)
+        if self._params is not None:
+            self._params[kn.P_ALPHA_G] = self._goal_filter_gain
+
+    @property
+    def phase_stop_gain(self) -> float:
+        """Phase-stopping gain ``alpha_e`` [1 / (m^2 + rad^2)]; 0 disables it."""
+        return self._phase_stop_gain
+
+    @phase_stop_gain.setter
+    def phase_stop_gain(self, value):
+        self._phase_stop_gain = check_scalar(value, "phase_stop_gain",
+                                             nonnegative=True)
+        if self._params is not None:
+            self._params[kn.P_ALPHA_E] = self._phase_stop_gain
+
+    @property
+    def phase(self) -> float:
+        """Current phase ``s`` in (0, 1] (1 at the start)."""
+        self._check_fitted()
+        return float(self._state[self._s_index])
+
+    @property
+    def time(self) -> float:
+        """Time integrated since the last :meth:`reset` [s]."""
+        self._check_fitted()
+        return float(self._state[self._s_index + 1])
+
+    @property
+    def done(self) -> bool:
+        """Whether the phase has run its course (``s <= exp(-alpha_s)``).
+
+        Without phase stopping this happens at ``time >= tau``; the system
+        keeps converging to the goal (and stays there) if stepped further.
+        """
+        self._check_fitted()
+        return bool(self._state[self._s_index]
+                    <= math.exp(-self.alpha_s) * (1.0 + 1e-9))
+
+    def _config_dict(self):
+        return {
+            "formulation": self.formulation,
+            "k": float(self.k),
+            "d": float(self.d),
+            "alpha_s": float(self.alpha_s),
+            "n_basis": int(self.n_basis),
+            "width_heuristic": self.width_heuristic,
+            "basis_overlap": float(self.basis_overlap),
+            "regression": self.regression,
+            "regularization": float(self.regularization),
+            "centers": [float(c) for c in self.centers_],
+            "widths": [float(w) for w in self.widths_],
+            "goal_filter_gain": float(self._goal_filter_gain),
+            "phase_stop_gain": float(self._phase_stop_gain),
+        }
+
+    @classmethod
+    def _from_config(cls, d):
+        try:
+            obj = cls(n_basis=int(d["n_basis"]), formulation=d["formulation"],
+                      k=d["k"], d=d["d"], alpha_s=d["alpha_s"],
+                      width_heuristic=d.get("width_heuristic", "overlap"),
+                      basis_overlap=d.get("basis_overlap", 0.5),
+                      regression=d.get("regression", "ridge"),
+                      regularization=d.get("regularization", 1e-10),
+                      goal_filter_gain=d.get("goal_filter_gain", 0.0),
+                      phase_stop_gain=d.get("phase_stop_gain", 0.0))
+        except KeyError as exc:
+            raise ValueError(f"d is missing the key {exc.args[0]!r}") from None
+        from ._validation import check_array
+        obj.centers_ = check_array(d["centers"], "d['centers']", (obj.n_basis,))
+        obj.widths_ = check_array(d["widths"], "d['widths']", (obj.n_basis,))
+        return obj

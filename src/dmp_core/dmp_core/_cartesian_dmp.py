@@ -1,0 +1,442 @@
+"""Cartesian DMP: 3 position systems + 1 unit-quaternion system on one phase.
+
+The orientation system follows Ude et al. 2014 (and Pastor et al. 2011), in
+the formulation chosen for the positions:
+
+* modified: ``tau etadot = K 2log(g * conj(q)) - D eta - K 2log(g * conj(q0)) s
+  + K f(s)``
+* original: ``tau etadot = K 2log(g * conj(q)) - D eta
+  + diag(2log(g * conj(q0))) f(s)``
+* ``tau qdot = 1/2 eta * q`` with ``eta = tau omega`` (world frame).
+
+Quaternions are **wxyz (scalar first)** in every argument and result.
+"""
+import numpy as np
+
+from . import _kernels as kn
+from ._base import DMPBase, DEFAULT_K, DEFAULT_ALPHA_S
+from ._canonical_system import phase
+from ._quaternion import (angular_velocities_from_quaternions,
+                          quaternion_continuous, quaternion_error)
+from ._transformation import derivatives_from_positions
+from ._validation import (check_array, check_quaternion_array, check_scalar,
+                          check_times)
+
+
+class CartesianDMP(DMPBase):
+    """Pose DMP: position [m] and orientation (unit quaternion, wxyz).
+
+    Parameters
+    ----------
+    n_basis : int, optional (default: 30)
+        Basis functions per dimension (6 dimensions: x, y, z and the three
+        rotation-vector components).
+    formulation, k, d, alpha_s, width_heuristic, basis_overlap, regression, \
+regularization, goal_filter_gain :
+        As in :class:`DMP`; the goal filter acts on position and orientation
+        (the filtered orientation moves along the geodesic).
+    phase_stop_gain : float, optional (default: 0)
+        ``alpha_e``; the tracking error is
+        ``||p_measured - p||^2 + ||2log(q_measured * conj(q))||^2``
+        [m^2 + rad^2].
+
+    Attributes
+    ----------
+    weights_ : array, shape (6, n_basis)
+        Rows x, y, z, then the three rotation-vector components.
+    centers_, widths_ : array, shape (n_basis,)
+    start_position_, goal_position_ : array, shape (3,)
+        Learned start and goal position [m].
+    start_quaternion_, goal_quaternion_ : array, shape (4,)
+        Learned start and goal orientation, wxyz.
+    start_velocity_, start_angular_velocity_ : array, shape (3,)
+        Velocity [m/s] and angular velocity [rad/s] (world frame) at the
+        first demonstration sample.
+    duration_ : float
+        Duration of the demonstration [s]; default ``tau``.
+    """
+
+    def __init__(self, n_basis: int = 30, formulation: str = "modified",
+                 k: float = DEFAULT_K, d: float = None,
+                 alpha_s: float = DEFAULT_ALPHA_S,
+                 width_heuristic: str = "overlap", basis_overlap: float = 0.5,
+                 regression: str = "ridge", regularization: float = 1e-10,
+                 goal_filter_gain: float = 0.0, phase_stop_gain: float = 0.0):
+        super().__init__(n_basis, formulation, k, d, alpha_s, width_heuristic,
+                         basis_overlap, regression, regularization,
+                         goal_filter_gain, phase_stop_gain)
+        self._s_index = kn.CS_S
+
+    # ------------------------------------------------------------------
+    def fit(self, t, positions, quaternions, velocities=None,
+            angular_velocities=None, accelerations=None,
+            angular_accelerations=None):
+        """Learn from one demonstration (thesis Sec. 2.2.1, Ude et al. 2014).
+
+        Parameters
+        ----------
+        t : array, shape (n,)
+            Strictly increasing time stamps [s] (non-uniform is fine), n >= 3.
+        positions : array, shape (n, 3)
+            Positions [m].
+        quaternions : array, shape (n, 4)
+            Orientations, **wxyz**; normalised here, and sign flips between
+            samples (``q`` vs ``-q``) are removed.
+        velocities : array, shape (n, 3), optional
+            Known velocities [m/s]; otherwise second-order differences.
+        angular_velocities : array, shape (n, 3), optional
+            Known world-frame angular velocities [rad/s]; otherwise
+            second-order differences on the rotation group.
+        accelerations, angular_accelerations : array, shape (n, 3), optional
+            Known (angular) accelerations; otherwise differences of the
+            (angular) velocities.
+
+        Returns
+        -------
+        self : CartesianDMP
+
+        Raises
+        ------
+        ValueError
+            On wrong shapes, NaN/inf, zero-norm quaternions, or non-increasing
+            ``t``.
+        """
+        t = check_times(t)
+        n = t.shape[0]
+        p = check_array(positions, "positions", (n, 3))
+        q = quaternion_continuous(
+            check_quaternion_array(quaternions, "quaternions", (n, 4)))
+        pd = None if velocities is None else check_array(
+            velocities, "velocities", (n, 3))
+        pdd = None if accelerations is None else check_array(
+            accelerations, "accelerations", (n, 3))
+        w = None if angular_velocities is None else check_array(
+            angular_velocities, "angular_velocities", (n, 3))
+        wd = None if angular_accelerations is None else check_array(
+            angular_accelerations, "angular_accelerations", (n, 3))
+        if pd is None:
+            pd, pdd_fd = derivatives_from_positions(t, p)
+            pdd = pdd_fd if pdd is None else pdd
+        elif pdd is None:
+            pdd = np.gradient(pd, t, axis=0, edge_order=2)
+        if w is None:
+            w = angular_velocities_from_quaternions(t, q)
+        if wd is None:
+            wd = np.gradient(w, t, axis=0, edge_order=2)
+        tau = float(t[-1] - t[0])
+        s = phase(t - t[0], self.alpha_s, tau)
+        g_err = np.empty((n, 6))
+        g_err[:, :3] = p[-1] - p
+        g_err[:, 3:] = quaternion_error(q[-1], q)
+        amp = g_err[0].copy()
+        weights = self._learn_weights(s, g_err, np.hstack([pd, w]),
+                                      np.hstack([pdd, wd]), amp, tau)
+        self._configure(p[0].copy(), q[0].copy(), p[-1].copy(), q[-1].copy(),
+                        tau, weights, pd[0].copy(), w[0].copy())
+        return self
+
+    def initialize(self, start_position, start_quaternion, goal_position,
+                   goal_quaternion, duration, weights=None):
+        """Configure without a demonstration (``weights=None``: zeros).
+
+        Quaternions are wxyz; ``weights`` has shape (6, n_basis).
+        """
+        weights = np.zeros((6, self.n_basis)) if weights is None else \
+            check_array(weights, "weights", (6, self.n_basis)).copy()
+        self._configure(
+            check_array(start_position, "start_position", (3,)).copy(),
+            check_quaternion_array(start_quaternion, "start_quaternion", (4,)),
+            check_array(goal_position, "goal_position", (3,)).copy(),
+            check_quaternion_array(goal_quaternion, "goal_quaternion", (4,)),
+            check_scalar(duration, "duration", positive=True), weights,
+            np.zeros(3), np.zeros(3))
+        return self
+
+    def _configure(self, p0, q0, g, gq, tau, weights, v0, w0):
+        self.start_position_ = p0
+        self.start_quaternion_ = q0
+        self.goal_position_ = g
+        self.goal_quaternion_ = gq
+        self.duration_ = float(tau)
+        self.weights_ = weights
+        self.start_velocity_ = v0
+        self.start_angular_velocity_ = w0
+        self._params, self._state, self._meas = kn.new_cartesian_buffers()
+        self._head(self._params, tau)
+        self._params[kn.CP_X0:kn.CP_X0 + 3] = p0
+        self._params[kn.CP_Q0:kn.CP_Q0 + 4] = q0
+        self._params[kn.CP_GT:kn.CP_GT + 3] = g
+        self._params[kn.CP_QT:kn.CP_QT + 4] = gq
+        self._basis = self._make_basis(weights)
+        st = self._state
+        views = []
+        for a, b in ((kn.CS_P, 3), (kn.CS_V, 3), (kn.CS_A, 3), (kn.CS_Q, 4),
+                     (kn.CS_W, 3)):
+            v = st[a:a + b].view()
+            v.flags.writeable = False
+            views.append(v)
+        self._views = tuple(views)
+        wd = st[kn.CS_WD:kn.CS_WD + 3].view()
+        wd.flags.writeable = False
+        self._wd_view = wd
+        self.reset()
+
+    # ------------------------------------------------------------------
+    def reset(self, position=None, quaternion=None, velocity=None,
+              angular_velocity=None):
+        """Start a new movement from any state.
+
+        The given pose also becomes the start (``x0``, ``q0``) of the
+        transformation systems. Each argument left at ``None`` takes the
+        learned value: ``start_position_``, ``start_quaternion_``, and the
+        demonstration's own start velocities ``start_velocity_`` /
+        ``start_angular_velocity_`` (zero for a demo from rest), so that a demo
+        cut out of a longer motion is reproduced from its first sample. Pass
+        zeros explicitly to start at rest. Phase is set to 1, time to 0, and
+        the filtered goal to the goal.
+
+        Parameters
+        ----------
+        position : array, shape (3,), optional
+            Start position [m].
+        quaternion : array, shape (4,), optional
+            Start orientation, wxyz.
+        velocity : array, shape (3,), optional
+            Start velocity [m/s].
+        angular_velocity : array, shape (3,), optional
+            Start angular velocity, world frame [rad/s].
+        """
+        self._check_fitted()
+        p = self.start_position_ if position is None else check_array(
+            position, "position", (3,))
+        q = self.start_quaternion_ if quaternion is None else \
+            check_quaternion_array(quaternion, "quaternion", (4,))
+        v = self.start_velocity_ if velocity is None else check_array(
+            velocity, "velocity", (3,))
+        w = self.start_angular_velocity_ if angular_velocity is None else \
+            check_array(angular_velocity, "angular_velocity", (3,))
+        self._params[kn.CP_X0:kn.CP_X0 + 3] = p
+        self._params[kn.CP_Q0:kn.CP_Q0 + 4] = q
+        self._reset_state = (np.array(p, dtype=float), np.array(v, dtype=float),
+                             np.array(q, dtype=float), np.array(w, dtype=float))
+        kn.cartesian_init_state(self._state, self._params, self._basis,
+                                *self._reset_state)
+
+    def set_goal(self, position=None, quaternion=None):
+        """Change the goal pose at any step (``None`` keeps that part).
+
+        Before the first step after :meth:`reset` the goal is set directly;
+        later it passes through the goal filter when ``goal_filter_gain > 0``.
+
+        Parameters
+        ----------
+        position : array, shape (3,), optional
+            Goal position [m].
+        quaternion : array, shape (4,), optional
+            Goal orientation, wxyz (``q`` and ``-q`` are equivalent).
+        """
+        self._check_fitted()
+        pr = self._params
+        if position is not None:
+            if type(position) is np.ndarray and position.shape == (3,) and \
+                    np.isfinite(position).all():
+                pr[kn.CP_GT:kn.CP_GT + 3] = position
+            else:
+                pr[kn.CP_GT:kn.CP_GT + 3] = check_array(position, "position", (3,))
+        if quaternion is not None:
+            pr[kn.CP_QT:kn.CP_QT + 4] = check_quaternion_array(
+                quaternion, "quaternion", (4,))
+        st = self._state
+        if st[kn.CS_T] == 0.0:
+            kn.cartesian_init_state(
+                st, pr, self._basis, st[kn.CS_P:kn.CS_P + 3].copy(),
+                st[kn.CS_V:kn.CS_V + 3].copy(), st[kn.CS_Q:kn.CS_Q + 4].copy(),
+                st[kn.CS_W:kn.CS_W + 3].copy())
+
+    def set_start(self, position=None, quaternion=None):
+        """Change the start pose ``x0``/``q0`` (wxyz) without a reset."""
+        self._check_fitted()
+        if position is not None:
+            self._params[kn.CP_X0:kn.CP_X0 + 3] = check_array(
+                position, "position", (3,))
+        if quaternion is not None:
+            self._params[kn.CP_Q0:kn.CP_Q0 + 4] = check_quaternion_array(
+                quaternion, "quaternion", (4,))
+
+    @property
+    def goal_position(self):
+        """Current goal position target [m], shape (3,) (copy)."""
+        self._check_fitted()
+        return self._params[kn.CP_GT:kn.CP_GT + 3].copy()
+
+    @property
+    def goal_quaternion(self):
+        """Current goal orientation target, wxyz, shape (4,) (copy)."""
+        self._check_fitted()
+        return self._params[kn.CP_QT:kn.CP_QT + 4].copy()
+
+    @property
+    def angular_acceleration(self):
+        """Desired angular acceleration after the last step [rad/s^2] (view)."""
+        self._check_fitted()
+        return self._wd_view
+
+    # ------------------------------------------------------------------
+    def step(self, dt: float, current_position=None, current_quaternion=None):
+        """Integrate one control period (closed loop).
+
+        Parameters
+        ----------
+        dt : float
+            Time step [s], > 0 (may vary between calls).
+        current_position : array, shape (3,), optional
+            Measured position [m].
+        current_quaternion : array, shape (4,), optional
+            Measured orientation, wxyz.
+            Either measurement drives phase stopping when
+            ``phase_stop_gain > 0`` (a missing one counts as on track).
+
+        Returns
+        -------
+        position : array, shape (3,)
+            Desired position [m].
+        velocity : array, shape (3,)
+            Desired velocity [m/s].
+        acceleration : array, shape (3,)
+            Desired acceleration [m/s^2].
+        quaternion : array, shape (4,)
+            Desired orientation, wxyz, unit norm.
+        angular_velocity : array, shape (3,)
+            Desired angular velocity, world frame [rad/s].
+            All five are read-only views of the internal state, overwritten
+            by the next step (no allocation per step): copy to keep them.
+
+        Raises
+        ------
+        ValueError
+            If ``dt`` is not a positive finite number, or a measurement has a
+            wrong shape or holds NaN/inf.
+        """
+        dt = float(dt)
+        if not 0.0 < dt < float("inf"):
+            raise ValueError(f"dt must be a finite number > 0, got {dt}")
+        m = self._meas
+        if current_position is None and current_quaternion is None:
+            m[0] = 0.0
+        else:
+            st = self._state
+            if current_position is None:
+                m[1:4] = st[kn.CS_P:kn.CS_P + 3]
+            elif type(current_position) is np.ndarray and \
+                    current_position.shape == (3,):
+                m[1:4] = current_position
+            else:
+                m[1:4] = check_array(current_position, "current_position", (3,))
+            if current_quaternion is None:
+                m[4:8] = st[kn.CS_Q:kn.CS_Q + 4]
+            elif type(current_quaternion) is np.ndarray and \
+                    current_quaternion.shape == (4,):
+                m[4:8] = current_quaternion
+            else:
+                m[4:8] = check_array(current_quaternion, "current_quaternion",
+                                     (4,))
+            m[0] = 1.0
+        if kn.cartesian_step(dt, self._state, self._params, self._basis, m):
+            raise ValueError("current_position or current_quaternion contains "
+                             "NaN or infinite values")
+        return self._views
+
+    def rollout(self, dt: float, t_end: float = None):
+        """Open-loop trajectory from the last :meth:`reset` configuration.
+
+        Uses the current goal and ``tau``; does not change the stepping state.
+        Identical to calling :meth:`step` repeatedly after :meth:`reset`.
+
+        Parameters
+        ----------
+        dt : float
+            Time step [s].
+        t_end : float, optional (default: ``tau``)
+            Duration of the rollout [s].
+
+        Returns
+        -------
+        t : array, shape (n_steps + 1,)
+            Time [s].
+        positions, velocities, accelerations : array, shape (n_steps + 1, 3)
+            [m], [m/s], [m/s^2].
+        quaternions : array, shape (n_steps + 1, 4)
+            wxyz, unit norm.
+        angular_velocities : array, shape (n_steps + 1, 3)
+            World frame [rad/s].
+        """
+        self._check_fitted()
+        dt = check_scalar(dt, "dt", positive=True)
+        t_end = self.tau if t_end is None else check_scalar(
+            t_end, "t_end", nonnegative=True)
+        n_steps = int(round(t_end / dt))
+        params = self._params.copy()
+        p, v, q, w = self._reset_state
+        params[kn.CP_X0:kn.CP_X0 + 3] = p
+        params[kn.CP_Q0:kn.CP_Q0 + 4] = q
+        state = np.zeros(kn.CS_SIZE)
+        kn.cartesian_init_state(state, params, self._basis, p, v, q, w)
+        n1 = n_steps + 1
+        pos = np.empty((n1, 3))
+        vel = np.empty((n1, 3))
+        acc = np.empty((n1, 3))
+        quat = np.empty((n1, 4))
+        omega = np.empty((n1, 3))
+        omegad = np.empty((n1, 3))
+        kn.cartesian_rollout(dt, n_steps, state, params, self._basis,
+                             np.zeros(kn.CM_SIZE), pos, vel, acc, quat, omega,
+                             omegad)
+        self.rollout_angular_accelerations_ = omegad
+        return np.arange(n1) * dt, pos, vel, acc, quat, omega
+
+    # ------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        """Plain JSON-able dict (floats, ints, strings, lists).
+
+        Keys follow the ROS message fields: formulation, k, d, alpha_s,
+        centers, widths, weights (6 x n_basis: x, y, z, then the rotation
+        vector), start/goal pose (quaternions wxyz), start velocity and
+        angular velocity, duration, goal_filter_gain, phase_stop_gain.
+        """
+        self._check_fitted()
+        d = {"type": "CartesianDMP", "quaternion_order": "wxyz"}
+        d.update(self._config_dict())
+        d.update({
+            "weights": self.weights_.tolist(),
+            "start_position": self.start_position_.tolist(),
+            "start_quaternion": self.start_quaternion_.tolist(),
+            "goal_position": self.goal_position_.tolist(),
+            "goal_quaternion": self.goal_quaternion_.tolist(),
+            "start_velocity": self.start_velocity_.tolist(),
+            "start_angular_velocity": self.start_angular_velocity_.tolist(),
+            "duration": float(self.duration_),
+        })
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "CartesianDMP":
+        """Inverse of :meth:`to_dict`; the rollout is reproduced bit for bit."""
+        if d.get("type", "CartesianDMP") != "CartesianDMP":
+            raise ValueError(
+                f"d['type'] must be 'CartesianDMP', got {d.get('type')!r}")
+        if d.get("quaternion_order", "wxyz") != "wxyz":
+            raise ValueError("d['quaternion_order'] must be 'wxyz'")
+        obj = cls._from_config(d)
+
+        def arr(key, shape):
+            if key not in d:
+                raise ValueError(f"d is missing the key {key!r}")
+            return check_array(d[key], f"d[{key!r}]", shape).copy()
+
+        obj._configure(arr("start_position", (3,)), arr("start_quaternion", (4,)),
+                       arr("goal_position", (3,)), arr("goal_quaternion", (4,)),
+                       check_scalar(d["duration"], "d['duration']", positive=True),
+                       arr("weights", (6, obj.n_basis)),
+                       arr("start_velocity", (3,)),
+                       arr("start_angular_velocity", (3,)))
+        return obj
