@@ -3,10 +3,10 @@ import math
 
 import numpy as np
 
+from . import _fit_kernels as fk
 from . import _kernels as kn
 from ._basis import basis_centers, basis_widths, WIDTH_HEURISTICS
 from ._canonical_system import canonical_system_alpha
-from ._lwr import lwr_weights, ridge_weights
 from ._transformation import (FORMULATIONS, critical_damping,
                               forcing_target_modified, forcing_target_original)
 from ._validation import check_scalar
@@ -85,10 +85,26 @@ class DMPBase:
         else:
             f = forcing_target_original(goal_error, yd, ydd, s, amplitude, tau,
                                         self.k, self.d)
-        if self.regression == "lwr":
-            return lwr_weights(s, f, self.centers_, self.widths_)
-        return ridge_weights(s, f, self.centers_, self.widths_,
-                             self.regularization)
+        return self._solve_weights(s, f)
+
+    def _solve_weights(self, s, f):
+        """Single-pass version of :func:`ridge_weights` / :func:`lwr_weights`."""
+        nb = self.n_basis
+        m = f.shape[1]
+        gram = np.empty((nb, nb))
+        rhs = np.empty((nb, m))
+        den = np.empty(nb)
+        ridge = self.regression == "ridge"
+        fk.regression_sums(np.ascontiguousarray(s), np.ascontiguousarray(f),
+                           self.centers_, self.widths_, ridge, gram, rhs, den)
+        if not ridge:
+            return (rhs / np.maximum(den, 1e-300)[:, None]).T
+        lam = self.regularization * max(np.trace(gram) / nb, 1e-300)
+        gram[np.diag_indices_from(gram)] += lam
+        try:
+            return np.linalg.solve(gram, rhs).T
+        except np.linalg.LinAlgError:  # pragma: no cover
+            return np.linalg.lstsq(gram, rhs, rcond=None)[0].T
 
     def _check_fitted(self):
         if self._params is None:

@@ -91,6 +91,9 @@ def normalized_basis(s, centers, widths):
     s = np.asarray(s, dtype=float).reshape(-1, 1)
     a = -widths * (s - centers) ** 2
     a -= a.max(axis=1, keepdims=True)
+    # activations below exp(-50) relative to the largest are set to zero: they
+    # are far below rounding, and subnormal numbers would slow BLAS down a lot
+    a[a < -50.0] = -np.inf
     np.exp(a, out=a)
     a /= a.sum(axis=1, keepdims=True)
     return a

@@ -13,12 +13,10 @@ Quaternions are **wxyz (scalar first)** in every argument and result.
 """
 import numpy as np
 
+from . import _fit_kernels as fk
 from . import _kernels as kn
 from ._base import DMPBase, DEFAULT_K, DEFAULT_ALPHA_S
 from ._canonical_system import phase
-from ._quaternion import (angular_velocities_from_quaternions,
-                          quaternion_continuous, quaternion_error)
-from ._transformation import derivatives_from_positions
 from ._validation import (check_array, check_quaternion_array, check_scalar,
                           check_times)
 
@@ -104,33 +102,37 @@ regularization, goal_filter_gain :
         t = check_times(t)
         n = t.shape[0]
         p = check_array(positions, "positions", (n, 3))
-        q = quaternion_continuous(
-            check_quaternion_array(quaternions, "quaternions", (n, 4)))
-        pd = None if velocities is None else check_array(
-            velocities, "velocities", (n, 3))
-        pdd = None if accelerations is None else check_array(
-            accelerations, "accelerations", (n, 3))
-        w = None if angular_velocities is None else check_array(
-            angular_velocities, "angular_velocities", (n, 3))
-        wd = None if angular_accelerations is None else check_array(
-            angular_accelerations, "angular_accelerations", (n, 3))
-        if pd is None:
-            pd, pdd_fd = derivatives_from_positions(t, p)
-            pdd = pdd_fd if pdd is None else pdd
-        elif pdd is None:
-            pdd = np.gradient(pd, t, axis=0, edge_order=2)
-        if w is None:
-            w = angular_velocities_from_quaternions(t, q)
-        if wd is None:
-            wd = np.gradient(w, t, axis=0, edge_order=2)
+        q = check_quaternion_array(quaternions, "quaternions", (n, 4))
+        fk.make_continuous(q)
+        yd = np.empty((n, 6))
+        ydd = np.empty((n, 6))
+        if velocities is None:
+            fk.gradient(t, p, yd, 0)
+        else:
+            yd[:, :3] = check_array(velocities, "velocities", (n, 3))
+        if angular_velocities is None:
+            fk.angular_velocity(t, q, yd, 3)
+        else:
+            yd[:, 3:] = check_array(angular_velocities, "angular_velocities",
+                                    (n, 3))
+        if accelerations is None:
+            fk.gradient(t, yd[:, :3], ydd, 0)
+        else:
+            ydd[:, :3] = check_array(accelerations, "accelerations", (n, 3))
+        if angular_accelerations is None:
+            fk.gradient(t, yd[:, 3:], ydd, 3)
+        else:
+            ydd[:, 3:] = check_array(angular_accelerations,
+                                     "angular_accelerations", (n, 3))
         tau = float(t[-1] - t[0])
         s = phase(t - t[0], self.alpha_s, tau)
         g_err = np.empty((n, 6))
-        g_err[:, :3] = p[-1] - p
-        g_err[:, 3:] = quaternion_error(q[-1], q)
+        np.subtract(p[-1], p, out=g_err[:, :3])
+        fk.goal_errors(q, q[-1].copy(), g_err, 3)
         amp = g_err[0].copy()
-        weights = self._learn_weights(s, g_err, np.hstack([pd, w]),
-                                      np.hstack([pdd, wd]), amp, tau)
+        weights = self._learn_weights(s, g_err, yd, ydd, amp, tau)
+        pd = yd[:, :3]
+        w = yd[:, 3:]
         self._configure(p[0].copy(), q[0].copy(), p[-1].copy(), q[-1].copy(),
                         tau, weights, pd[0].copy(), w[0].copy())
         return self

@@ -161,7 +161,7 @@ class DMP(DMPBase):
         self._params[kn.P_HEAD:kn.P_HEAD + nd] = start
         self._params[kn.P_HEAD + nd:] = goal
         self._basis = self._make_basis(weights)
-        self._state = np.zeros(5 * nd + 2)
+        self._state = np.zeros(5 * nd + 8)
         self._meas = np.zeros(1 + nd)
         st = self._state
         self._views = tuple(v.view() for v in (st[0:nd], st[nd:2 * nd],

@@ -20,11 +20,18 @@ except ImportError:  # pragma: no cover
 HAVE_NUMBA = _numba is not None
 
 
-def jit(func):
-    """Compile ``func`` with numba if available, else return it unchanged."""
+def jit(func=None, fastmath=False):
+    """Compile ``func`` with numba if available, else return it unchanged.
+
+    ``fastmath`` is only used for accumulation kernels whose inputs are
+    validated to be finite.
+    """
+    if func is None:
+        return lambda f: jit(f, fastmath=fastmath)
     if _numba is None:
         return func
+    opts = dict(nogil=True, error_model="numpy", fastmath=fastmath)
     try:
-        return _numba.njit(cache=True, nogil=True, error_model="numpy")(func)
+        return _numba.njit(cache=True, **opts)(func)
     except RuntimeError:  # no usable cache locator for this file
-        return _numba.njit(cache=False, nogil=True, error_model="numpy")(func)
+        return _numba.njit(cache=False, **opts)(func)

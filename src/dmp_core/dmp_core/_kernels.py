@@ -39,7 +39,8 @@ CS_Q, CS_W, CS_WD = 9, 13, 16         # quaternion wxyz, omega, omega dot
 CS_S, CS_T = 19, 20                   # phase, time
 CS_GP, CS_GQ = 21, 24                 # filtered goal position / quaternion
 CS_F = 28                             # forcing term at the current phase (6)
-CS_SIZE = 34
+CS_TC = 34                            # memoised transition coefficients (6)
+CS_SIZE = 40
 # Cartesian measurement buffer: flag, position (3), quaternion (4)
 CM_SIZE = 8
 
@@ -76,6 +77,20 @@ def transition_coefficients(k, d, h):
     p1 = (h - c1 - d * p0) / (k * h)
     q1 = p0 / h
     return c0, c1, p0, p1, q1
+
+
+@jit
+def cached_transition(k, d, h, state, o):
+    """transition_coefficients() memoised in state[o:o+6] = (h, c0..q1)."""
+    if state[o] != h:
+        c0, c1, p0, p1, q1 = transition_coefficients(k, d, h)
+        state[o] = h
+        state[o + 1] = c0
+        state[o + 2] = c1
+        state[o + 3] = p0
+        state[o + 4] = p1
+        state[o + 5] = q1
+    return state[o + 1], state[o + 2], state[o + 3], state[o + 4], state[o + 5]
 
 
 @jit
@@ -136,10 +151,12 @@ def forcing(s, basis, n_dims, out, offset):
     tot = 0.0
     for i in range(n):
         dv = s - basis[0, i]
-        psi = math.exp(-basis[1, i] * dv * dv - amax)
-        tot += psi
-        for j in range(n_dims):
-            out[offset + j] += basis[2 + j, i] * psi
+        a = -basis[1, i] * dv * dv - amax
+        if a > -50.0:  # smaller activations are far below rounding
+            psi = math.exp(a)
+            tot += psi
+            for j in range(n_dims):
+                out[offset + j] += basis[2 + j, i] * psi
     sc = s / tot
     for j in range(n_dims):
         out[offset + j] *= sc
@@ -148,7 +165,7 @@ def forcing(s, basis, n_dims, out, offset):
 # --------------------------------------------------------------------------
 # N-dimensional positional DMP
 # params: head (7), x0 (n), g_target (n)
-# state:  x (n), xd (n), xdd (n), g filtered (n), f (n), s, t
+# state:  x (n), xd (n), xdd (n), g filtered (n), f (n), s, t, memo (6)
 @jit
 def dmp_step(dt, state, params, basis, meas):
     """Advance an N-D positional DMP by ``dt`` seconds in place.
@@ -177,7 +194,7 @@ def dmp_step(dt, state, params, basis, meas):
     s1 = s * math.exp(-params[P_ALPHA] * h / (1.0 + params[P_ALPHA_E] * err2))
     ag = params[P_ALPHA_G]
     dec = math.exp(-ag * h) if ag > 0.0 else 0.0
-    c0, c1, p0, p1, q1 = transition_coefficients(k, d, h)
+    c0, c1, p0, p1, q1 = cached_transition(k, d, h, state, ss + 2)
     # forcing at the end of the step, stored after use of the old values
     for i in range(n):
         f0 = state[sf + i]
@@ -317,7 +334,7 @@ def cartesian_step(dt, state, params, basis, meas):
         g1x = params[CP_QT + 1]
         g1y = params[CP_QT + 2]
         g1z = params[CP_QT + 3]
-    c0, c1, p0, p1, q1 = transition_coefficients(k, d, h)
+    c0, c1, p0, p1, q1 = cached_transition(k, d, h, state, CS_TC)
     # forcing at both ends of the step
     f0_0 = state[CS_F]
     f0_1 = state[CS_F + 1]

@@ -36,7 +36,9 @@ def lwr_weights(s, f_target, centers, widths):
     weights : array, shape (n_dims, n_basis)
     """
     s = np.asarray(s, dtype=float)
-    psi = np.exp(-widths * (s[:, None] - centers) ** 2)  # (n, n_basis)
+    a = -widths * (s[:, None] - centers) ** 2
+    a[a < -700.0] = -np.inf                               # no subnormals
+    psi = np.exp(a)                                       # (n, n_basis)
     sp = psi * s[:, None]
     num = sp.T @ f_target                                 # (n_basis, n_dims)
     den = sp.T @ s                                        # (n_basis,)
