@@ -1,0 +1,89 @@
+"""Error codes and exceptions of the learning pipeline.
+
+The codes equal the constants of ``lfd_msgs/srv/LearnDMPLfD`` (a test checks that), so the node only
+copies ``error.code`` and ``str(error)`` into the response. Every exception names the offending field.
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum
+from typing import Sequence
+
+__all__ = [
+    "ErrorCode",
+    "LearningError",
+    "RobotModelError",
+    "InvalidRobotDescription",
+    "UnknownJoint",
+    "FrameNotFound",
+]
+
+
+class ErrorCode(IntEnum):
+    """Result codes of learning, the same numbers as ``LearnDMPLfD.Response`` constants."""
+
+    SUCCESS = 0
+    EMPTY_DEMONSTRATION = 1
+    INCONSISTENT_LENGTHS = 2
+    NON_FINITE_VALUES = 3
+    TIME_NOT_INCREASING = 4
+    UNKNOWN_JOINT = 5
+    UNKNOWN_FRAME = 6
+    INVALID_ROBOT_DESCRIPTION = 7
+    INVALID_QUATERNION = 8
+    NO_OBJECTS = 9
+    DUPLICATE_OBJECT_NAME = 10
+    NO_GRIPPER_EVENT = 11
+    INVALID_TASK_NAME = 12
+    DEMONSTRATION_TOO_LARGE = 13
+    SAVE_FAILED = 14
+    INVALID_PARAMETERS = 15
+    INTERNAL_ERROR = 99
+
+
+class LearningError(ValueError):
+    """Bad input to the learning pipeline; ``code`` says which kind (an :class:`ErrorCode`)."""
+
+    def __init__(self, code: ErrorCode, message: str):
+        super().__init__(message)
+        self.code = ErrorCode(code)
+
+
+class RobotModelError(LearningError):
+    """A robot description problem (base class of the three below)."""
+
+
+class InvalidRobotDescription(RobotModelError):
+    """The description is neither a loadable URDF/MJCF file nor a known robot name."""
+
+    def __init__(self, description: str, reason: str):
+        super().__init__(
+            ErrorCode.INVALID_ROBOT_DESCRIPTION,
+            f"robot_description {description!r}: {reason}",
+        )
+        self.description = description
+
+
+class UnknownJoint(RobotModelError):
+    """Joint names that the robot model does not have. ``valid`` lists the model's joints."""
+
+    def __init__(self, joints: Sequence[str], valid: Sequence[str]):
+        super().__init__(
+            ErrorCode.UNKNOWN_JOINT,
+            f"joint_trajectory.joint_names: unknown joint(s) {list(joints)}; "
+            f"the robot has {list(valid)}",
+        )
+        self.joints = list(joints)
+        self.valid = list(valid)
+
+
+class FrameNotFound(RobotModelError):
+    """An end-effector frame that the robot model does not have. ``valid`` lists its frames."""
+
+    def __init__(self, frame: str, valid: Sequence[str]):
+        super().__init__(
+            ErrorCode.UNKNOWN_FRAME,
+            f"end_effector_frame {frame!r} is not in the robot description; frames: {list(valid)}",
+        )
+        self.frame = frame
+        self.valid = list(valid)

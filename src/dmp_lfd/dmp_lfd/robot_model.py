@@ -1,0 +1,421 @@
+"""Kinematic model of the demonstration robot on Pinocchio (thesis section 3.2.2, first step).
+
+:class:`RobotModel` loads a URDF or MJCF file (or a built-in robot name through
+``sim_bridge.robots.model_path``) and computes the end-effector pose of many joint samples at once.
+The Pinocchio ``model``/``data`` and the end-effector ``frame_id`` stay public so inverse kinematics
+can reuse the same model.
+
+Forward kinematics of a serial chain of 1-DoF joints (revolute or prismatic, any axis) is evaluated
+for all samples together with numpy: per joint one batched rotation and translation, identical to
+``pinocchio.forwardKinematics`` + ``updateFramePlacement`` (a test checks it to 1e-12). Other joint
+types fall back to one Pinocchio call per sample.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+from typing import Sequence
+
+import numpy as np
+
+from .errors import FrameNotFound, InvalidRobotDescription, UnknownJoint
+from .transforms import quaternion_from_matrix
+
+__all__ = ["RobotModel", "resolve_description"]
+
+_URDF_SUFFIXES = (".urdf",)
+_MJCF_SUFFIXES = (".xml", ".mjcf")
+
+
+def resolve_description(description: str) -> str:
+    """File path of a robot description given as a path or a built-in robot name.
+
+    Parameters
+    ----------
+    description : str
+        A URDF (``.urdf``) or MJCF (``.xml``, ``.mjcf``) file path, or a robot name that
+        ``sim_bridge.robots.model_path(name)`` knows (e.g. ``"ur5e"``, ``"panda"``). Without
+        sim_bridge, robosuite's ``robots/<name>/robot.xml`` asset is used when installed.
+
+    Returns
+    -------
+    str
+        Absolute path of an existing file.
+
+    Raises
+    ------
+    InvalidRobotDescription
+        Empty, a missing file, or an unknown name.
+    """
+    if not description:
+        raise InvalidRobotDescription(description, "empty (needed when end_effector_poses is empty)")
+    path = os.path.expanduser(description)
+    if os.path.sep in description or path.lower().endswith(_URDF_SUFFIXES + _MJCF_SUFFIXES):
+        if not os.path.isfile(path):
+            raise InvalidRobotDescription(description, "no such file")
+        return os.path.abspath(path)
+    reason = "not a file and not a known robot name"
+    try:
+        from sim_bridge import robots  # optional: the simulation package's robot registry
+    except ImportError:
+        robots = None
+    if robots is not None:
+        try:
+            return os.path.abspath(str(robots.model_path(description)))
+        except (KeyError, ValueError, FileNotFoundError) as exc:
+            known = sorted(getattr(robots, "ROBOTS", {}))
+            reason = f"unknown robot name ({exc}); known: {known}"
+    else:
+        spec = importlib.util.find_spec("robosuite")
+        if spec is not None and spec.submodule_search_locations:
+            asset = os.path.join(
+                spec.submodule_search_locations[0], "models", "assets", "robots", description,
+                "robot.xml",
+            )
+            if os.path.isfile(asset):
+                return asset
+    raise InvalidRobotDescription(description, reason)
+
+
+class RobotModel:
+    """A robot's kinematics and one end-effector frame.
+
+    Attributes
+    ----------
+    model, data : pinocchio.Model, pinocchio.Data
+        The loaded model and a data buffer for it.
+    frame_id : int
+        Pinocchio frame index of the end effector.
+    end_effector_frame : str
+        Its name.
+    joint_names : list of str
+        The model's 1-DoF joints in configuration order (what ``joint_names`` may contain).
+    description_path : str
+        The file the model was loaded from.
+    """
+
+    def __init__(self, model, end_effector_frame: str, description_path: str = ""):
+        import pinocchio as pin
+
+        self._pin = pin
+        self.model = model
+        self.data = model.createData()
+        self.description_path = description_path
+        self.end_effector_frame = end_effector_frame
+        frames = [f.name for f in model.frames]
+        if end_effector_frame not in frames:
+            raise FrameNotFound(end_effector_frame, frames)
+        self.frame_id = int(model.getFrameId(end_effector_frame))
+        self.joint_names = [
+            model.names[j] for j in range(1, model.njoints) if model.joints[j].nq == 1
+        ]
+        self._q_index = {
+            model.names[j]: model.joints[j].idx_q
+            for j in range(1, model.njoints)
+            if model.joints[j].nq == 1
+        }
+        self._chain = self._build_chain()
+
+    @classmethod
+    def from_description(cls, description: str, end_effector_frame: str) -> "RobotModel":
+        """Load a URDF or MJCF file, or a built-in robot name (see :func:`resolve_description`).
+
+        Raises
+        ------
+        InvalidRobotDescription
+            The file cannot be found or parsed.
+        FrameNotFound
+            ``end_effector_frame`` is not a frame (link, body or site) of the model; the message
+            lists the frames.
+        """
+        import pinocchio as pin
+
+        path = resolve_description(description)
+        try:
+            if path.lower().endswith(_URDF_SUFFIXES):
+                model = pin.buildModelFromUrdf(path)
+            else:
+                model = pin.buildModelFromMJCF(path)
+        except Exception as exc:  # pinocchio raises plain ValueError/RuntimeError on parse errors
+            raise InvalidRobotDescription(description, f"cannot be loaded: {exc}") from exc
+        return cls(model, end_effector_frame, path)
+
+    @property
+    def frame_names(self) -> list[str]:
+        """Names of all frames of the model."""
+        return [f.name for f in self.model.frames]
+
+    def configuration_indices(self, joint_names: Sequence[str]) -> np.ndarray:
+        """Indices into the configuration vector of ``joint_names``.
+
+        Raises
+        ------
+        UnknownJoint
+            Some names are not 1-DoF joints of the model; the message lists the valid ones.
+        """
+        unknown = [n for n in joint_names if n not in self._q_index]
+        if unknown:
+            raise UnknownJoint(unknown, self.joint_names)
+        return np.array([self._q_index[n] for n in joint_names], dtype=int)
+
+    def full_configurations(self, joint_names: Sequence[str], q: np.ndarray) -> np.ndarray:
+        """Model configurations (n, nq): given joints set, the others at the neutral configuration."""
+        q = np.asarray(q, dtype=float)
+        if q.ndim != 2 or q.shape[1] != len(joint_names):
+            raise ValueError(f"q must have shape (n, {len(joint_names)}), got {q.shape}")
+        idx = self.configuration_indices(joint_names)
+        full = np.tile(self._pin.neutral(self.model), (q.shape[0], 1))
+        full[:, idx] = q
+        return full
+
+    def forward_kinematics(
+        self, joint_names: Sequence[str], q: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """End-effector poses of joint samples.
+
+        Parameters
+        ----------
+        joint_names : sequence of str, length nj
+            Names of the columns of ``q``. Model joints not listed stay at the neutral position.
+        q : ndarray, shape (n, nj)
+            Joint positions [rad for revolute, m for prismatic joints].
+
+        Returns
+        -------
+        positions : ndarray, shape (n, 3)
+            End-effector frame origin in the model's base frame [m].
+        quaternions : ndarray, shape (n, 4)
+            End-effector orientation, unit quaternions **wxyz**, w >= 0.
+
+        Raises
+        ------
+        UnknownJoint
+            A name that is not a joint of the model.
+        """
+        full = self.full_configurations(joint_names, q)
+        if self._chain is None:
+            rot, pos = self._pinocchio_fk(full)
+            return pos, quaternion_from_matrix(rot)
+        if _chain_fk_kernel is not None:
+            return _chain_fk_kernel(full, *self._chain_arrays)
+        rot, pos = self._chain_fk(full)
+        return pos, quaternion_from_matrix(rot)
+
+    # -- internals -----------------------------------------------------------------------------
+
+    def _build_chain(self):
+        """Joints from the root to the end-effector frame as (idx_q, placement R, p, kind, axis)."""
+        pin = self._pin
+        model = self.model
+        frame = model.frames[self.frame_id]
+        joints = []
+        j = frame.parentJoint
+        while j > 0:
+            joints.append(j)
+            j = model.parents[j]
+        chain = []
+        for j in reversed(joints):
+            jm = model.joints[j]
+            name = jm.shortname()
+            kind, axis = None, None
+            if name in ("JointModelRX", "JointModelRY", "JointModelRZ"):
+                kind, axis = "R", np.eye(3)["XYZ".index(name[-1])]
+            elif name in ("JointModelPX", "JointModelPY", "JointModelPZ"):
+                kind, axis = "P", np.eye(3)["XYZ".index(name[-1])]
+            elif name == "JointModelRevoluteUnaligned":
+                kind, axis = "R", np.asarray(jm.extract().axis, dtype=float)
+            elif name == "JointModelPrismaticUnaligned":
+                kind, axis = "P", np.asarray(jm.extract().axis, dtype=float)
+            else:
+                return None
+            placement = model.jointPlacements[j]
+            chain.append((jm.idx_q, placement.rotation.copy(), placement.translation.copy(), kind,
+                          axis / np.linalg.norm(axis)))
+        fp = frame.placement
+        self._frame_rot = fp.rotation.copy()
+        self._frame_pos = fp.translation.copy()
+        del pin
+        self._chain_arrays = (
+            np.array([c[0] for c in chain], dtype=np.int64),
+            np.array([c[1] for c in chain], dtype=float).reshape(-1, 3, 3),
+            np.array([c[2] for c in chain], dtype=float).reshape(-1, 3),
+            np.array([c[3] == "P" for c in chain], dtype=np.bool_),
+            np.array([c[4] for c in chain], dtype=float).reshape(-1, 3),
+            self._frame_rot,
+            self._frame_pos,
+        )
+        return chain
+
+    def _chain_fk(self, full: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        n = full.shape[0]
+        # rot is kept as (n, 3, 3); products with constant matrices go through one (3n, 3) BLAS call.
+        rot = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
+        pos = np.zeros((n, 3))
+        for idx_q, r_pl, p_pl, kind, axis in self._chain:
+            pos += (rot.reshape(-1, 3) @ p_pl).reshape(n, 3)
+            rot = (rot.reshape(-1, 3) @ r_pl).reshape(n, 3, 3)
+            qj = full[:, idx_q]
+            if kind == "R":
+                rot = _rotate_columns(rot, axis, qj)
+            else:
+                pos += (rot.reshape(-1, 3) @ axis).reshape(n, 3) * qj[:, None]
+        pos += (rot.reshape(-1, 3) @ self._frame_pos).reshape(n, 3)
+        rot = (rot.reshape(-1, 3) @ self._frame_rot).reshape(n, 3, 3)
+        return rot, pos
+
+    def _pinocchio_fk(self, full: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        pin = self._pin
+        n = full.shape[0]
+        rot = np.empty((n, 3, 3))
+        pos = np.empty((n, 3))
+        for i in range(n):
+            pin.forwardKinematics(self.model, self.data, full[i])
+            placement = pin.updateFramePlacement(self.model, self.data, self.frame_id)
+            rot[i] = placement.rotation
+            pos[i] = placement.translation
+        return rot, pos
+
+
+def _rotate_columns(rot: np.ndarray, axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """``rot @ R(axis, angle)`` for stacks rot (n, 3, 3), a fixed unit axis and angles (n,) [rad].
+
+    Axis-aligned joints (the usual case) only mix two columns; any other axis uses Rodrigues'
+    formula ``R = I + sin(a) K + (1 - cos(a)) K^2`` with constant ``K``.
+    """
+    c = np.cos(angles)[:, None]
+    s = np.sin(angles)[:, None]
+    aligned = np.flatnonzero(np.abs(axis) > 1.0 - 1e-15)
+    if aligned.size == 1:
+        k = int(aligned[0])
+        i, j = (k + 1) % 3, (k + 2) % 3
+        sign = np.sign(axis[k])
+        out = rot.copy()
+        ci, cj = rot[:, :, i], rot[:, :, j]
+        out[:, :, i] = c * ci + sign * s * cj
+        out[:, :, j] = -sign * s * ci + c * cj
+        return out
+    n = rot.shape[0]
+    x, y, z = axis
+    kmat = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    rk = (rot.reshape(-1, 3) @ kmat).reshape(n, 3, 3)
+    rkk = (rot.reshape(-1, 3) @ (kmat @ kmat)).reshape(n, 3, 3)
+    return rot + s[:, :, None] * rk + (1.0 - c)[:, :, None] * rkk
+
+
+def _chain_fk_python(full, idx_q, r_pl, p_pl, prismatic, axes, r_frame, p_frame):
+    """Per-sample serial-chain FK straight to (positions (n, 3), quaternions wxyz (n, 4)).
+
+    Compiled with numba when available (about 0.1 us a joint a sample); written in scalar loops
+    for that reason. Same math as :meth:`RobotModel._chain_fk` and :func:`quaternion_from_matrix`.
+    """
+    n = full.shape[0]
+    nj = idx_q.shape[0]
+    pos_out = np.empty((n, 3))
+    quat_out = np.empty((n, 4))
+    r = np.empty((3, 3))
+    t = np.empty((3, 3))
+    for i in range(n):
+        for a in range(3):
+            for b in range(3):
+                r[a, b] = 1.0 if a == b else 0.0
+        px = 0.0
+        py = 0.0
+        pz = 0.0
+        for j in range(nj):
+            # p += R p_pl ; R = R R_pl
+            px, py, pz = (
+                px + r[0, 0] * p_pl[j, 0] + r[0, 1] * p_pl[j, 1] + r[0, 2] * p_pl[j, 2],
+                py + r[1, 0] * p_pl[j, 0] + r[1, 1] * p_pl[j, 1] + r[1, 2] * p_pl[j, 2],
+                pz + r[2, 0] * p_pl[j, 0] + r[2, 1] * p_pl[j, 1] + r[2, 2] * p_pl[j, 2],
+            )
+            for a in range(3):
+                for b in range(3):
+                    t[a, b] = r[a, 0] * r_pl[j, 0, b] + r[a, 1] * r_pl[j, 1, b] + r[a, 2] * r_pl[j, 2, b]
+            qj = full[i, idx_q[j]]
+            ax = axes[j, 0]
+            ay = axes[j, 1]
+            az = axes[j, 2]
+            if prismatic[j]:
+                px += (t[0, 0] * ax + t[0, 1] * ay + t[0, 2] * az) * qj
+                py += (t[1, 0] * ax + t[1, 1] * ay + t[1, 2] * az) * qj
+                pz += (t[2, 0] * ax + t[2, 1] * ay + t[2, 2] * az) * qj
+                for a in range(3):
+                    for b in range(3):
+                        r[a, b] = t[a, b]
+            else:
+                c = np.cos(qj)
+                s = np.sin(qj)
+                v = 1.0 - c
+                m00 = c + ax * ax * v
+                m01 = ax * ay * v - az * s
+                m02 = ax * az * v + ay * s
+                m10 = ay * ax * v + az * s
+                m11 = c + ay * ay * v
+                m12 = ay * az * v - ax * s
+                m20 = az * ax * v - ay * s
+                m21 = az * ay * v + ax * s
+                m22 = c + az * az * v
+                for a in range(3):
+                    t0 = t[a, 0]
+                    t1 = t[a, 1]
+                    t2 = t[a, 2]
+                    r[a, 0] = t0 * m00 + t1 * m10 + t2 * m20
+                    r[a, 1] = t0 * m01 + t1 * m11 + t2 * m21
+                    r[a, 2] = t0 * m02 + t1 * m12 + t2 * m22
+        pos_out[i, 0] = px + r[0, 0] * p_frame[0] + r[0, 1] * p_frame[1] + r[0, 2] * p_frame[2]
+        pos_out[i, 1] = py + r[1, 0] * p_frame[0] + r[1, 1] * p_frame[1] + r[1, 2] * p_frame[2]
+        pos_out[i, 2] = pz + r[2, 0] * p_frame[0] + r[2, 1] * p_frame[1] + r[2, 2] * p_frame[2]
+        for a in range(3):
+            for b in range(3):
+                t[a, b] = r[a, 0] * r_frame[0, b] + r[a, 1] * r_frame[1, b] + r[a, 2] * r_frame[2, b]
+        # Shepperd's method, w >= 0
+        tr = t[0, 0] + t[1, 1] + t[2, 2]
+        if tr >= t[0, 0] and tr >= t[1, 1] and tr >= t[2, 2]:
+            s4 = 2.0 * np.sqrt(1.0 + tr)
+            w = 0.25 * s4
+            x = (t[2, 1] - t[1, 2]) / s4
+            y = (t[0, 2] - t[2, 0]) / s4
+            z = (t[1, 0] - t[0, 1]) / s4
+        elif t[0, 0] >= t[1, 1] and t[0, 0] >= t[2, 2]:
+            s4 = 2.0 * np.sqrt(1.0 + t[0, 0] - t[1, 1] - t[2, 2])
+            w = (t[2, 1] - t[1, 2]) / s4
+            x = 0.25 * s4
+            y = (t[0, 1] + t[1, 0]) / s4
+            z = (t[0, 2] + t[2, 0]) / s4
+        elif t[1, 1] >= t[2, 2]:
+            s4 = 2.0 * np.sqrt(1.0 - t[0, 0] + t[1, 1] - t[2, 2])
+            w = (t[0, 2] - t[2, 0]) / s4
+            x = (t[0, 1] + t[1, 0]) / s4
+            y = 0.25 * s4
+            z = (t[1, 2] + t[2, 1]) / s4
+        else:
+            s4 = 2.0 * np.sqrt(1.0 - t[0, 0] - t[1, 1] + t[2, 2])
+            w = (t[1, 0] - t[0, 1]) / s4
+            x = (t[0, 2] + t[2, 0]) / s4
+            y = (t[1, 2] + t[2, 1]) / s4
+            z = 0.25 * s4
+        norm = np.sqrt(w * w + x * x + y * y + z * z)
+        if w < 0.0:
+            norm = -norm
+        quat_out[i, 0] = w / norm
+        quat_out[i, 1] = x / norm
+        quat_out[i, 2] = y / norm
+        quat_out[i, 3] = z / norm
+    return pos_out, quat_out
+
+
+def _compile_kernel():
+    if os.environ.get("DMP_LFD_DISABLE_JIT", "0") not in ("", "0"):
+        return None
+    try:
+        import numba
+    except ImportError:
+        return None
+    try:
+        return numba.njit(cache=True, nogil=True)(_chain_fk_python)
+    except RuntimeError:  # no writable cache location
+        return numba.njit(cache=False, nogil=True)(_chain_fk_python)
+
+
+_chain_fk_kernel = _compile_kernel()

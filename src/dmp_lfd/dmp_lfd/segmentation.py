@@ -1,0 +1,529 @@
+"""Segmentation of a demonstration at task-critical events (thesis section 3.3).
+
+Steps, in the order of thesis section 3.3.4, each a function here:
+
+1. :func:`detect_gripper_events`: the gripper-width velocity :math:`\\dot\\Gamma`, Gaussian smoothing,
+   single-linkage clustering in time of the samples outside the noise band
+   (``gripper_change_threshold``, ``gripper_change_distance_duration``,
+   ``gripper_change_min_duration``); each cluster is a grasp (closing) or a release (opening) at the
+   moment just before the gripper starts to move.
+2. :func:`track_objects`: which object is held from a grasp to its release (the nearest one at the
+   grasp), its pose updated at the release (it moved rigidly with the end effector), and the
+   manipulation intervals.
+3. :func:`detect_rotation_events`: the roll velocity :math:`\\dot\\Phi` of the end effector, the same
+   smoothing and clustering (``roll_angle_change_*``), only while an object is held.
+4. :func:`detect_proximity_events`: the minimum of the distance to each object in every interval
+   where it is below ``object_distance_threshold``; rejected while that object is manipulated, or when
+   another event (or the demonstration's start or end) is nearer than ``min_segment_duration``.
+5. :func:`assign_reference_objects`: for every event the nearest object, the held one excluded, and
+   the end-effector pose in that object's frame (the goal offset; thesis section 3.3.3), using the
+   object's pose at that moment.
+
+The roll velocity is the body-frame angular velocity about the roll axis of the end-effector frame.
+It equals the derivative of the Euler roll angle (the last intrinsic rotation) for rotations about
+that axis, and unlike a differentiated Euler angle it has no wrap-around or gimbal singularity.
+
+Everything is in seconds and metres and works at any sampling rate, at full rate (no downsampling).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum, IntEnum
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+from scipy.signal import fftconvolve
+
+from .clustering import cluster_band_exceedances
+from .errors import ErrorCode, LearningError
+from .parameters import SegmentationParameters
+from .transforms import body_angular_velocity, pose_compose, pose_inverse
+
+__all__ = [
+    "EventKind",
+    "GripperAction",
+    "CandidateStatus",
+    "Event",
+    "Manipulation",
+    "ProximityCandidate",
+    "ObjectTrack",
+    "Segmentation",
+    "smooth",
+    "detect_gripper_events",
+    "track_objects",
+    "detect_rotation_events",
+    "detect_proximity_events",
+    "assign_reference_objects",
+    "segment_demonstration",
+]
+
+#: Walking back from a cluster's first sample, the motion starts where the smoothed velocity falls
+#: below this fraction of the band (or stops decreasing): the moment just before it moves.
+ONSET_FRACTION = 0.1
+
+
+class EventKind(IntEnum):
+    """What a task-critical event is (values of ``DMPLfDTaskSegment.EVENT_*``)."""
+
+    GRIPPER = 0
+    ROTATION = 1
+    PROXIMITY = 2
+    END = 3
+
+
+class GripperAction(IntEnum):
+    """Gripper command at the end of a segment (values of ``DMPLfDTaskSegment.GRIPPER_*``)."""
+
+    NONE = 0
+    GRASP = 1
+    RELEASE = 2
+
+
+class CandidateStatus(str, Enum):
+    """Outcome of a proximity candidate (thesis Fig. 3.7: green, blue, red)."""
+
+    ACCEPTED = "accepted"
+    TOO_CLOSE = "too_close"        # another event nearer than min_segment_duration
+    MANIPULATED = "manipulated"    # the object is held at that moment
+
+
+@dataclass
+class Event:
+    """A task-critical event at sample ``index``.
+
+    ``object`` is the grasped or released object (gripper), the candidate's object (proximity) or
+    empty. ``reference_object`` is empty when no object qualifies; then the offset is the
+    identity. Offsets: position [m], quaternion wxyz, in the reference
+    object's frame.
+    """
+
+    index: int
+    time: float
+    kind: EventKind
+    gripper_action: GripperAction = GripperAction.NONE
+    object: str = ""
+    held_object: str = ""
+    reference_object: str = ""
+    offset_position: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    offset_quaternion: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0, 0.0]))
+
+
+@dataclass
+class Manipulation:
+    """``object`` is held from the grasp at ``start_index`` to the release at ``end_index``."""
+
+    object: str
+    start_index: int
+    end_index: int
+    start_time: float
+    end_time: float
+    released: bool
+
+
+@dataclass
+class ProximityCandidate:
+    """A distance minimum below the threshold and what became of it."""
+
+    object: str
+    index: int
+    time: float
+    distance: float
+    status: CandidateStatus
+
+
+@dataclass
+class ObjectTrack:
+    """Known poses of one object: ``positions[k]``/``quaternions[k]`` (wxyz) hold from ``indices[k]``."""
+
+    name: str
+    indices: list
+    positions: list
+    quaternions: list
+
+    def pose_at(self, index: int) -> tuple[np.ndarray, np.ndarray]:
+        """Pose valid at sample ``index``."""
+        k = int(np.searchsorted(self.indices, index, side="right")) - 1
+        k = max(k, 0)
+        return self.positions[k], self.quaternions[k]
+
+    def positions_over(self, n: int) -> np.ndarray:
+        """Position at every sample, shape (n, 3)."""
+        k = np.searchsorted(np.asarray(self.indices), np.arange(n), side="right") - 1
+        return np.asarray(self.positions)[np.maximum(k, 0)]
+
+
+@dataclass
+class Segmentation:
+    """Everything the segmentation found, including the intermediate signals the figures show."""
+
+    t: np.ndarray
+    parameters: SegmentationParameters
+    object_names: list
+    gripper_velocity: np.ndarray
+    gripper_velocity_smooth: np.ndarray
+    gripper_clusters: list
+    gripper_clusters_rejected: list
+    roll_velocity: np.ndarray
+    roll_velocity_smooth: np.ndarray
+    rotation_clusters: list
+    rotation_clusters_rejected: list
+    manipulations: list
+    tracks: dict
+    distances: np.ndarray
+    proximity_candidates: list
+    events: list  # task-critical events in time order (no END pseudo-event)
+
+
+def smooth(x: np.ndarray, sigma: float, dt: float) -> np.ndarray:
+    """Gaussian smoothing along axis 0, standard deviation ``sigma`` [s] (no-op for 0).
+
+    The same result as ``scipy.ndimage.gaussian_filter1d(x, sigma / dt, axis=0, mode="nearest")``
+    (a test checks it to 1e-12): long kernels (sigma 50 ms at 1 kHz is 401 taps) are applied by FFT
+    convolution of the edge-padded signal, O(n log n) instead of O(n * taps).
+    """
+    x = np.asarray(x, dtype=float)
+    if sigma <= 0.0 or x.shape[0] < 2:
+        return x
+    sd = sigma / dt
+    radius = int(4.0 * sd + 0.5)
+    if radius <= 32:
+        return gaussian_filter1d(x, sd, axis=0, mode="nearest")
+    k = np.arange(-radius, radius + 1, dtype=float)
+    kernel = np.exp(-0.5 * (k / sd) ** 2)
+    kernel /= kernel.sum()
+    pad = [(radius, radius)] + [(0, 0)] * (x.ndim - 1)
+    xp = np.pad(x, pad, mode="edge")
+    kernel = kernel.reshape((-1,) + (1,) * (x.ndim - 1))
+    return fftconvolve(xp, kernel, mode="valid", axes=0)
+
+
+def _nominal_dt(t: np.ndarray) -> float:
+    return float(np.median(np.diff(t)))
+
+
+def _onset_index(v: np.ndarray, first: int, lower: int, level: float) -> int:
+    """Last sample before the motion whose cluster starts at ``first`` (not before ``lower``)."""
+    i = first
+    while i > lower and abs(v[i - 1]) > level and abs(v[i - 1]) < abs(v[i]):
+        i -= 1
+    return max(i - 1, lower)
+
+
+def detect_gripper_events(
+    t: np.ndarray, width: np.ndarray, params: SegmentationParameters
+) -> tuple[np.ndarray, np.ndarray, list, list, list]:
+    """Grasps and releases from the gripper width (thesis section 3.3.2, Fig. 3.4).
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times [s], strictly increasing.
+    width : ndarray, shape (n,)
+        Gripper opening [m].
+    params : SegmentationParameters
+
+    Returns
+    -------
+    velocity, velocity_smooth : ndarray, shape (n,)
+        :math:`\\dot\\Gamma` [m/s] and its Gaussian-smoothed version.
+    clusters, rejected : list of Cluster
+        Clusters outside the band that last at least / less than ``gripper_change_min_duration``.
+    events : list of (int, GripperAction)
+        Event sample (just before the gripper starts to move) and kind, one per kept cluster.
+    """
+    dt = _nominal_dt(t)
+    v = np.gradient(width, t)
+    vs = smooth(v, params.smoothing_sigma, dt)
+    kept, rejected = cluster_band_exceedances(
+        t, vs, params.gripper_change_threshold, params.gripper_change_distance_duration,
+        params.gripper_change_min_duration, dt=dt,
+    )
+    events = []
+    lower = 0
+    for c in kept:
+        segment = vs[c.first:c.last + 1]
+        outside = segment[np.abs(segment) > params.gripper_change_threshold]
+        action = GripperAction.GRASP if outside.sum() < 0.0 else GripperAction.RELEASE
+        index = _onset_index(vs, c.first, lower, ONSET_FRACTION * params.gripper_change_threshold)
+        events.append((index, action))
+        lower = c.last
+    return v, vs, kept, rejected, events
+
+
+def track_objects(
+    positions: np.ndarray,
+    quaternions: np.ndarray,
+    t: np.ndarray,
+    gripper_events: list,
+    object_names: list,
+    object_positions: np.ndarray,
+    object_quaternions: np.ndarray,
+) -> tuple[list, dict, dict]:
+    """Object bookkeeping over the gripper events (thesis section 3.3.2, "update this data").
+
+    At a grasp the nearest object (by its last known position) is taken; it moves rigidly with the
+    end effector until its release, where its pose becomes ``ee_release * inv(ee_grasp) * obj_grasp``.
+
+    Returns
+    -------
+    manipulations : list of Manipulation
+    tracks : dict name -> ObjectTrack
+    grasped : dict event index -> object name (grasps and releases of a held object)
+    """
+    n = t.shape[0]
+    tracks = {
+        name: ObjectTrack(name, [0], [np.array(object_positions[k], dtype=float)],
+                          [np.array(object_quaternions[k], dtype=float)])
+        for k, name in enumerate(object_names)
+    }
+    manipulations: list[Manipulation] = []
+    grasped: dict[int, str] = {}
+    held = None  # (name, start index, object pose in the end-effector frame)
+
+    def release(index: int) -> None:
+        name, start, (op, oq) = held
+        p, q = pose_compose(positions[index], quaternions[index], op, oq)
+        tracks[name].indices.append(index)
+        tracks[name].positions.append(p)
+        tracks[name].quaternions.append(q / np.linalg.norm(q))
+        manipulations.append(Manipulation(name, start, index, float(t[start]), float(t[index]), True))
+        grasped[index] = name
+
+    for index, action in gripper_events:
+        if action == GripperAction.GRASP:
+            if held is not None:  # grasped again without an opening: treat as release + grasp
+                release(index)
+                held = None
+            name = min(
+                object_names,
+                key=lambda o: np.linalg.norm(tracks[o].pose_at(index)[0] - positions[index]),
+            )
+            op, oq = tracks[name].pose_at(index)
+            ip, iq = pose_inverse(positions[index], quaternions[index])
+            held = (name, index, pose_compose(ip, iq, op, oq))
+            grasped[index] = name
+        elif held is not None:
+            release(index)
+            held = None
+    if held is not None:
+        name, start, _ = held
+        manipulations.append(Manipulation(name, start, n - 1, float(t[start]), float(t[-1]), False))
+    return manipulations, tracks, grasped
+
+
+def _held_mask(n: int, manipulations: list) -> np.ndarray:
+    """True where some object is held: after its grasp sample up to and including its release."""
+    mask = np.zeros(n, dtype=bool)
+    for m in manipulations:
+        mask[m.start_index + 1:m.end_index + 1] = True
+    return mask
+
+
+def held_object_at(index: int, manipulations: list) -> str:
+    """The object in the gripper at sample ``index`` (grasp sample excluded, release included)."""
+    for m in manipulations:
+        if m.start_index < index <= m.end_index:
+            return m.object
+    return ""
+
+
+def detect_rotation_events(
+    t: np.ndarray,
+    quaternions: np.ndarray,
+    manipulations: list,
+    params: SegmentationParameters,
+) -> tuple[np.ndarray, np.ndarray, list, list, list]:
+    """Rotation events: starts of roll rotations while an object is held (thesis Fig. 3.5).
+
+    Returns
+    -------
+    velocity, velocity_smooth : ndarray, shape (n,)
+        Roll velocity :math:`\\dot\\Phi` [rad/s] about the end-effector ``roll_axis``, smoothed.
+    clusters, rejected : list of Cluster
+    events : list of int
+        Sample just before each kept rotation starts.
+    """
+    dt = _nominal_dt(t)
+    v = body_angular_velocity(t, quaternions)[:, params.roll_axis]
+    vs = smooth(v, params.smoothing_sigma, dt)
+    mask = _held_mask(t.shape[0], manipulations)
+    kept, rejected = cluster_band_exceedances(
+        t, vs, params.roll_angle_change_threshold, params.roll_angle_change_distance_duration,
+        params.roll_angle_change_min_duration, mask=mask, dt=dt,
+    )
+    events = []
+    for c in kept:
+        lower = max([m.start_index for m in manipulations if m.start_index <= c.first] + [0])
+        events.append(_onset_index(vs, c.first, lower,
+                                   ONSET_FRACTION * params.roll_angle_change_threshold))
+    return v, vs, kept, rejected, events
+
+
+def object_distances(positions_smooth: np.ndarray, tracks: dict, object_names: list) -> np.ndarray:
+    """Distance [m] of the end effector to each object's known position, shape (m, n)."""
+    n = positions_smooth.shape[0]
+    return np.stack([
+        np.linalg.norm(positions_smooth - tracks[name].positions_over(n), axis=1)
+        for name in object_names
+    ])
+
+
+def detect_proximity_events(
+    t: np.ndarray,
+    distances: np.ndarray,
+    object_names: list,
+    manipulations: list,
+    event_indices: list,
+    params: SegmentationParameters,
+) -> list:
+    """Proximity candidates and their outcome (thesis section 3.3.3, Fig. 3.7).
+
+    Every maximal interval where the distance to an object is below ``object_distance_threshold``
+    gives one candidate at its minimum. Candidates are judged in time order: rejected while that
+    object is manipulated, or when an event already found, an accepted candidate, or the
+    demonstration's start or end is nearer in time than ``min_segment_duration``.
+
+    Returns
+    -------
+    list of ProximityCandidate
+        In time order; the accepted ones are new events.
+    """
+    found = []
+    for k, name in enumerate(object_names):
+        below = distances[k] < params.object_distance_threshold
+        edges = np.diff(np.concatenate(([0], below.astype(np.int8), [0])))
+        for s, e in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)):
+            i = int(s + np.argmin(distances[k, s:e]))
+            found.append((i, k))
+    found.sort()
+    times = [float(t[i]) for i in event_indices] + [float(t[0]), float(t[-1])]
+    candidates = []
+    for i, k in found:
+        name = object_names[k]
+        ti = float(t[i])
+        if any(m.object == name and m.start_index <= i <= m.end_index for m in manipulations):
+            status = CandidateStatus.MANIPULATED
+        elif min(abs(ti - te) for te in times) < params.min_segment_duration:
+            status = CandidateStatus.TOO_CLOSE
+        else:
+            status = CandidateStatus.ACCEPTED
+            times.append(ti)
+        candidates.append(ProximityCandidate(name, i, ti, float(distances[k, i]), status))
+    return candidates
+
+
+def assign_reference_objects(
+    events: list,
+    positions: np.ndarray,
+    quaternions: np.ndarray,
+    tracks: dict,
+    object_names: list,
+    manipulations: list,
+) -> None:
+    """Reference object and goal offset of every event, in place (thesis section 3.3.3).
+
+    The reference is the object nearest to the end effector at the event, the held object excluded,
+    with every object at its pose at that moment (a moved object at its updated pose). The offset is
+    the end-effector pose in the object's frame, so ``goal = object_pose * offset``.
+    """
+    for ev in events:
+        ev.held_object = held_object_at(ev.index, manipulations)
+        p, q = positions[ev.index], quaternions[ev.index]
+        best, best_d = "", np.inf
+        for name in object_names:
+            if name == ev.held_object:
+                continue
+            d = float(np.linalg.norm(tracks[name].pose_at(ev.index)[0] - p))
+            if d < best_d:
+                best, best_d = name, d
+        ev.reference_object = best
+        if best:
+            op, oq = tracks[best].pose_at(ev.index)
+            ip, iq = pose_inverse(op, oq)
+            off_p, off_q = pose_compose(ip, iq, p, q)
+        else:  # no reference: identity (the DMP's own goal in the task frame)
+            off_p, off_q = np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])
+        ev.offset_position = np.asarray(off_p, dtype=float)
+        ev.offset_quaternion = np.asarray(off_q, dtype=float) / np.linalg.norm(off_q)
+
+
+def segment_demonstration(
+    t: np.ndarray,
+    positions: np.ndarray,
+    quaternions: np.ndarray,
+    gripper_width: np.ndarray,
+    object_names: list,
+    object_positions: np.ndarray,
+    object_quaternions: np.ndarray,
+    params: SegmentationParameters | None = None,
+) -> Segmentation:
+    """Find the task-critical events of one demonstration (thesis section 3.3.4, all steps).
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times [s], strictly increasing, n >= 2.
+    positions : ndarray, shape (n, 3)
+        End-effector positions [m] in the task frame.
+    quaternions : ndarray, shape (n, 4)
+        End-effector orientations, unit quaternions wxyz.
+    gripper_width : ndarray, shape (n,)
+        Gripper opening [m].
+    object_names : list of str, length m >= 1
+    object_positions : ndarray, shape (m, 3)
+        Object positions at the start of the demonstration [m].
+    object_quaternions : ndarray, shape (m, 4)
+        Their orientations, wxyz.
+    params : SegmentationParameters, optional
+
+    Returns
+    -------
+    Segmentation
+
+    Raises
+    ------
+    LearningError
+        ``NO_GRIPPER_EVENT`` when the gripper never grasps nor releases.
+    """
+    params = params or SegmentationParameters()
+    t = np.asarray(t, dtype=float)
+    n = t.shape[0]
+    dt = _nominal_dt(t)
+    gv, gvs, gkept, grej, gevents = detect_gripper_events(t, gripper_width, params)
+    if not gevents:
+        peak = float(np.max(np.abs(gvs))) if n else 0.0
+        raise LearningError(
+            ErrorCode.NO_GRIPPER_EVENT,
+            "gripper_width: no grasp or release found (peak smoothed velocity "
+            f"{peak:.4g} m/s, gripper_change_threshold {params.gripper_change_threshold} m/s, "
+            f"gripper_change_min_duration {params.gripper_change_min_duration} s)",
+        )
+    manipulations, tracks, grasped = track_objects(
+        positions, quaternions, t, gevents, object_names, object_positions, object_quaternions
+    )
+    events = [
+        Event(i, float(t[i]), EventKind.GRIPPER, action, grasped.get(i, ""))
+        for i, action in gevents
+    ]
+    rv, rvs, rkept, rrej, revents = detect_rotation_events(t, quaternions, manipulations, params)
+    events += [Event(i, float(t[i]), EventKind.ROTATION) for i in revents]
+    distances = object_distances(smooth(positions, params.smoothing_sigma, dt), tracks, object_names)
+    candidates = detect_proximity_events(
+        t, distances, object_names, manipulations, [e.index for e in events], params
+    )
+    events += [
+        Event(c.index, c.time, EventKind.PROXIMITY, object=c.object)
+        for c in candidates if c.status == CandidateStatus.ACCEPTED
+    ]
+    events.sort(key=lambda e: (e.index, int(e.kind)))
+    assign_reference_objects(events, positions, quaternions, tracks, object_names, manipulations)
+    return Segmentation(
+        t=t, parameters=params, object_names=list(object_names),
+        gripper_velocity=gv, gripper_velocity_smooth=gvs,
+        gripper_clusters=gkept, gripper_clusters_rejected=grej,
+        roll_velocity=rv, roll_velocity_smooth=rvs,
+        rotation_clusters=rkept, rotation_clusters_rejected=rrej,
+        manipulations=manipulations, tracks=tracks, distances=distances,
+        proximity_candidates=candidates, events=events,
+    )
