@@ -34,16 +34,21 @@ def interpolate_pose(start: np.ndarray, goal: np.ndarray, s: float) -> np.ndarra
 class CartesianDriver:
     """Drive a :class:`~sim_bridge.simulation.Simulation` arm along Cartesian motions.
 
+    IK is solved every ``ik_period``; the joint command in between is interpolated linearly and
+    sent every ``control_period``.
+
     Parameters
     ----------
     sim : Simulation
         The simulation (its ``robot`` selects the IK model).
     control_period : float
         Time [s] between two arm commands (a multiple of the timestep).
+    ik_period : float
+        Time [s] between two IK solutions (a multiple of ``control_period``).
     on_step : callable, optional
         Called as ``on_step(sim)`` after every control period (e.g. a recorder).
     tremor : float
-        Standard deviation [m] of a smooth random position offset added to every command
+        Standard deviation [m] of a smooth random position offset added to every IK target
         (a person's hand tremor); 0 disables it.
     rng : numpy.random.Generator, optional
         Source of the tremor.
@@ -53,6 +58,7 @@ class CartesianDriver:
         self,
         sim,
         control_period: float = 0.002,
+        ik_period: float = 0.01,
         on_step: Callable | None = None,
         tremor: float = 0.0,
         rng: np.random.Generator | None = None,
@@ -61,6 +67,8 @@ class CartesianDriver:
         self.ik = IkSolver(sim.robot)
         self.steps_per_control = max(1, int(round(control_period / sim.timestep)))
         self.control_period = self.steps_per_control * sim.timestep
+        self.controls_per_ik = max(1, int(round(ik_period / self.control_period)))
+        self.ik_period = self.controls_per_ik * self.control_period
         self.on_step = on_step
         self.tremor = float(tremor)
         self.rng = rng or np.random.default_rng(0)
@@ -68,54 +76,51 @@ class CartesianDriver:
         self.q = sim.arm_command()
         self.pose = self.ik.forward(self.q)
 
-    def _tick(self):
-        self.sim.step(self.steps_per_control)
-        if self.on_step is not None:
-            self.on_step(self.sim)
-
     def _tremor(self) -> np.ndarray:
         if self.tremor <= 0:
             return np.zeros(3)
-        # First-order low-pass filtered noise (about 8 Hz bandwidth), stationary std = tremor.
-        a = np.exp(-2 * np.pi * 8.0 * self.control_period)
+        # First-order low-pass filtered noise (about 5 Hz bandwidth), stationary std = tremor.
+        a = np.exp(-2 * np.pi * 5.0 * self.ik_period)
         self._tremor_state = a * self._tremor_state + np.sqrt(1 - a * a) * self.rng.normal(0, self.tremor, 3)
         return self._tremor_state
 
-    def move_to(self, goal: np.ndarray, duration: float, gripper: Callable | None = None) -> None:
-        """Minimum-jerk motion from the current commanded pose to ``goal`` in ``duration`` [s].
+    def _go(self, target: np.ndarray, gripper_width: float | None = None) -> None:
+        """Solve IK for ``target`` and ramp the command there over one IK period."""
+        q_new = self.ik.solve(target, self.q, max_iterations=100, tolerance=1e-8)
+        q_old = self.q
+        for k in range(1, self.controls_per_ik + 1):
+            self.sim.set_arm_command(q_old + (k / self.controls_per_ik) * (q_new - q_old))
+            if gripper_width is not None:
+                self.sim.set_gripper_command(gripper_width)
+            self.sim.step(self.steps_per_control)
+            if self.on_step is not None:
+                self.on_step(self.sim)
+        self.q = q_new
 
-        ``gripper``, if given, is called with the normalised time s in [0, 1] each period and
-        returns a gripper width target [m].
-        """
+    def move_to(self, goal: np.ndarray, duration: float) -> None:
+        """Minimum-jerk motion from the current commanded pose to ``goal`` in ``duration`` [s]."""
         start = self.pose.copy()
-        n = max(1, int(round(duration / self.control_period)))
+        n = max(1, int(round(duration / self.ik_period)))
         for i in range(1, n + 1):
-            s = i / n
-            target = interpolate_pose(start, goal, float(minimum_jerk(s)))
+            target = interpolate_pose(start, goal, float(minimum_jerk(i / n)))
             target[:3, 3] += self._tremor()
-            self.q = self.ik.solve(target, self.q, max_iterations=50, tolerance=1e-7)
-            self.sim.set_arm_command(self.q)
-            if gripper is not None:
-                self.sim.set_gripper_command(gripper(s))
-            self._tick()
-        self.pose = goal.copy()
+            self._go(target)
+        self.pose = np.array(goal, dtype=float)
 
     def wait(self, duration: float) -> None:
-        """Hold the current command for ``duration`` [s] (with tremor, if enabled)."""
-        n = max(0, int(round(duration / self.control_period)))
+        """Hold the current pose for ``duration`` [s] (with tremor, if enabled)."""
+        n = max(0, int(round(duration / self.ik_period)))
         for _ in range(n):
-            if self.tremor > 0:
-                target = self.pose.copy()
-                target[:3, 3] += self._tremor()
-                self.q = self.ik.solve(target, self.q, max_iterations=50, tolerance=1e-7)
-                self.sim.set_arm_command(self.q)
-            self._tick()
+            target = self.pose.copy()
+            target[:3, 3] += self._tremor()
+            self._go(target)
 
     def gripper_to(self, width: float, duration: float) -> None:
-        """Move the gripper target to ``width`` [m] with a minimum-jerk profile, holding the arm."""
+        """Move the gripper target to ``width`` [m] with a minimum-jerk profile, holding the pose."""
         w0 = self.sim.gripper_command()
-        n = max(1, int(round(duration / self.control_period)))
+        n = max(1, int(round(duration / self.ik_period)))
         for i in range(1, n + 1):
             s = float(minimum_jerk(i / n))
-            self.sim.set_gripper_command(w0 + s * (width - w0))
-            self._tick()
+            target = self.pose.copy()
+            target[:3, 3] += self._tremor()
+            self._go(target, w0 + s * (width - w0))

@@ -30,7 +30,7 @@ import numpy as np
 __all__ = ["RobotInfo", "ROBOTS", "TOOL_DOWN", "assets_dir", "model_path", "build_robot_spec", "cache_dir"]
 
 #: Bump when the generated model changes, so cached files are rebuilt.
-_MODEL_VERSION = "4"
+_MODEL_VERSION = "5"
 
 
 @dataclass(frozen=True)
@@ -265,6 +265,9 @@ def build_robot_spec(robot: str):
         act.forcerange = [-info.gripper_force_limit, info.gripper_force_limit]
         act.ctrllimited = 1
         act.ctrlrange = sorted([sign * lo, sign * hi])
+    # Marker sites of the gripper file stay out of the pictures (group 4 is hidden by default).
+    for site in arm.sites:
+        site.group = 4
     # Gravity compensation of every moving body (the servos only fight the payload).
     for body in arm.bodies:
         body.gravcomp = 1.0

@@ -1,0 +1,145 @@
+"""rosbag2 (MCAP) files written with the pure-Python ``rosbags`` library.
+
+The bags hold what ``ros2 bag record -s mcap --use-sim-time /joint_states /gripper_width
+/tracked_objects`` stores while the simulation runs: CDR messages, ``ros2msg`` schemas, log
+times equal to the simulated time. The lfd_msgs types are registered from their ``.msg`` files.
+"""
+
+from __future__ import annotations
+
+import functools
+import glob
+import os
+
+import numpy as np
+
+from .conversions import quaternion_xyzw_from_wxyz
+
+__all__ = [
+    "lfd_msgs_dir",
+    "typestore",
+    "BagRecorder",
+    "JOINT_STATES",
+    "GRIPPER_WIDTH",
+    "TRACKED_OBJECTS",
+]
+
+JOINT_STATES = "/joint_states"
+GRIPPER_WIDTH = "/gripper_width"
+TRACKED_OBJECTS = "/tracked_objects"
+
+
+def lfd_msgs_dir() -> str:
+    """Directory of the lfd_msgs ``.msg`` files: an installed share/ or the source tree.
+
+    Raises
+    ------
+    FileNotFoundError
+        If neither is found.
+    """
+    candidates = []
+    for prefix in filter(None, os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)):
+        candidates.append(os.path.join(prefix, "share", "lfd_msgs", "msg"))
+    here = os.path.dirname(os.path.realpath(__file__))
+    candidates.append(os.path.join(here, "..", "..", "lfd_msgs", "msg"))
+    for path in candidates:
+        if os.path.isfile(os.path.join(path, "SceneObject.msg")):
+            return os.path.normpath(path)
+    raise FileNotFoundError(f"lfd_msgs .msg files not found in {candidates}")
+
+
+@functools.lru_cache(maxsize=1)
+def typestore():
+    """The ROS 2 Jazzy typestore of ``rosbags`` with the lfd_msgs message types registered."""
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    types = {}
+    for path in sorted(glob.glob(os.path.join(lfd_msgs_dir(), "*.msg"))):
+        name = f"lfd_msgs/msg/{os.path.splitext(os.path.basename(path))[0]}"
+        with open(path) as handle:
+            types.update(get_types_from_msg(handle.read(), name))
+    store.register(types)
+    return store
+
+
+def _stamp(store, t: float):
+    ns = int(round(t * 1e9))
+    return store.types["builtin_interfaces/msg/Time"](sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+class BagRecorder:
+    """Write the demonstration topics into a rosbag2 MCAP bag.
+
+    Parameters
+    ----------
+    path : str
+        Bag directory to create (must not exist).
+    frame_id : str
+        Frame of the object poses.
+    """
+
+    def __init__(self, path: str, frame_id: str = "world"):
+        from rosbags.rosbag2 import StoragePlugin, Writer
+
+        self.store = typestore()
+        self.frame_id = frame_id
+        self.writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self.writer.open()
+        self._conn = {
+            JOINT_STATES: self.writer.add_connection(JOINT_STATES, "sensor_msgs/msg/JointState", typestore=self.store),
+            GRIPPER_WIDTH: self.writer.add_connection(GRIPPER_WIDTH, "sensor_msgs/msg/JointState", typestore=self.store),
+            TRACKED_OBJECTS: self.writer.add_connection(
+                TRACKED_OBJECTS, "lfd_msgs/msg/TrackedObjects", typestore=self.store
+            ),
+        }
+        T = self.store.types
+        self._Header, self._JointState = T["std_msgs/msg/Header"], T["sensor_msgs/msg/JointState"]
+        self._Tracked, self._Scene = T["lfd_msgs/msg/TrackedObjects"], T["lfd_msgs/msg/SceneObject"]
+        self._Pose, self._Point = T["geometry_msgs/msg/Pose"], T["geometry_msgs/msg/Point"]
+        self._Quat = T["geometry_msgs/msg/Quaternion"]
+
+    def _write(self, topic: str, t: float, msg, typename: str):
+        self.writer.write(self._conn[topic], int(round(t * 1e9)), self.store.serialize_cdr(msg, typename))
+
+    def joint_state(self, t: float, names, position, velocity, effort) -> None:
+        """Record one ``/joint_states`` sample at simulated time ``t`` [s]."""
+        msg = self._JointState(
+            header=self._Header(stamp=_stamp(self.store, t), frame_id=""),
+            name=list(names),
+            position=np.asarray(position, dtype=np.float64),
+            velocity=np.asarray(velocity, dtype=np.float64),
+            effort=np.asarray(effort, dtype=np.float64),
+        )
+        self._write(JOINT_STATES, t, msg, "sensor_msgs/msg/JointState")
+
+    def gripper_width(self, t: float, width: float) -> None:
+        """Record one ``/gripper_width`` sample (JointState named ``gripper_width``) [m]."""
+        msg = self._JointState(
+            header=self._Header(stamp=_stamp(self.store, t), frame_id=""),
+            name=["gripper_width"],
+            position=np.array([width], dtype=np.float64),
+            velocity=np.zeros(0),
+            effort=np.zeros(0),
+        )
+        self._write(GRIPPER_WIDTH, t, msg, "sensor_msgs/msg/JointState")
+
+    def tracked_objects(self, t: float, stamp: float, poses: dict) -> None:
+        """Record one ``/tracked_objects`` message published at ``t``, observed at ``stamp`` [s].
+
+        ``poses``: name -> (position (3,), quaternion wxyz (4,)).
+        """
+        objects = []
+        for name, (p, q_wxyz) in poses.items():
+            x, y, z, w = quaternion_xyzw_from_wxyz(q_wxyz)
+            pose = self._Pose(
+                position=self._Point(x=float(p[0]), y=float(p[1]), z=float(p[2])),
+                orientation=self._Quat(x=float(x), y=float(y), z=float(z), w=float(w)),
+            )
+            objects.append(self._Scene(name=name, pose=pose))
+        msg = self._Tracked(header=self._Header(stamp=_stamp(self.store, stamp), frame_id=self.frame_id), objects=objects)
+        self._write(TRACKED_OBJECTS, t, msg, "lfd_msgs/msg/TrackedObjects")
+
+    def close(self) -> None:
+        """Finish the bag (writes metadata.yaml)."""
+        self.writer.close()
