@@ -1,0 +1,733 @@
+"""Reproduction of a learned task with reference objects (thesis section 3.2.2), without ROS.
+
+A task is a sequence of Cartesian DMP segments. :class:`TaskExecution` runs them in order as a state
+machine that the caller ticks at the control rate (the ROS node from a timer, the in-process runner
+:func:`run_in_simulation` from the simulation loop):
+
+1. A segment starts from the robot's current commanded pose and velocity (the previous segment's
+   final DMP state, so the hand-over is smooth; the first segment starts from the measured pose at
+   rest).
+2. Its goal is the newest pose of the segment's reference object composed with the stored offset,
+   ``goal = object2world (x) goal_offset`` (offset in the object's frame). Whenever a new object
+   pose moves the goal by more than a threshold, the DMP gets the new goal; its goal filter makes
+   the change smooth. A later segment uses the newest pose when it starts. Segments without a
+   reference object keep the learned goal (task frame).
+3. When the DMP has run its duration and its pose has converged to the goal, and the measured end
+   effector has arrived, the segment's gripper action is commanded; the next segment starts when
+   the gripper has finished (its opening stopped changing).
+4. A reference object that is not seen keeps its last pose (the goal holds); if it stays unseen for
+   longer than ``object_timeout`` the execution aborts with ``OBJECT_LOST``.
+
+Poses are ``(position (3,) [m], quaternion (4,) wxyz)`` in the task frame, which is the world frame
+of the simulation and the base frame of the arm.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import IntEnum
+from typing import Callable, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from .segmentation import GripperAction
+
+__all__ = [
+    "ExecuteErrorCode",
+    "ExecutionError",
+    "ExecutionState",
+    "ExecutionSettings",
+    "ExecutionSegment",
+    "ExecutionCommand",
+    "ExecutionResult",
+    "TaskExecution",
+    "SimulatedTracker",
+    "run_in_simulation",
+    "rotation_angle",
+]
+
+
+class ExecuteErrorCode(IntEnum):
+    """Result codes of an execution, the same numbers as ``lfd_msgs/action/ExecuteTask`` Result."""
+
+    SUCCESS = 0
+    INVALID_TASK = 1
+    TASK_BAG_NOT_FOUND = 2
+    TASK_BAG_UNREADABLE = 3
+    OBJECT_LOST = 4
+    IK_FAILED = 5
+    JOINT_STATES_STALE = 6
+    GRIPPER_FAILED = 7
+    CANCELED = 8
+    PREEMPTED = 9
+    INVALID_TIME_SCALE = 10
+    INTERNAL_ERROR = 99
+
+
+class ExecutionError(RuntimeError):
+    """An execution fault; ``code`` is an :class:`ExecuteErrorCode`, the message says what happened."""
+
+    def __init__(self, code: ExecuteErrorCode, message: str):
+        super().__init__(message)
+        self.code = ExecuteErrorCode(code)
+
+
+class ExecutionState(IntEnum):
+    """Where a :class:`TaskExecution` is."""
+
+    IDLE = 0
+    WAITING = 1      # holding the pose until the segment's reference object is first seen
+    MOVING = 2       # stepping the segment's DMP towards its goal
+    SETTLING = 3     # DMP converged; waiting for the arm to arrive
+    GRIPPER = 4      # waiting for the gripper action to finish
+    SUCCEEDED = 5
+    FAILED = 6
+
+
+@dataclass
+class ExecutionSettings:
+    """Tunable numbers of an execution (the ROS node exposes each as a parameter).
+
+    Attributes
+    ----------
+    time_scale : float
+        Multiplier of every segment's demonstrated duration (> 0; 2 = half speed).
+    object_timeout : float
+        [s] a reference object may go unseen (goal held) before the execution aborts.
+    goal_update_position, goal_update_angle : float
+        [m], [rad] a new object pose must move the goal by to be passed to the DMP.
+    goal_filter_gain : float
+        Goal filter gain ``alpha_g`` set on DMPs learned without one (``tau gdot = alpha_g (g* - g)``).
+    goal_position_tolerance, goal_angle_tolerance : float
+        [m], [rad] the DMP pose must be within of its goal for the segment to end.
+    arrival_position_tolerance, arrival_angle_tolerance : float
+        [m], [rad] the measured end effector must be within of the commanded pose before the
+        gripper acts.
+    settle_timeout : float
+        [s] longest wait for convergence and arrival after the DMP's duration; then the segment
+        ends anyway (the gripper acts where the arm is).
+    gripper_timeout : float
+        [s] longest wait for a gripper action.
+    gripper_min_time : float
+        [s] a gripper action lasts at least this long.
+    gripper_still_speed : float
+        [m/s] below this opening speed the gripper counts as still.
+    gripper_still_time : float
+        [s] the gripper must stay still this long for the action to be finished.
+    grasp_min_width : float
+        [m] a grasp that closes below this opening held nothing: ``GRIPPER_FAILED``. 0 disables the
+        check.
+    """
+
+    time_scale: float = 1.0
+    object_timeout: float = 1.0
+    goal_update_position: float = 0.001
+    goal_update_angle: float = 0.01
+    goal_filter_gain: float = 8.0
+    goal_position_tolerance: float = 0.004
+    goal_angle_tolerance: float = 0.03
+    arrival_position_tolerance: float = 0.006
+    arrival_angle_tolerance: float = 0.05
+    settle_timeout: float = 2.0
+    gripper_timeout: float = 3.0
+    gripper_min_time: float = 0.3
+    gripper_still_speed: float = 0.005
+    gripper_still_time: float = 0.2
+    grasp_min_width: float = 0.01
+
+    def validate(self) -> None:
+        """Raise :class:`ExecutionError` (``INVALID_TIME_SCALE``) on a time scale that is not > 0."""
+        if not (math.isfinite(self.time_scale) and self.time_scale > 0.0):
+            raise ExecutionError(ExecuteErrorCode.INVALID_TIME_SCALE,
+                                 f"time_scale must be a finite number > 0, got {self.time_scale}")
+
+
+@dataclass
+class ExecutionSegment:
+    """One segment ready to run.
+
+    Attributes
+    ----------
+    dmp : dmp_core.CartesianDMP
+        The learned DMP (its learned goal is used when there is no reference object).
+    reference_object : str
+        Object whose pose moves the goal; empty = none.
+    goal_offset_position : ndarray, shape (3,)
+        Goal position [m] in the reference object's frame.
+    goal_offset_quaternion : ndarray, shape (4,)
+        Goal orientation relative to the object, wxyz.
+    gripper_action : GripperAction
+        Gripper command when the segment ends.
+    held_object : str
+        Object in the gripper during the segment (empty = none).
+    """
+
+    dmp: object
+    reference_object: str = ""
+    goal_offset_position: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    goal_offset_quaternion: np.ndarray = field(default_factory=lambda: np.array([1.0, 0, 0, 0]))
+    gripper_action: GripperAction = GripperAction.NONE
+    held_object: str = ""
+
+
+@dataclass
+class ExecutionCommand:
+    """What to command this tick (arrays are copies).
+
+    ``gripper_width`` is the opening [m] to command, or None to leave the gripper as it is.
+    """
+
+    position: np.ndarray
+    quaternion: np.ndarray
+    velocity: np.ndarray
+    angular_velocity: np.ndarray
+    gripper_width: float | None
+    state: ExecutionState
+    segment_index: int
+    phase: float
+
+
+@dataclass
+class ExecutionResult:
+    """How an execution ended."""
+
+    success: bool
+    error_code: ExecuteErrorCode
+    error_msg: str
+    segments_completed: int
+    final_position_error: float
+    final_orientation_error: float
+    goal_updates: int
+    duration: float
+
+
+def _compose(p1, q1, p2, q2) -> tuple[np.ndarray, np.ndarray]:
+    """``T1 * T2`` for single poses (3,), (4,) wxyz; scalar code, ~50x faster than the batched
+    :func:`dmp_lfd.transforms.pose_compose` on one pose (this runs inside the control tick)."""
+    w1, x1, y1, z1 = (float(v) for v in q1)
+    w2, x2, y2, z2 = (float(v) for v in q2)
+    vx, vy, vz = (float(v) for v in p2)
+    # t = 2 u x v ; v' = v + w t + u x t
+    tx = 2.0 * (y1 * vz - z1 * vy)
+    ty = 2.0 * (z1 * vx - x1 * vz)
+    tz = 2.0 * (x1 * vy - y1 * vx)
+    p = np.array((float(p1[0]) + vx + w1 * tx + (y1 * tz - z1 * ty),
+                  float(p1[1]) + vy + w1 * ty + (z1 * tx - x1 * tz),
+                  float(p1[2]) + vz + w1 * tz + (x1 * ty - y1 * tx)))
+    q = np.array((w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+                  w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                  w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+                  w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2))
+    return p, q / math.sqrt(float(q @ q))
+
+
+def rotation_angle(q1: np.ndarray, q2: np.ndarray) -> float:
+    """Angle [rad] of the rotation between two unit quaternions (wxyz); q and -q are the same."""
+    d = abs(float(np.dot(q1, q2)))
+    return 2.0 * math.acos(min(1.0, d))
+
+
+class TaskExecution:
+    """State machine running a task's segments; tick :meth:`step` at the control rate.
+
+    Parameters
+    ----------
+    segments : sequence of ExecutionSegment
+        In execution order, at least one.
+    gripper_open_width, gripper_closed_width : float
+        Openings [m] commanded to release and to grasp.
+    settings : ExecutionSettings, optional
+
+    Raises
+    ------
+    ExecutionError
+        ``INVALID_TASK`` for an empty task, ``INVALID_TIME_SCALE`` for a bad time scale.
+    """
+
+    def __init__(self, segments: Sequence[ExecutionSegment], gripper_open_width: float,
+                 gripper_closed_width: float = 0.0, settings: ExecutionSettings | None = None):
+        self.settings = settings or ExecutionSettings()
+        self.settings.validate()
+        self.segments = list(segments)
+        if not self.segments:
+            raise ExecutionError(ExecuteErrorCode.INVALID_TASK, "the task has no segments")
+        self.gripper_open_width = float(gripper_open_width)
+        self.gripper_closed_width = float(gripper_closed_width)
+        self._durations = []
+        for i, seg in enumerate(self.segments):
+            tau = float(seg.dmp.tau)
+            if not (math.isfinite(tau) and tau > 0.0):
+                raise ExecutionError(ExecuteErrorCode.INVALID_TASK,
+                                     f"segments[{i}].dmp.duration must be > 0, got {tau}")
+            self._durations.append(tau)
+            if seg.dmp.goal_filter_gain == 0.0 and self.settings.goal_filter_gain > 0.0:
+                seg.dmp.goal_filter_gain = self.settings.goal_filter_gain
+        self.state = ExecutionState.IDLE
+        self.index = 0
+        self.goal_updates = 0
+        self.error: ExecutionError | None = None
+        # name -> (position, quaternion wxyz, stamp [s])
+        self.objects: dict[str, tuple[np.ndarray, np.ndarray, float]] = {}
+        self._goal = (np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
+        self._goal_stamp = -math.inf
+        self._target = None
+        self._segment_start = 0.0
+        self._phase_start = 0.0
+        self._start_time = 0.0
+        self._gripper_command: float | None = None
+        self._last_width = None
+        self._still_since = None
+        self.segments_completed = 0
+
+    # -- inputs ---------------------------------------------------------------------------------
+
+    def update_object(self, name: str, position, quaternion, stamp: float) -> None:
+        """Record a tracked object pose observed at ``stamp`` [s] (older than the stored one: ignored)."""
+        old = self.objects.get(name)
+        if old is not None and stamp < old[2]:
+            return
+        self.objects[name] = (np.array(position, dtype=float), np.array(quaternion, dtype=float),
+                              float(stamp))
+
+    def update_objects(self, poses: Mapping[str, tuple], stamp: float) -> None:
+        """Record several poses observed at the same ``stamp``: name -> (position, quaternion)."""
+        for name, (p, q) in poses.items():
+            self.update_object(name, p, q, stamp)
+
+    # -- helpers --------------------------------------------------------------------------------
+
+    @property
+    def current_segment(self) -> ExecutionSegment:
+        return self.segments[min(self.index, len(self.segments) - 1)]
+
+    @property
+    def goal(self) -> tuple[np.ndarray, np.ndarray]:
+        """Goal target (position, quaternion wxyz) of the running segment (copies)."""
+        return self._goal[0].copy(), self._goal[1].copy()
+
+    def reference_pose(self) -> tuple[np.ndarray, np.ndarray, float] | None:
+        """Newest (position, quaternion, stamp) of the running segment's reference object."""
+        name = self.current_segment.reference_object
+        return self.objects.get(name) if name else None
+
+    def _segment_goal(self, seg: ExecutionSegment, now: float):
+        """(position, quaternion, stamp) of the goal from the newest object pose.
+
+        None while the object has not been seen yet (within the timeout); raises OBJECT_LOST when
+        its newest pose is older than the timeout or it was not seen within it.
+        """
+        if not seg.reference_object:
+            return seg.dmp.goal_position, seg.dmp.goal_quaternion, math.inf
+        seen = self.objects.get(seg.reference_object)
+        age = now - self._segment_start if seen is None else now - seen[2]
+        if age > self.settings.object_timeout:
+            what = (f"never seen in {age:.2f} s" if seen is None
+                    else f"not seen for {age:.2f} s")
+            raise ExecutionError(
+                ExecuteErrorCode.OBJECT_LOST,
+                f"reference object {seg.reference_object!r} of segment {self.index} {what} "
+                f"(timeout {self.settings.object_timeout:.2f} s)")
+        if seen is None:
+            return None  # not seen yet, still within the timeout
+        p, q = _compose(seen[0], seen[1], seg.goal_offset_position, seg.goal_offset_quaternion)
+        return p, q, seen[2]
+
+    def _fail(self, error: ExecutionError) -> ExecutionError:
+        self.state = ExecutionState.FAILED
+        self.error = error
+        return error
+
+    # -- running --------------------------------------------------------------------------------
+
+    def start(self, now: float, position, quaternion, velocity=None, angular_velocity=None) -> None:
+        """Begin with the first segment from the measured pose (at rest unless velocities are given).
+
+        Raises
+        ------
+        ExecutionError
+            ``OBJECT_LOST`` when the first reference object has not been seen within the timeout.
+        """
+        self._start_time = float(now)
+        self.index = 0
+        self.goal_updates = 0
+        self.segments_completed = 0
+        v = np.zeros(3) if velocity is None else np.asarray(velocity, dtype=float)
+        w = np.zeros(3) if angular_velocity is None else np.asarray(angular_velocity, dtype=float)
+        self._begin_segment(now, np.asarray(position, dtype=float),
+                            np.asarray(quaternion, dtype=float), v, w)
+
+    def _begin_segment(self, now, p, q, v, w):
+        self._segment_start = now
+        self._phase_start = now
+        self._target = (p.copy(), q.copy(), v.copy(), w.copy())
+        self.state = ExecutionState.WAITING
+        self._try_start_motion(now)
+
+    def _try_start_motion(self, now) -> None:
+        """Start the DMP once the reference object has been seen (WAITING -> MOVING)."""
+        seg = self.segments[self.index]
+        try:
+            goal = self._segment_goal(seg, now)  # raises once the wait exceeds the timeout
+        except ExecutionError as exc:
+            raise self._fail(exc)
+        if goal is None:
+            return
+        gp, gq, stamp = goal
+        p, q, v, w = self._target
+        dmp = seg.dmp
+        dmp.tau = self._durations[self.index] * self.settings.time_scale
+        dmp.reset(position=p, quaternion=q, velocity=v, angular_velocity=w)
+        dmp.set_goal(position=gp, quaternion=gq)
+        self._goal = (gp, gq)
+        self._goal_stamp = stamp
+        self._segment_start = now
+        self._phase_start = now
+        self.state = ExecutionState.MOVING
+
+    def _maybe_update_goal(self, now: float) -> None:
+        seg = self.segments[self.index]
+        if not seg.reference_object:
+            return
+        seen = self.objects.get(seg.reference_object)
+        if seen is not None and seen[2] <= self._goal_stamp:
+            # Nothing new: only the age matters (tracking loss).
+            if now - seen[2] > self.settings.object_timeout:
+                self._segment_goal(seg, now)
+            return
+        gp, gq, stamp = self._segment_goal(seg, now)
+        self._goal_stamp = stamp
+        moved = np.linalg.norm(gp - self._goal[0]) > self.settings.goal_update_position or \
+            rotation_angle(gq, self._goal[1]) > self.settings.goal_update_angle
+        if moved:
+            seg.dmp.set_goal(position=gp, quaternion=gq)
+            self._goal = (gp, gq)
+            self.goal_updates += 1
+
+    def step(self, now: float, dt: float, position, quaternion,
+             gripper_width: float | None = None) -> ExecutionCommand:
+        """Advance by one control period.
+
+        Parameters
+        ----------
+        now : float
+            Current time [s] (simulated or wall clock, the same clock as object stamps).
+        dt : float
+            Control period [s].
+        position, quaternion : array_like
+            Measured end-effector pose (m, wxyz).
+        gripper_width : float, optional
+            Measured opening [m] (needed to finish gripper actions).
+
+        Returns
+        -------
+        ExecutionCommand
+            The pose to command (held when finished or failed) and the gripper command.
+
+        Raises
+        ------
+        ExecutionError
+            On a fault (object lost, gripper failed); the state becomes ``FAILED`` and the
+            command to hold is still available from :meth:`hold_command`.
+        """
+        if self.state in (ExecutionState.SUCCEEDED, ExecutionState.FAILED, ExecutionState.IDLE):
+            return self.hold_command()
+        s = self.settings
+        if self.state == ExecutionState.WAITING:
+            self._try_start_motion(now)
+            if self.state == ExecutionState.WAITING:
+                return self.hold_command()
+        seg = self.segments[self.index]
+        dmp = seg.dmp
+        try:
+            self._maybe_update_goal(now)
+        except ExecutionError as exc:
+            raise self._fail(exc)
+        p_meas = np.asarray(position, dtype=float)
+        q_meas = np.asarray(quaternion, dtype=float)
+        tp, tv, _, tq, tw = dmp.step(dt)
+        self._target = (tp.copy(), tq.copy(), tv.copy(), tw.copy())
+        elapsed = now - self._segment_start
+        duration = dmp.tau
+        if self.state == ExecutionState.MOVING:
+            if elapsed >= duration:
+                converged = (np.linalg.norm(tp - self._goal[0]) < s.goal_position_tolerance and
+                             rotation_angle(tq, self._goal[1]) < s.goal_angle_tolerance)
+                if converged or elapsed >= duration + s.settle_timeout:
+                    self.state = ExecutionState.SETTLING
+                    self._phase_start = now
+        if self.state == ExecutionState.SETTLING:
+            arrived = (np.linalg.norm(p_meas - tp) < s.arrival_position_tolerance and
+                       rotation_angle(q_meas, tq) < s.arrival_angle_tolerance)
+            if arrived or now - self._phase_start >= s.settle_timeout:
+                self._finish_motion(now)
+        elif self.state == ExecutionState.GRIPPER:
+            try:
+                self._check_gripper(now, dt, gripper_width)
+            except ExecutionError as exc:
+                raise self._fail(exc)
+        return self._command()
+
+    def _finish_motion(self, now: float) -> None:
+        seg = self.segments[self.index]
+        if seg.gripper_action == GripperAction.NONE:
+            self._next_segment(now)
+            return
+        self._gripper_command = (self.gripper_closed_width if seg.gripper_action == GripperAction.GRASP
+                                 else self.gripper_open_width)
+        self.state = ExecutionState.GRIPPER
+        self._phase_start = now
+        self._last_width = None
+        self._still_since = None
+
+    def _check_gripper(self, now: float, dt: float, width: float | None) -> None:
+        s = self.settings
+        seg = self.segments[self.index]
+        waited = now - self._phase_start
+        if width is not None:
+            if self._last_width is not None and dt > 0:
+                speed = abs(width - self._last_width) / dt
+                if speed < s.gripper_still_speed:
+                    self._still_since = now if self._still_since is None else self._still_since
+                else:
+                    self._still_since = None
+            self._last_width = float(width)
+        done = (waited >= s.gripper_min_time and self._still_since is not None
+                and now - self._still_since >= s.gripper_still_time)
+        if width is None and waited >= s.gripper_min_time + s.gripper_still_time:
+            done = True  # no width feedback: wait the minimum and go on
+        if done:
+            if (seg.gripper_action == GripperAction.GRASP and width is not None
+                    and width < s.grasp_min_width):
+                raise ExecutionError(
+                    ExecuteErrorCode.GRIPPER_FAILED,
+                    f"segment {self.index}: the grasp closed to {width * 1e3:.1f} mm: "
+                    f"nothing held")
+            self._next_segment(now)
+        elif waited >= s.gripper_timeout:
+            raise ExecutionError(
+                ExecuteErrorCode.GRIPPER_FAILED,
+                f"segment {self.index}: the gripper did not finish within {s.gripper_timeout:.1f} s")
+
+    def _next_segment(self, now: float) -> None:
+        self.segments_completed += 1
+        self.index += 1
+        if self.index >= len(self.segments):
+            self.index = len(self.segments) - 1
+            self.state = ExecutionState.SUCCEEDED
+            return
+        p, q, v, w = self._target
+        self._begin_segment(now, p, q, v, w)
+
+    def _command(self) -> ExecutionCommand:
+        p, q, v, w = self._target
+        return ExecutionCommand(p, q, v, w, self._gripper_command, self.state, self.index,
+                                float(self.segments[self.index].dmp.phase))
+
+    def hold_command(self) -> ExecutionCommand:
+        """The last commanded pose with zero velocity (what to hold after an end or a fault)."""
+        if self._target is None:
+            raise RuntimeError("start() was not called")
+        p, q, _, _ = self._target
+        return ExecutionCommand(p.copy(), q.copy(), np.zeros(3), np.zeros(3), self._gripper_command,
+                                self.state, self.index, float(self.segments[self.index].dmp.phase))
+
+    def result(self, now: float, position, quaternion) -> ExecutionResult:
+        """Summary at ``now`` with the measured end-effector pose (errors to the last goal)."""
+        gp, gq = self._goal
+        ok = self.state == ExecutionState.SUCCEEDED
+        err = self.error
+        return ExecutionResult(
+            success=ok,
+            error_code=ExecuteErrorCode.SUCCESS if ok else (
+                err.code if err else ExecuteErrorCode.INTERNAL_ERROR),
+            error_msg="" if ok else (str(err) if err else f"execution ended in state {self.state.name}"),
+            segments_completed=self.segments_completed,
+            final_position_error=float(np.linalg.norm(np.asarray(position) - gp)),
+            final_orientation_error=rotation_angle(np.asarray(quaternion), gq),
+            goal_updates=self.goal_updates,
+            duration=float(now - self._start_time),
+        )
+
+
+# ---------------------------------------------------------------------------------------------
+# In-process execution on sim_bridge's Simulation (no ROS): the fast tests and the trials.
+
+
+class SimulatedTracker:
+    """Object observations from the simulator's ground truth, like ``track_object`` would give.
+
+    Parameters
+    ----------
+    rate : float
+        Observations per second [Hz].
+    noise : float
+        Standard deviation [m] of Gaussian position noise.
+    latency : float
+        [s] between the observation and its delivery.
+    dropout : float
+        Probability that an observation is lost.
+    hidden : dict, optional
+        name -> (t_from, t_to) [s]: the object is not seen in that interval (tracking loss).
+    seed : int
+    """
+
+    def __init__(self, rate: float = 30.0, noise: float = 0.0, latency: float = 0.0,
+                 dropout: float = 0.0, hidden: Mapping[str, tuple[float, float]] | None = None,
+                 seed: int = 0):
+        self.period = 1.0 / float(rate)
+        self.noise = float(noise)
+        self.latency = float(latency)
+        self.dropout = float(dropout)
+        self.hidden = dict(hidden or {})
+        self.rng = np.random.default_rng(seed)
+        self._next = 0.0
+        self._queue: list[tuple[float, float, dict]] = []
+
+    def poll(self, now: float, ground_truth: Callable[[], dict]) -> list[tuple[float, dict]]:
+        """Deliveries due at ``now``: list of (stamp, {name: (position, quaternion)})."""
+        if now + 1e-12 >= self._next:
+            self._next = now + self.period
+            if self.rng.random() >= self.dropout:
+                seen = {}
+                for name, (p, q) in ground_truth().items():
+                    window = self.hidden.get(name)
+                    if window is not None and window[0] <= now < window[1]:
+                        continue
+                    if self.noise > 0.0:
+                        p = p + self.rng.normal(0.0, self.noise, 3)
+                    seen[name] = (p, q)
+                self._queue.append((now + self.latency, now, seen))
+        due = [(stamp, poses) for t, stamp, poses in self._queue if t <= now + 1e-12]
+        self._queue = [item for item in self._queue if item[0] > now + 1e-12]
+        return due
+
+
+@dataclass
+class SimulationRun:
+    """Outcome of :func:`run_in_simulation`: the result and what happened along the way."""
+
+    result: ExecutionResult
+    frames: list = field(default_factory=list)
+    log: list = field(default_factory=list)
+    tick_times: np.ndarray | None = None
+
+
+def run_in_simulation(sim, segments: Sequence[ExecutionSegment], *, ik=None,
+                      settings: ExecutionSettings | None = None, control_period: float = 0.002,
+                      tracker: SimulatedTracker | None = None,
+                      events: Iterable[tuple[float, Callable]] = (), max_time: float = 120.0,
+                      settle_after: float = 0.5, frame_every: float = 0.0,
+                      frame_size: tuple[int, int] = (320, 240), measure_ticks: bool = False,
+                      on_tick: Callable | None = None) -> SimulationRun:
+    """Run a task on a ``sim_bridge.simulation.Simulation`` in this process, faster than real time.
+
+    Each control period: object observations from ``tracker`` go to the execution, one execution
+    step gives the target pose, one IK step the joint command, then the physics advances.
+
+    Parameters
+    ----------
+    sim : sim_bridge.simulation.Simulation
+        The world, already reset to the start state.
+    segments : sequence of ExecutionSegment
+    ik : dmp_lfd.ik.CartesianIK, optional
+        Default: built from ``sim_bridge.robots.model_path(sim.robot)`` (posture = home).
+    settings : ExecutionSettings, optional
+    control_period : float
+        [s], a multiple of the simulation timestep.
+    tracker : SimulatedTracker, optional
+        Default: perfect observations at 30 Hz.
+    events : iterable of (time [s], callable(sim))
+        Disturbances, e.g. pushing the cup aside, run once when the simulated time reaches them.
+    max_time : float
+        [s] of simulated time before giving up (``INTERNAL_ERROR``).
+    settle_after : float
+        [s] simulated after the end, so that a released object comes to rest before judging.
+    frame_every : float
+        [s] between rendered frames (0 = none).
+    measure_ticks : bool
+        Record the wall time of DMP + IK of every tick (``tick_times`` [s]).
+    on_tick : callable(sim, execution, command), optional
+        Called after every control tick.
+
+    Returns
+    -------
+    SimulationRun
+    """
+    import time
+
+    from .ik import CartesianIK
+    from .ik_exceptions import IKError
+
+    if ik is None:
+        import pinocchio as pin
+        from sim_bridge.robots import ROBOTS, model_path
+
+        info = ROBOTS[sim.robot]
+        model = pin.buildModelFromMJCF(model_path(sim.robot))
+        ik = CartesianIK(model, info.end_effector_frame, info.arm_joint_names,
+                         posture=info.home_configuration)
+    tracker = tracker or SimulatedTracker()
+    n_sub = max(1, int(round(control_period / sim.timestep)))
+    dt = n_sub * sim.timestep
+    execution = TaskExecution(segments, sim.gripper_open_width, sim.gripper_closed_width, settings)
+    pending = sorted(events, key=lambda e: e[0])
+    run = SimulationRun(result=None)
+    ticks = []
+    ik.reset(sim.arm_joint_positions())
+    next_frame = 0.0
+
+    def feed(now):
+        for stamp, poses in tracker.poll(now, sim.object_poses):
+            execution.update_objects(poses, stamp)
+
+    feed(sim.time)
+    p, q = sim.end_effector_pose()
+    try:
+        execution.start(sim.time, p, q)
+    except ExecutionError:
+        pass
+    t0 = sim.time
+    while execution.state not in (ExecutionState.SUCCEEDED, ExecutionState.FAILED):
+        now = sim.time
+        if now - t0 > max_time:
+            execution._fail(ExecutionError(ExecuteErrorCode.INTERNAL_ERROR,
+                                           f"not finished after {max_time:.0f} s"))
+            break
+        while pending and pending[0][0] <= now - t0:
+            _, action = pending.pop(0)
+            action(sim)
+            run.log.append((now, "event"))
+        feed(now)
+        p, q = sim.end_effector_pose()
+        try:
+            start = time.perf_counter()
+            cmd = execution.step(now, dt, p, q, sim.gripper_width())
+            q_cmd = ik.step(cmd.position, cmd.quaternion, dt)
+            if measure_ticks:
+                ticks.append(time.perf_counter() - start)
+        except ExecutionError:
+            break
+        except IKError as exc:
+            execution._fail(ExecutionError(ExecuteErrorCode.IK_FAILED, str(exc)))
+            break
+        sim.set_arm_command(q_cmd)
+        if cmd.gripper_width is not None:
+            sim.set_gripper_command(cmd.gripper_width)
+        if on_tick is not None:
+            on_tick(sim, execution, cmd)
+        if frame_every > 0 and now >= next_frame:
+            run.frames.append(sim.render(*frame_size))
+            next_frame = now + frame_every
+        sim.step(n_sub)
+    # Hold still and let things come to rest.
+    end = sim.time + settle_after
+    while sim.time < end:
+        if frame_every > 0 and sim.time >= next_frame:
+            run.frames.append(sim.render(*frame_size))
+            next_frame = sim.time + frame_every
+        sim.step(n_sub)
+    p, q = sim.end_effector_pose()
+    run.result = execution.result(sim.time, p, q)
+    run.tick_times = np.array(ticks) if measure_ticks else None
+    return run
