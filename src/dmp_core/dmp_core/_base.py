@@ -19,7 +19,8 @@ DEFAULT_ALPHA_S = canonical_system_alpha(1e-3)
 class DMPBase:
     """Common configuration; see :class:`DMP` for the parameters."""
 
-    _n_forcing = None  # number of forcing dimensions, set by subclasses
+    REST_EXTENSION = 0.5   # virtual rest after the demo, in units of tau
+    REST_SAMPLES = 200
 
     def __init__(self, n_basis: int = 30, formulation: str = "modified",
                  k: float = DEFAULT_K, d: float = None,
@@ -77,28 +78,59 @@ class DMPBase:
         basis[2:] = weights
         return np.ascontiguousarray(basis)
 
-    def _learn_weights(self, s, goal_error, yd, ydd, amplitude, tau):
-        """Weights (n_dims, n_basis) from demo quantities (eqs. 2.4/2.6)."""
-        if self.formulation == "modified":
-            f = forcing_target_modified(goal_error, yd, ydd, s, amplitude, tau,
-                                        self.k, self.d)
-        else:
-            f = forcing_target_original(goal_error, yd, ydd, s, amplitude, tau,
-                                        self.k, self.d)
-        return self._solve_weights(s, f)
+    def _learn_weights(self, sigma, goal_error, yd, ydd, amplitude, tau):
+        """Weights (n_dims, n_basis) from demo quantities (eqs. 2.4/2.6).
 
-    def _solve_weights(self, s, f):
-        """Single-pass version of :func:`ridge_weights` / :func:`lwr_weights`."""
+        ``sigma`` (n,) is the normalised time ``(t - t0) / tau`` of the
+        samples. Each sample is weighted by the normalised time it covers, so
+        non-uniform stamps do not bias the fit towards densely sampled parts.
+        ``REST_SAMPLES`` virtual samples of the goal at rest over
+        ``(1, 1 + REST_EXTENSION]`` are added: they pin the last basis
+        functions so that the forcing term fades out without pushing the
+        system away from the goal after the end (no drift).
+        """
+        m = goal_error.shape[1]
+        sig_e = 1.0 + self.REST_EXTENSION * np.arange(
+            1, self.REST_SAMPLES + 1) / self.REST_SAMPLES
         nb = self.n_basis
-        m = f.shape[1]
-        gram = np.empty((nb, nb))
-        rhs = np.empty((nb, m))
-        den = np.empty(nb)
+        gram = np.zeros((nb, nb))
+        rhs = np.zeros((nb, m))
+        den = np.zeros(nb)
         ridge = self.regression == "ridge"
-        fk.regression_sums(np.ascontiguousarray(s), np.ascontiguousarray(f),
+        target = forcing_target_modified if self.formulation == "modified" \
+            else forcing_target_original
+        zeros = np.zeros((self.REST_SAMPLES, m))
+        for sig, ge, v, a in ((sigma, goal_error, yd, ydd),
+                              (sig_e, zeros, zeros, zeros)):
+            s = np.exp(-self.alpha_s * sig)
+            f = target(ge, v, a, s, amplitude, tau, self.k, self.d)
+            sw = np.empty(sig.shape[0])
+            sw[1:-1] = 0.5 * (sig[2:] - sig[:-2])
+            sw[0] = 0.5 * (sig[1] - sig[0])
+            sw[-1] = 0.5 * (sig[-1] - sig[-2])
+            fk.regression_sums(s, np.ascontiguousarray(f), sw, self.centers_,
+                               self.widths_, ridge, gram, rhs, den)
+        return self._finish_weights(gram, rhs, den, ridge)
+
+    def _solve_weights(self, s, f, sw=None):
+        """Single-pass version of :func:`ridge_weights` / :func:`lwr_weights`."""
+        if sw is None:
+            sw = np.ones(s.shape[0])
+        nb = self.n_basis
+        gram = np.zeros((nb, nb))
+        rhs = np.zeros((nb, f.shape[1]))
+        den = np.zeros(nb)
+        ridge = self.regression == "ridge"
+        fk.regression_sums(np.ascontiguousarray(s), np.ascontiguousarray(f), sw,
                            self.centers_, self.widths_, ridge, gram, rhs, den)
+        return self._finish_weights(gram, rhs, den, ridge)
+
+    def _finish_weights(self, gram, rhs, den, ridge):
         if not ridge:
             return (rhs / np.maximum(den, 1e-300)[:, None]).T
+        nb = self.n_basis
+        iu = np.triu_indices(nb, 1)
+        gram[iu[1], iu[0]] = gram[iu]
         lam = self.regularization * max(np.trace(gram) / nb, 1e-300)
         gram[np.diag_indices_from(gram)] += lam
         try:

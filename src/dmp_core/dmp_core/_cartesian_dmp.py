@@ -16,7 +16,6 @@ import numpy as np
 from . import _fit_kernels as fk
 from . import _kernels as kn
 from ._base import DMPBase, DEFAULT_K, DEFAULT_ALPHA_S
-from ._canonical_system import phase
 from ._validation import (check_array, check_quaternion_array, check_scalar,
                           check_times)
 
@@ -125,12 +124,12 @@ regularization, goal_filter_gain :
             ydd[:, 3:] = check_array(angular_accelerations,
                                      "angular_accelerations", (n, 3))
         tau = float(t[-1] - t[0])
-        s = phase(t - t[0], self.alpha_s, tau)
+        sigma = (t - t[0]) / tau
         g_err = np.empty((n, 6))
         np.subtract(p[-1], p, out=g_err[:, :3])
         fk.goal_errors(q, q[-1].copy(), g_err, 3)
         amp = g_err[0].copy()
-        weights = self._learn_weights(s, g_err, yd, ydd, amp, tau)
+        weights = self._learn_weights(sigma, g_err, yd, ydd, amp, tau)
         pd = yd[:, :3]
         w = yd[:, 3:]
         self._configure(p[0].copy(), q[0].copy(), p[-1].copy(), q[-1].copy(),
@@ -192,8 +191,9 @@ regularization, goal_filter_gain :
         transformation systems. Each argument left at ``None`` takes the
         learned value: ``start_position_``, ``start_quaternion_``, and the
         demonstration's own start velocities ``start_velocity_`` /
-        ``start_angular_velocity_`` (zero for a demo from rest), so that a demo
-        cut out of a longer motion is reproduced from its first sample. Pass
+        ``start_angular_velocity_`` times ``duration_ / tau`` (zero for a demo
+        from rest), so that a demo cut out of a longer motion is reproduced
+        from its first sample at any ``tau``. Pass
         zeros explicitly to start at rest. Phase is set to 1, time to 0, and
         the filtered goal to the goal.
 
@@ -213,10 +213,12 @@ regularization, goal_filter_gain :
             position, "position", (3,))
         q = self.start_quaternion_ if quaternion is None else \
             check_quaternion_array(quaternion, "quaternion", (4,))
-        v = self.start_velocity_ if velocity is None else check_array(
+        sc = self.duration_ / self.tau
+        self._default_v = (velocity is None, angular_velocity is None)
+        v = self.start_velocity_ * sc if velocity is None else check_array(
             velocity, "velocity", (3,))
-        w = self.start_angular_velocity_ if angular_velocity is None else \
-            check_array(angular_velocity, "angular_velocity", (3,))
+        w = self.start_angular_velocity_ * sc if angular_velocity is None \
+            else check_array(angular_velocity, "angular_velocity", (3,))
         self._params[kn.CP_X0:kn.CP_X0 + 3] = p
         self._params[kn.CP_Q0:kn.CP_Q0 + 4] = q
         self._reset_state = (np.array(p, dtype=float), np.array(v, dtype=float),
@@ -379,6 +381,11 @@ regularization, goal_filter_gain :
         n_steps = int(round(t_end / dt))
         params = self._params.copy()
         p, v, q, w = self._reset_state
+        sc = self.duration_ / self.tau
+        if self._default_v[0]:
+            v = self.start_velocity_ * sc
+        if self._default_v[1]:
+            w = self.start_angular_velocity_ * sc
         params[kn.CP_X0:kn.CP_X0 + 3] = p
         params[kn.CP_Q0:kn.CP_Q0 + 4] = q
         state = np.zeros(kn.CS_SIZE)

@@ -3,7 +3,6 @@ import numpy as np
 
 from . import _kernels as kn
 from ._base import DMPBase, DEFAULT_K, DEFAULT_ALPHA_S
-from ._canonical_system import phase
 from ._transformation import derivatives_from_positions
 from ._validation import check_array, check_scalar, check_times
 
@@ -111,10 +110,10 @@ class DMP(DMPBase):
         elif yd2 is None:
             yd2 = np.gradient(yd, t, axis=0, edge_order=2)
         tau = float(t[-1] - t[0])
-        s = phase(t - t[0], self.alpha_s, tau)
+        sigma = (t - t[0]) / tau
         start = y[0].copy()
         goal = y[-1].copy()
-        w = self._learn_weights(s, goal - y, yd, yd2, goal - start, tau)
+        w = self._learn_weights(sigma, goal - y, yd, yd2, goal - start, tau)
         self._configure(start, goal, tau, w, yd[0].copy())
         return self
 
@@ -176,9 +175,9 @@ class DMP(DMPBase):
 
         The position also becomes the start ``x0`` of the transformation
         system. Defaults: the learned start ``start_`` and the demonstration's
-        own start velocity ``start_velocity_`` (zero for a demo from rest),
-        so a demo cut out of a longer motion is reproduced from its first
-        sample. Phase is set to 1, time to 0, the filtered goal to the goal.
+        own start velocity ``start_velocity_ * duration_ / tau`` (zero for a
+        demo from rest), so a demo cut out of a longer motion is reproduced
+        from its first sample at any ``tau``. Phase is set to 1, time to 0, the filtered goal to the goal.
 
         Parameters
         ----------
@@ -191,13 +190,18 @@ class DMP(DMPBase):
         nd = self.n_dims_
         x = self.start_ if position is None else check_array(
             position, "position", (nd,))
-        v = self.start_velocity_ if velocity is None else check_array(
+        self._default_v = velocity is None
+        v = self._learned_velocity() if velocity is None else check_array(
             velocity, "velocity", (nd,))
         self._params[kn.P_HEAD:kn.P_HEAD + nd] = x
         self._reset_x = np.array(x, dtype=float)
         self._reset_v = np.array(v, dtype=float)
         kn.dmp_init_state(self._state, self._params, self._basis,
                           self._reset_x, self._reset_v)
+
+    def _learned_velocity(self):
+        # the demo's start velocity in normalised time, replayed at speed tau
+        return self.start_velocity_ * (self.duration_ / self.tau)
 
     def set_goal(self, position):
         """Change the goal [m], shape (n_dims,); usable at any step.
@@ -290,8 +294,8 @@ class DMP(DMPBase):
         state = np.zeros_like(self._state)
         params = self._params.copy()
         params[kn.P_HEAD:kn.P_HEAD + nd] = self._reset_x
-        kn.dmp_init_state(state, params, self._basis, self._reset_x,
-                          self._reset_v)
+        v0 = self._learned_velocity() if self._default_v else self._reset_v
+        kn.dmp_init_state(state, params, self._basis, self._reset_x, v0)
         pos = np.empty((n_steps + 1, nd))
         vel = np.empty_like(pos)
         acc = np.empty_like(pos)

@@ -8,6 +8,8 @@ temporaries; quaternions are wxyz.
 """
 import math
 
+import numpy as np
+
 from ._jit import jit
 from ._kernels import quat_error
 
@@ -107,10 +109,13 @@ def angular_velocity(t, q, out, col):
 
 
 @jit(fastmath=True)
-def regression_sums(s, f, centers, widths, normalized, gram, rhs, den):
+def regression_sums(s, f, sw, centers, widths, normalized, gram, rhs, den):
     """Accumulate the normal equations for the forcing-term weights.
 
-    normalized=True: ``gram = Phi^T Phi``, ``rhs = Phi^T f`` with
+    The sums are *added* to ``gram`` (upper triangle), ``rhs`` and ``den``,
+    so several sample sets can be accumulated. ``sw`` (n,) are per-sample
+    weights (e.g. the time each sample covers).
+    normalized=True: ``gram = Phi^T W Phi``, ``rhs = Phi^T f`` with
     ``Phi_ki = s_k psi_i(s_k) / sum_j psi_j(s_k)`` (ridge regression).
     normalized=False: per-kernel LWR sums ``rhs_i = sum_k s_k psi_i f_k``,
     ``den_i = sum_k s_k^2 psi_i`` (thesis appendix A).
@@ -118,14 +123,8 @@ def regression_sums(s, f, centers, widths, normalized, gram, rhs, den):
     n = s.shape[0]
     nb = centers.shape[0]
     m = f.shape[1]
-    for i in range(nb):
-        den[i] = 0.0
-        for j in range(m):
-            rhs[i, j] = 0.0
-        for j in range(nb):
-            gram[i, j] = 0.0
-    phi = den.copy()
-    act = den.copy()
+    phi = np.zeros(nb)
+    act = np.zeros(nb)
     lim = -CUTOFF if normalized else -700.0
     for k in range(n):
         sk = s[k]
@@ -152,25 +151,23 @@ def regression_sums(s, f, centers, widths, normalized, gram, rhs, den):
                 hi = i
         if hi < 0:
             continue
+        wk = sw[k]
         if normalized:
             sc = sk / tot
             for i in range(lo, hi + 1):
                 phi[i] = phi[i] * sc if phi[i] > 0.0 else 0.0
             for i in range(lo, hi + 1):
                 pi = phi[i]
+                pw = pi * wk
                 for j in range(m):
-                    rhs[i, j] += pi * f[k, j]
+                    rhs[i, j] += pw * f[k, j]
                 for j in range(i, hi + 1):
-                    gram[i, j] += pi * phi[j]
+                    gram[i, j] += pw * phi[j]
         else:
             for i in range(lo, hi + 1):
-                pi = phi[i] * sk
+                pi = phi[i] * sk * wk
                 den[i] += pi * sk
                 for j in range(m):
                     rhs[i, j] += pi * f[k, j]
         for i in range(lo, hi + 1):
             phi[i] = 0.0
-    if normalized:
-        for i in range(nb):
-            for j in range(i):
-                gram[i, j] = gram[j, i]
