@@ -45,6 +45,7 @@ __all__ = [
     "SimulatedTracker",
     "run_in_simulation",
     "rotation_angle",
+    "segments_from_task",
 ]
 
 
@@ -169,6 +170,31 @@ class ExecutionSegment:
     goal_offset_quaternion: np.ndarray = field(default_factory=lambda: np.array([1.0, 0, 0, 0]))
     gripper_action: GripperAction = GripperAction.NONE
     held_object: str = ""
+
+
+def segments_from_task(task) -> list[ExecutionSegment]:
+    """Execution segments of a learned :class:`dmp_lfd.task_learning.Task` (DMPs are copied).
+
+    Raises
+    ------
+    ExecutionError
+        ``INVALID_TASK`` when the task has no segments.
+    """
+    from dmp_core import CartesianDMP
+
+    if not task.segments:
+        raise ExecutionError(ExecuteErrorCode.INVALID_TASK, "the task has no segments")
+    out = []
+    for s in task.segments:
+        out.append(ExecutionSegment(
+            dmp=CartesianDMP.from_dict(s.dmp.to_dict()),
+            reference_object=s.reference_object,
+            goal_offset_position=np.asarray(s.offset_position, dtype=float).copy(),
+            goal_offset_quaternion=np.asarray(s.offset_quaternion, dtype=float).copy(),
+            gripper_action=GripperAction(int(s.gripper_action)),
+            held_object=s.held_object,
+        ))
+    return out
 
 
 @dataclass
