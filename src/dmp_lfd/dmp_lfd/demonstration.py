@@ -49,6 +49,11 @@ class Demonstration:
         Frame of the poses and objects.
     stamp : tuple of int
         ``(sec, nanosec)`` of the first sample, kept for the task's header.
+    source : str
+        Where it came from (a bag path, "service request").
+    object_trajectories : dict, optional
+        Tracked object poses resampled onto ``t``: name -> (positions (n, 3), quaternions (n, 4)
+        wxyz), when read from a bag. The segmentation uses the initial poses only (thesis 3.3.2).
     """
 
     t: np.ndarray
@@ -65,6 +70,7 @@ class Demonstration:
     frame_id: str = "world"
     stamp: tuple = (0, 0)
     source: str = field(default="")
+    object_trajectories: dict | None = None
 
     @property
     def n_samples(self) -> int:

@@ -306,95 +306,90 @@ def _rotate_columns(rot: np.ndarray, axis: np.ndarray, angles: np.ndarray) -> np
 def _chain_fk_python(full, idx_q, r_pl, p_pl, prismatic, axes, r_frame, p_frame):
     """Per-sample serial-chain FK straight to (positions (n, 3), quaternions wxyz (n, 4)).
 
-    Compiled with numba when available (about 0.1 us a joint a sample); written in scalar loops
+    Compiled with numba when available; written as scalar loops with the rotation in nine locals
     for that reason. Same math as :meth:`RobotModel._chain_fk` and :func:`quaternion_from_matrix`.
     """
     n = full.shape[0]
     nj = idx_q.shape[0]
     pos_out = np.empty((n, 3))
     quat_out = np.empty((n, 4))
-    r = np.empty((3, 3))
-    t = np.empty((3, 3))
     for i in range(n):
-        for a in range(3):
-            for b in range(3):
-                r[a, b] = 1.0 if a == b else 0.0
-        px = 0.0
-        py = 0.0
-        pz = 0.0
+        r00, r01, r02 = 1.0, 0.0, 0.0
+        r10, r11, r12 = 0.0, 1.0, 0.0
+        r20, r21, r22 = 0.0, 0.0, 1.0
+        px, py, pz = 0.0, 0.0, 0.0
         for j in range(nj):
-            # p += R p_pl ; R = R R_pl
-            px, py, pz = (
-                px + r[0, 0] * p_pl[j, 0] + r[0, 1] * p_pl[j, 1] + r[0, 2] * p_pl[j, 2],
-                py + r[1, 0] * p_pl[j, 0] + r[1, 1] * p_pl[j, 1] + r[1, 2] * p_pl[j, 2],
-                pz + r[2, 0] * p_pl[j, 0] + r[2, 1] * p_pl[j, 1] + r[2, 2] * p_pl[j, 2],
-            )
-            for a in range(3):
-                for b in range(3):
-                    t[a, b] = r[a, 0] * r_pl[j, 0, b] + r[a, 1] * r_pl[j, 1, b] + r[a, 2] * r_pl[j, 2, b]
+            a0, a1, a2 = p_pl[j, 0], p_pl[j, 1], p_pl[j, 2]
+            px += r00 * a0 + r01 * a1 + r02 * a2
+            py += r10 * a0 + r11 * a1 + r12 * a2
+            pz += r20 * a0 + r21 * a1 + r22 * a2
+            m = r_pl[j]
+            t00 = r00 * m[0, 0] + r01 * m[1, 0] + r02 * m[2, 0]
+            t01 = r00 * m[0, 1] + r01 * m[1, 1] + r02 * m[2, 1]
+            t02 = r00 * m[0, 2] + r01 * m[1, 2] + r02 * m[2, 2]
+            t10 = r10 * m[0, 0] + r11 * m[1, 0] + r12 * m[2, 0]
+            t11 = r10 * m[0, 1] + r11 * m[1, 1] + r12 * m[2, 1]
+            t12 = r10 * m[0, 2] + r11 * m[1, 2] + r12 * m[2, 2]
+            t20 = r20 * m[0, 0] + r21 * m[1, 0] + r22 * m[2, 0]
+            t21 = r20 * m[0, 1] + r21 * m[1, 1] + r22 * m[2, 1]
+            t22 = r20 * m[0, 2] + r21 * m[1, 2] + r22 * m[2, 2]
             qj = full[i, idx_q[j]]
-            ax = axes[j, 0]
-            ay = axes[j, 1]
-            az = axes[j, 2]
+            ax, ay, az = axes[j, 0], axes[j, 1], axes[j, 2]
             if prismatic[j]:
-                px += (t[0, 0] * ax + t[0, 1] * ay + t[0, 2] * az) * qj
-                py += (t[1, 0] * ax + t[1, 1] * ay + t[1, 2] * az) * qj
-                pz += (t[2, 0] * ax + t[2, 1] * ay + t[2, 2] * az) * qj
-                for a in range(3):
-                    for b in range(3):
-                        r[a, b] = t[a, b]
-            else:
-                c = np.cos(qj)
-                s = np.sin(qj)
-                v = 1.0 - c
-                m00 = c + ax * ax * v
-                m01 = ax * ay * v - az * s
-                m02 = ax * az * v + ay * s
-                m10 = ay * ax * v + az * s
-                m11 = c + ay * ay * v
-                m12 = ay * az * v - ax * s
-                m20 = az * ax * v - ay * s
-                m21 = az * ay * v + ax * s
-                m22 = c + az * az * v
-                for a in range(3):
-                    t0 = t[a, 0]
-                    t1 = t[a, 1]
-                    t2 = t[a, 2]
-                    r[a, 0] = t0 * m00 + t1 * m10 + t2 * m20
-                    r[a, 1] = t0 * m01 + t1 * m11 + t2 * m21
-                    r[a, 2] = t0 * m02 + t1 * m12 + t2 * m22
-        pos_out[i, 0] = px + r[0, 0] * p_frame[0] + r[0, 1] * p_frame[1] + r[0, 2] * p_frame[2]
-        pos_out[i, 1] = py + r[1, 0] * p_frame[0] + r[1, 1] * p_frame[1] + r[1, 2] * p_frame[2]
-        pos_out[i, 2] = pz + r[2, 0] * p_frame[0] + r[2, 1] * p_frame[1] + r[2, 2] * p_frame[2]
-        for a in range(3):
-            for b in range(3):
-                t[a, b] = r[a, 0] * r_frame[0, b] + r[a, 1] * r_frame[1, b] + r[a, 2] * r_frame[2, b]
+                px += (t00 * ax + t01 * ay + t02 * az) * qj
+                py += (t10 * ax + t11 * ay + t12 * az) * qj
+                pz += (t20 * ax + t21 * ay + t22 * az) * qj
+                r00, r01, r02, r10, r11, r12, r20, r21, r22 = t00, t01, t02, t10, t11, t12, t20, t21, t22
+                continue
+            c = np.cos(qj)
+            s = np.sin(qj)
+            v = 1.0 - c
+            m00 = c + ax * ax * v
+            m01 = ax * ay * v - az * s
+            m02 = ax * az * v + ay * s
+            m10 = ay * ax * v + az * s
+            m11 = c + ay * ay * v
+            m12 = ay * az * v - ax * s
+            m20 = az * ax * v - ay * s
+            m21 = az * ay * v + ax * s
+            m22 = c + az * az * v
+            r00 = t00 * m00 + t01 * m10 + t02 * m20
+            r01 = t00 * m01 + t01 * m11 + t02 * m21
+            r02 = t00 * m02 + t01 * m12 + t02 * m22
+            r10 = t10 * m00 + t11 * m10 + t12 * m20
+            r11 = t10 * m01 + t11 * m11 + t12 * m21
+            r12 = t10 * m02 + t11 * m12 + t12 * m22
+            r20 = t20 * m00 + t21 * m10 + t22 * m20
+            r21 = t20 * m01 + t21 * m11 + t22 * m21
+            r22 = t20 * m02 + t21 * m12 + t22 * m22
+        a0, a1, a2 = p_frame[0], p_frame[1], p_frame[2]
+        pos_out[i, 0] = px + r00 * a0 + r01 * a1 + r02 * a2
+        pos_out[i, 1] = py + r10 * a0 + r11 * a1 + r12 * a2
+        pos_out[i, 2] = pz + r20 * a0 + r21 * a1 + r22 * a2
+        m = r_frame
+        t00 = r00 * m[0, 0] + r01 * m[1, 0] + r02 * m[2, 0]
+        t01 = r00 * m[0, 1] + r01 * m[1, 1] + r02 * m[2, 1]
+        t02 = r00 * m[0, 2] + r01 * m[1, 2] + r02 * m[2, 2]
+        t10 = r10 * m[0, 0] + r11 * m[1, 0] + r12 * m[2, 0]
+        t11 = r10 * m[0, 1] + r11 * m[1, 1] + r12 * m[2, 1]
+        t12 = r10 * m[0, 2] + r11 * m[1, 2] + r12 * m[2, 2]
+        t20 = r20 * m[0, 0] + r21 * m[1, 0] + r22 * m[2, 0]
+        t21 = r20 * m[0, 1] + r21 * m[1, 1] + r22 * m[2, 1]
+        t22 = r20 * m[0, 2] + r21 * m[1, 2] + r22 * m[2, 2]
         # Shepperd's method, w >= 0
-        tr = t[0, 0] + t[1, 1] + t[2, 2]
-        if tr >= t[0, 0] and tr >= t[1, 1] and tr >= t[2, 2]:
+        tr = t00 + t11 + t22
+        if tr >= t00 and tr >= t11 and tr >= t22:
             s4 = 2.0 * np.sqrt(1.0 + tr)
-            w = 0.25 * s4
-            x = (t[2, 1] - t[1, 2]) / s4
-            y = (t[0, 2] - t[2, 0]) / s4
-            z = (t[1, 0] - t[0, 1]) / s4
-        elif t[0, 0] >= t[1, 1] and t[0, 0] >= t[2, 2]:
-            s4 = 2.0 * np.sqrt(1.0 + t[0, 0] - t[1, 1] - t[2, 2])
-            w = (t[2, 1] - t[1, 2]) / s4
-            x = 0.25 * s4
-            y = (t[0, 1] + t[1, 0]) / s4
-            z = (t[0, 2] + t[2, 0]) / s4
-        elif t[1, 1] >= t[2, 2]:
-            s4 = 2.0 * np.sqrt(1.0 - t[0, 0] + t[1, 1] - t[2, 2])
-            w = (t[0, 2] - t[2, 0]) / s4
-            x = (t[0, 1] + t[1, 0]) / s4
-            y = 0.25 * s4
-            z = (t[1, 2] + t[2, 1]) / s4
+            w, x, y, z = 0.25 * s4, (t21 - t12) / s4, (t02 - t20) / s4, (t10 - t01) / s4
+        elif t00 >= t11 and t00 >= t22:
+            s4 = 2.0 * np.sqrt(1.0 + t00 - t11 - t22)
+            w, x, y, z = (t21 - t12) / s4, 0.25 * s4, (t01 + t10) / s4, (t02 + t20) / s4
+        elif t11 >= t22:
+            s4 = 2.0 * np.sqrt(1.0 - t00 + t11 - t22)
+            w, x, y, z = (t02 - t20) / s4, (t01 + t10) / s4, 0.25 * s4, (t12 + t21) / s4
         else:
-            s4 = 2.0 * np.sqrt(1.0 - t[0, 0] - t[1, 1] + t[2, 2])
-            w = (t[1, 0] - t[0, 1]) / s4
-            x = (t[0, 2] + t[2, 0]) / s4
-            y = (t[1, 2] + t[2, 1]) / s4
-            z = 0.25 * s4
+            s4 = 2.0 * np.sqrt(1.0 - t00 - t11 + t22)
+            w, x, y, z = (t10 - t01) / s4, (t02 + t20) / s4, (t12 + t21) / s4, 0.25 * s4
         norm = np.sqrt(w * w + x * x + y * y + z * z)
         if w < 0.0:
             norm = -norm

@@ -33,7 +33,7 @@ from enum import Enum, IntEnum
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
-from scipy.signal import fftconvolve
+from scipy.signal import oaconvolve
 
 from .clustering import cluster_band_exceedances
 from .errors import ErrorCode, LearningError
@@ -180,7 +180,8 @@ def smooth(x: np.ndarray, sigma: float, dt: float) -> np.ndarray:
 
     The same result as ``scipy.ndimage.gaussian_filter1d(x, sigma / dt, axis=0, mode="nearest")``
     (a test checks it to 1e-12): long kernels (sigma 50 ms at 1 kHz is 401 taps) are applied by FFT
-    convolution of the edge-padded signal, O(n log n) instead of O(n * taps).
+    convolution (overlap-add, one column at a time) of the edge-padded signal instead of
+    O(n * taps) direct sums.
     """
     x = np.asarray(x, dtype=float)
     if sigma <= 0.0 or x.shape[0] < 2:
@@ -192,10 +193,13 @@ def smooth(x: np.ndarray, sigma: float, dt: float) -> np.ndarray:
     k = np.arange(-radius, radius + 1, dtype=float)
     kernel = np.exp(-0.5 * (k / sd) ** 2)
     kernel /= kernel.sum()
-    pad = [(radius, radius)] + [(0, 0)] * (x.ndim - 1)
-    xp = np.pad(x, pad, mode="edge")
-    kernel = kernel.reshape((-1,) + (1,) * (x.ndim - 1))
-    return fftconvolve(xp, kernel, mode="valid", axes=0)
+    if x.ndim == 1:
+        return oaconvolve(np.pad(x, radius, mode="edge"), kernel, mode="valid")
+    cols = x.reshape(x.shape[0], -1)
+    out = np.empty(cols.shape)
+    for j in range(cols.shape[1]):
+        out[:, j] = oaconvolve(np.pad(cols[:, j], radius, mode="edge"), kernel, mode="valid")
+    return out.reshape(x.shape)
 
 
 def _nominal_dt(t: np.ndarray) -> float:
@@ -363,10 +367,14 @@ def detect_rotation_events(
 def object_distances(positions_smooth: np.ndarray, tracks: dict, object_names: list) -> np.ndarray:
     """Distance [m] of the end effector to each object's known position, shape (m, n)."""
     n = positions_smooth.shape[0]
-    return np.stack([
-        np.linalg.norm(positions_smooth - tracks[name].positions_over(n), axis=1)
-        for name in object_names
-    ])
+    out = np.empty((len(object_names), n))
+    for k, name in enumerate(object_names):
+        track = tracks[name]
+        bounds = list(track.indices[1:]) + [n]
+        for start, end, pos in zip(track.indices, bounds, track.positions):
+            d = positions_smooth[start:end] - pos
+            out[k, start:end] = np.sqrt(np.einsum("ij,ij->i", d, d))
+    return out
 
 
 def detect_proximity_events(

@@ -144,12 +144,19 @@ def body_angular_velocity(t: np.ndarray, q: np.ndarray) -> np.ndarray:
         ``t_{i+1} - t_i`` between samples, averaged onto the samples like ``numpy.gradient``
         (one-sided at both ends).
     """
-    q = make_quaternions_continuous(q)
-    rel = quaternion_multiply(quaternion_conjugate(q[:-1]), q[1:])
-    rel[rel[:, 0] < 0] *= -1.0
-    vec = rel[:, 1:]
-    s = np.linalg.norm(vec, axis=1)
-    angle = 2.0 * np.arctan2(s, rel[:, 0])
+    q = np.asarray(q, dtype=float)
+    a0, a1, a2, a3 = q[:-1, 0], q[:-1, 1], q[:-1, 2], q[:-1, 3]
+    b0, b1, b2, b3 = q[1:, 0], q[1:, 1], q[1:, 2], q[1:, 3]
+    # rel = conj(q_i) * q_{i+1}, the rotation from sample i to i + 1 in the body frame
+    w = a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3
+    vec = np.stack((a0 * b1 - a1 * b0 - a2 * b3 + a3 * b2,
+                    a0 * b2 + a1 * b3 - a2 * b0 - a3 * b1,
+                    a0 * b3 - a1 * b2 + a2 * b1 - a3 * b0), axis=1)
+    flip = w < 0.0  # the shorter way: also removes sign flips between samples
+    w = np.where(flip, -w, w)
+    vec[flip] *= -1.0
+    s = np.sqrt(np.einsum("ij,ij->i", vec, vec))
+    angle = 2.0 * np.arctan2(s, w)
     scale = np.where(s > 1e-12, angle / np.maximum(s, 1e-300), 2.0)
     mid = vec * (scale / np.diff(t))[:, None]
     omega = np.empty((q.shape[0], 3))

@@ -1,0 +1,341 @@
+"""rosbag2 bags without ROS: demonstrations in, tasks out (rosbags library, CDR, MCAP or sqlite3).
+
+- :func:`read_demonstration` reads a bag as a user records it with ``ros2 bag record`` (MCAP or
+  sqlite3): ``/joint_states`` (``sensor_msgs/JointState``), ``/gripper_width``
+  (``sensor_msgs/JointState`` with the name ``gripper_width``, position [m]) and
+  ``/tracked_objects`` (``lfd_msgs/TrackedObjects``); topic names are arguments. The gripper width
+  and the object poses are interpolated onto the joint-state stamps; the initial object poses are
+  the first ones seen.
+- :func:`write_task` writes a ``lfd_msgs/DMPLfDTask`` bag (MCAP storage, metadata version 9, like
+  Jazzy's ``ros2 bag record -s mcap``) that rosbag2 and :func:`read_task` read back.
+- :func:`write_demonstration` writes a demonstration the way ``ros2 bag record`` would (tests, tools).
+
+The lfd_msgs types are registered in a rosbags typestore from their ``.msg`` files, found through
+ament_index (an installed workspace) or the source tree next to this package.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .conversions import RosbagsTypes, pose_to_msg, task_from_msg, task_to_msg
+from .demonstration import Demonstration
+from .errors import ErrorCode, LearningError
+from .task_learning import Task
+from .transforms import make_quaternions_continuous
+
+__all__ = [
+    "TASK_TOPIC", "TASK_TYPE", "DemonstrationTopics", "lfd_typestore", "lfd_msgs_directory",
+    "read_demonstration", "write_demonstration", "write_task", "read_task", "read_task_msg",
+]
+
+TASK_TOPIC = "/dmp_lfd_task"
+TASK_TYPE = "lfd_msgs/msg/DMPLfDTask"
+GRIPPER_JOINT = "gripper_width"
+
+
+@dataclass
+class DemonstrationTopics:
+    """Topic names of a recorded demonstration."""
+
+    joint_states: str = "/joint_states"
+    gripper: str = "/gripper_width"
+    objects: str = "/tracked_objects"
+
+
+def lfd_msgs_directory() -> Path:
+    """Directory holding the lfd_msgs ``msg/`` files (installed share first, then the source tree)."""
+    candidates = []
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        candidates.append(Path(get_package_share_directory("lfd_msgs")))
+    except Exception:  # not installed / no ament index: use the source tree
+        pass
+    here = Path(__file__).resolve()
+    candidates += [parent / "lfd_msgs" for parent in here.parents[:4]]
+    for c in candidates:
+        if (c / "msg" / "DMPLfDTask.msg").is_file():
+            return c
+    raise FileNotFoundError("lfd_msgs message definitions not found (ament index or source tree)")
+
+
+_TYPESTORE = None
+
+
+def lfd_typestore():
+    """A ROS 2 Jazzy rosbags typestore with every lfd_msgs message type registered."""
+    global _TYPESTORE  # a cache of immutable type definitions, not state
+    if _TYPESTORE is None:
+        from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+        store = get_typestore(Stores.ROS2_JAZZY)
+        types = {}
+        for path in sorted((lfd_msgs_directory() / "msg").glob("*.msg")):
+            types.update(get_types_from_msg(path.read_text(), f"lfd_msgs/msg/{path.stem}"))
+        store.register(types)
+        _TYPESTORE = store
+    return _TYPESTORE
+
+
+# -- tasks ------------------------------------------------------------------------------------------
+
+def _stamp_ns(stamp) -> int:
+    return int(stamp[0]) * 1_000_000_000 + int(stamp[1])
+
+
+def write_task(task: Task, path: str | os.PathLike, overwrite: bool = True) -> str:
+    """Write ``task`` as a rosbag2 bag (MCAP) with one ``DMPLfDTask`` message on :data:`TASK_TOPIC`.
+
+    Parameters
+    ----------
+    task : Task
+    path : path-like
+        The bag directory to create (``metadata.yaml`` and ``<name>_0.mcap`` inside).
+    overwrite : bool
+        Replace an existing bag there (only a directory with a ``metadata.yaml``).
+
+    Returns
+    -------
+    str
+        The absolute bag path.
+    """
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    store = lfd_typestore()
+    path = Path(path).absolute()
+    if path.exists():
+        if not (overwrite and (path / "metadata.yaml").is_file()):
+            raise FileExistsError(f"{path} exists and is not a bag to replace")
+        shutil.rmtree(path)
+    msg = task_to_msg(task, RosbagsTypes(store))
+    data = store.serialize_cdr(msg, TASK_TYPE)
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        conn = writer.add_connection(TASK_TOPIC, TASK_TYPE, typestore=store)
+        writer.write(conn, max(_stamp_ns(task.stamp), 1), data)
+    return str(path)
+
+
+def _task_raw(path):
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([Path(path)], default_typestore=lfd_typestore()) as reader:
+        conns = [c for c in reader.connections if c.msgtype == TASK_TYPE]
+        if not conns:
+            raise ValueError(f"{path}: no {TASK_TYPE} message in the bag")
+        for conn, _, raw in reader.messages(connections=conns[:1]):
+            return reader, conn, bytes(raw)
+    raise ValueError(f"{path}: the {TASK_TYPE} topic has no message")
+
+
+def read_task(path: str | os.PathLike) -> Task:
+    """The task of a bag written by :func:`write_task` (or recorded by rosbag2), as a :class:`Task`."""
+    store = lfd_typestore()
+    _, _, raw = _task_raw(path)
+    return task_from_msg(store.deserialize_cdr(raw, TASK_TYPE))
+
+
+def read_task_msg(path: str | os.PathLike):
+    """The task of a bag as an rclpy ``lfd_msgs.msg.DMPLfDTask`` (needs the built interfaces)."""
+    from rclpy.serialization import deserialize_message
+
+    from lfd_msgs.msg import DMPLfDTask
+
+    _, _, raw = _task_raw(path)
+    return deserialize_message(raw, DMPLfDTask)
+
+
+# -- demonstrations -----------------------------------------------------------------------------------
+
+def _stamp_seconds(header, log_ns: int) -> float:
+    s = header.stamp.sec + 1e-9 * header.stamp.nanosec
+    return s if s > 0.0 else log_ns * 1e-9
+
+
+def _interp_rows(t_new, t, values):
+    """Linear interpolation of rows ``values`` (k, d) at ``t_new``; held constant outside."""
+    return np.stack([np.interp(t_new, t, values[:, j]) for j in range(values.shape[1])], axis=1)
+
+
+def read_demonstration(
+    path: str | os.PathLike,
+    robot_description: str = "",
+    end_effector_frame: str = "",
+    topics: DemonstrationTopics | None = None,
+    joint_names: list | None = None,
+) -> Demonstration:
+    """A :class:`Demonstration` from a recorded rosbag2 bag (MCAP or sqlite3).
+
+    Parameters
+    ----------
+    path : path-like
+        Bag directory (or a single ``.mcap``/``.db3`` file).
+    robot_description, end_effector_frame : str
+        Stored in the demonstration for forward kinematics.
+    topics : DemonstrationTopics, optional
+    joint_names : list of str, optional
+        Joints to keep, in this order (e.g. the arm joints of the robot model, leaving out finger
+        joints). Default: the names of the first joint-state message.
+
+    Returns
+    -------
+    Demonstration
+        Samples at the joint-state stamps (time from the first one), gripper width and object poses
+        interpolated onto them, object poses of the first sighting.
+
+    Raises
+    ------
+    LearningError
+        ``EMPTY_DEMONSTRATION`` when a topic is missing or empty, ``UNKNOWN_JOINT`` when a joint
+        is missing from the joint states, ``NO_OBJECTS`` when no object was ever seen.
+    """
+    from rosbags.highlevel import AnyReader
+
+    topics = topics or DemonstrationTopics()
+    store = lfd_typestore()
+    js_t, js_q, gr_t, gr_w = [], [], [], []
+    obj: dict[str, list] = {}
+    frame_id = ""
+    with AnyReader([Path(path)], default_typestore=store) as reader:
+        wanted = {topics.joint_states, topics.gripper, topics.objects}
+        conns = [c for c in reader.connections if c.topic in wanted]
+        found = {c.topic for c in conns}
+        for topic in (topics.joint_states, topics.gripper, topics.objects):
+            if topic not in found:
+                raise LearningError(
+                    ErrorCode.EMPTY_DEMONSTRATION,
+                    f"{path}: topic {topic} not in the bag (topics: "
+                    f"{sorted({c.topic for c in reader.connections})})",
+                )
+        index = None
+        for conn, log_ns, raw in reader.messages(connections=conns):
+            msg = reader.deserialize(raw, conn.msgtype)
+            if conn.topic == topics.joint_states:
+                names = list(msg.name)
+                if joint_names is None:
+                    joint_names = names
+                if index is None or len(names) != len(index[1]) or names != index[1]:
+                    missing = [j for j in joint_names if j not in names]
+                    if missing:
+                        raise LearningError(
+                            ErrorCode.UNKNOWN_JOINT,
+                            f"{topics.joint_states}: joint(s) {missing} not in the joint states "
+                            f"(they have {names})",
+                        )
+                    index = (np.array([names.index(j) for j in joint_names]), names)
+                js_t.append(_stamp_seconds(msg.header, log_ns))
+                js_q.append(np.asarray(msg.position, dtype=float)[index[0]])
+                frame_id = frame_id or msg.header.frame_id
+            elif conn.topic == topics.gripper:
+                names = list(msg.name)
+                k = names.index(GRIPPER_JOINT) if GRIPPER_JOINT in names else 0
+                if len(msg.position) > k:
+                    gr_t.append(_stamp_seconds(msg.header, log_ns))
+                    gr_w.append(float(msg.position[k]))
+            else:
+                stamp = _stamp_seconds(msg.header, log_ns)
+                frame_id = msg.header.frame_id or frame_id
+                for o in msg.objects:
+                    p, q = o.pose.position, o.pose.orientation
+                    obj.setdefault(o.name, []).append((stamp, p.x, p.y, p.z, q.w, q.x, q.y, q.z))
+    if len(js_t) < 2 or not gr_t:
+        raise LearningError(
+            ErrorCode.EMPTY_DEMONSTRATION,
+            f"{path}: {len(js_t)} joint states and {len(gr_t)} gripper states, "
+            "at least 2 and 1 are needed",
+        )
+    t_abs = np.asarray(js_t)
+    order = np.argsort(t_abs, kind="stable")
+    t_abs = t_abs[order]
+    q = np.asarray(js_q)[order]
+    gt = np.asarray(gr_t)
+    go = np.argsort(gt, kind="stable")
+    width = np.interp(t_abs, gt[go], np.asarray(gr_w)[go])
+    names, first_p, first_q, trajectories = [], [], [], {}
+    for name, rows in obj.items():
+        rows = np.asarray(sorted(rows))
+        names.append(name)
+        first_p.append(rows[0, 1:4])
+        first_q.append(rows[0, 4:8])
+        quats = make_quaternions_continuous(rows[:, 4:8])
+        qi = _interp_rows(t_abs, rows[:, 0], quats)
+        trajectories[name] = (_interp_rows(t_abs, rows[:, 0], rows[:, 1:4]),
+                              qi / np.linalg.norm(qi, axis=1, keepdims=True))
+    sec = int(np.floor(t_abs[0]))
+    demo = Demonstration(
+        t=t_abs - t_abs[0], joint_names=list(joint_names), joint_positions=q,
+        gripper_width=width, object_names=names,
+        object_positions=np.asarray(first_p, dtype=float).reshape(-1, 3),
+        object_quaternions=np.asarray(first_q, dtype=float).reshape(-1, 4),
+        robot_description=robot_description, end_effector_frame=end_effector_frame,
+        frame_id=frame_id or "world", stamp=(sec, int(round((t_abs[0] - sec) * 1e9)) % 1_000_000_000),
+        source=str(Path(path).absolute()), object_trajectories=trajectories,
+    )
+    return demo
+
+
+def write_demonstration(
+    demo: Demonstration,
+    path: str | os.PathLike,
+    storage: str = "mcap",
+    topics: DemonstrationTopics | None = None,
+    gripper_rate: float | None = None,
+    objects_rate: float = 30.0,
+    start_time: float = 1_700_000_000.0,
+) -> str:
+    """Write a joint-space demonstration as ``ros2 bag record`` records it.
+
+    Joint states at every sample, the gripper width at ``gripper_rate`` [Hz] (default every
+    sample), the objects (static, at their initial poses) at ``objects_rate`` [Hz]. Stamps are
+    ``start_time`` [s, epoch] plus the sample time; log times equal the stamps.
+    """
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    topics = topics or DemonstrationTopics()
+    store = lfd_typestore()
+    T = RosbagsTypes(store)
+    plugin = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}[storage]
+    msgs = []  # (time [s], topic, type, message)
+
+    def header(ts):
+        ns = int(round(ts * 1e9))
+        return T("std_msgs/msg/Header",
+                 stamp=T("builtin_interfaces/msg/Time", sec=ns // 10**9, nanosec=ns % 10**9),
+                 frame_id=demo.frame_id)
+
+    empty = np.zeros(0)
+    for i in range(demo.n_samples):
+        ts = start_time + float(demo.t[i])
+        msgs.append((ts, topics.joint_states, "sensor_msgs/msg/JointState", T(
+            "sensor_msgs/msg/JointState", header=header(ts), name=list(demo.joint_names),
+            position=np.asarray(demo.joint_positions[i], dtype=float), velocity=empty, effort=empty)))
+    g_idx = range(demo.n_samples)
+    if gripper_rate:
+        g_times = np.arange(0.0, float(demo.t[-1]), 1.0 / gripper_rate)
+        g_idx = np.searchsorted(demo.t, g_times)
+    for i in g_idx:
+        ts = start_time + float(demo.t[i])
+        msgs.append((ts, topics.gripper, "sensor_msgs/msg/JointState", T(
+            "sensor_msgs/msg/JointState", header=header(ts), name=[GRIPPER_JOINT],
+            position=np.array([demo.gripper_width[i]], dtype=float), velocity=empty, effort=empty)))
+    objects = [T("lfd_msgs/msg/SceneObject", name=n, pose=pose_to_msg(T, p, q))
+               for n, p, q in zip(demo.object_names, demo.object_positions, demo.object_quaternions)]
+    for tt in np.arange(0.0, float(demo.t[-1]), 1.0 / objects_rate):
+        ts = start_time + float(tt)
+        msgs.append((ts, topics.objects, "lfd_msgs/msg/TrackedObjects",
+                     T("lfd_msgs/msg/TrackedObjects", header=header(ts), objects=objects)))
+    msgs.sort(key=lambda m: m[0])
+    path = Path(path)
+    with Writer(path, version=9, storage_plugin=plugin) as writer:
+        conns = {}
+        for topic, msgtype in {(m[1], m[2]) for m in msgs}:
+            conns[topic] = writer.add_connection(topic, msgtype, typestore=store)
+        for ts, topic, msgtype, msg in msgs:
+            writer.write(conns[topic], int(round(ts * 1e9)), store.serialize_cdr(msg, msgtype))
+    return str(path.absolute())
+

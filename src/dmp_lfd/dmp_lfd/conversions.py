@@ -1,0 +1,347 @@
+"""The one place where messages become numpy and back.
+
+Messages are read by attribute (``msg.joint_trajectory.points[i].positions``), which works the same
+for rclpy message objects and for rosbags' deserialized messages. They are written through a
+:class:`MessageFactory`: :class:`RclpyTypes` builds rclpy messages (``lfd_msgs.msg.DMPLfDTask``),
+:class:`RosbagsTypes` builds rosbags messages for writing bags without ROS. Every field is always
+passed, so both kinds of classes accept them.
+
+Quaternion order: messages (``geometry_msgs/Pose``) are **xyzw**; everything returned here, and
+the whole ROS-free core, is **wxyz**. The conversion happens in :func:`wxyz_from_xyzw` and
+:func:`xyzw_from_wxyz` only.
+"""
+
+from __future__ import annotations
+
+import array
+import importlib
+
+import numpy as np
+
+from .demonstration import Demonstration
+from .errors import ErrorCode, LearningError
+from .parameters import SegmentationParameters
+from .segmentation import EventKind, GripperAction
+from .task_learning import Task, TaskSegment
+
+__all__ = [
+    "MessageFactory", "RclpyTypes", "RosbagsTypes",
+    "wxyz_from_xyzw", "xyzw_from_wxyz",
+    "demonstration_from_msg", "demonstration_to_msg",
+    "task_to_msg", "task_from_msg",
+    "dmp_to_msg", "dmp_from_msg", "pose_to_msg", "poses_to_arrays",
+    "parameters_to_msg", "parameters_from_msg",
+    "time_from_seconds", "seconds_from_time",
+]
+
+
+def wxyz_from_xyzw(q: np.ndarray) -> np.ndarray:
+    """Quaternions (..., 4) xyzw (messages) to wxyz (core)."""
+    q = np.asarray(q, dtype=float)
+    return np.concatenate([q[..., 3:4], q[..., 0:3]], axis=-1)
+
+
+def xyzw_from_wxyz(q: np.ndarray) -> np.ndarray:
+    """Quaternions (..., 4) wxyz (core) to xyzw (messages)."""
+    q = np.asarray(q, dtype=float)
+    return np.concatenate([q[..., 1:4], q[..., 0:1]], axis=-1)
+
+
+# -- factories --------------------------------------------------------------------------------------
+
+class MessageFactory:
+    """Builds messages by type name (``"lfd_msgs/msg/DMP"``) from keyword fields."""
+
+    def __call__(self, type_name: str, **fields):
+        raise NotImplementedError
+
+    def float_array(self, values) -> object:
+        """A ``float64[]`` field value."""
+        raise NotImplementedError
+
+
+class RclpyTypes(MessageFactory):
+    """rclpy message classes (needs the built interfaces on the Python path)."""
+
+    def __init__(self):
+        self._cache = {}
+
+    def _cls(self, type_name):
+        cls = self._cache.get(type_name)
+        if cls is None:
+            pkg, kind, name = type_name.split("/")
+            cls = getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+            self._cache[type_name] = cls
+        return cls
+
+    def __call__(self, type_name, **fields):
+        return self._cls(type_name)(**fields)
+
+    def float_array(self, values):
+        out = array.array("d")
+        out.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
+        return out
+
+
+class RosbagsTypes(MessageFactory):
+    """Message classes of a rosbags typestore (with the lfd_msgs types registered)."""
+
+    def __init__(self, typestore):
+        self.typestore = typestore
+
+    def __call__(self, type_name, **fields):
+        return self.typestore.types[type_name](**fields)
+
+    def float_array(self, values):
+        return np.ascontiguousarray(values, dtype=np.float64).reshape(-1)
+
+
+# -- small types -------------------------------------------------------------------------------------
+
+def time_from_seconds(types: MessageFactory, seconds: float, kind: str = "Time"):
+    """``builtin_interfaces/Time`` (or ``Duration``) of ``seconds`` >= 0."""
+    ns = int(round(float(seconds) * 1e9))
+    return types(f"builtin_interfaces/msg/{kind}", sec=ns // 1_000_000_000,
+                 nanosec=ns % 1_000_000_000)
+
+
+def seconds_from_time(stamp) -> float:
+    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
+
+
+def _header(types, stamp, frame_id):
+    return types("std_msgs/msg/Header",
+                 stamp=types("builtin_interfaces/msg/Time", sec=int(stamp[0]), nanosec=int(stamp[1])),
+                 frame_id=frame_id)
+
+
+def pose_to_msg(types, position, quaternion_wxyz):
+    """``geometry_msgs/Pose`` from a position (3,) [m] and a quaternion (4,) wxyz."""
+    x, y, z, w = (float(v) for v in xyzw_from_wxyz(quaternion_wxyz))
+    return types(
+        "geometry_msgs/msg/Pose",
+        position=types("geometry_msgs/msg/Point", x=float(position[0]), y=float(position[1]),
+                       z=float(position[2])),
+        orientation=types("geometry_msgs/msg/Quaternion", x=x, y=y, z=z, w=w),
+    )
+
+
+def _vector3(types, v):
+    return types("geometry_msgs/msg/Vector3", x=float(v[0]), y=float(v[1]), z=float(v[2]))
+
+
+def poses_to_arrays(poses) -> tuple[np.ndarray, np.ndarray]:
+    """Positions (n, 3) [m] and quaternions (n, 4) wxyz of a sequence of ``geometry_msgs/Pose``."""
+    n = len(poses)
+    out = np.empty((n, 7))
+    for i, p in enumerate(poses):
+        a, o = p.position, p.orientation
+        out[i] = (a.x, a.y, a.z, o.w, o.x, o.y, o.z)
+    return out[:, :3], out[:, 3:]
+
+
+# -- demonstration -----------------------------------------------------------------------------------
+
+def _stacked_floats(rows, width: int, what: str) -> np.ndarray:
+    """Stack per-point float64 sequences (rclpy array.array or numpy) into (n, width)."""
+    n = len(rows)
+    lengths = [len(r) for r in rows]
+    bad = [i for i, length in enumerate(lengths) if length != width]
+    if bad:
+        raise LearningError(
+            ErrorCode.INCONSISTENT_LENGTHS,
+            f"{what}[{bad[0]}] has {lengths[bad[0]]} values, expected {width} "
+            f"(one per joint name); {len(bad)} such points",
+        )
+    if n == 0 or width == 0:
+        return np.zeros((n, width))
+    try:
+        buf = b"".join(memoryview(r).cast("B") for r in rows)
+        return np.frombuffer(buf, dtype=np.float64).reshape(n, width).copy()
+    except (TypeError, ValueError):
+        return np.asarray([list(r) for r in rows], dtype=float).reshape(n, width)
+
+
+def demonstration_from_msg(msg, source: str = "service request") -> Demonstration:
+    """``lfd_msgs/msg/LfDDemonstration`` -> :class:`Demonstration` (times from the first sample).
+
+    Raises
+    ------
+    LearningError
+        ``INCONSISTENT_LENGTHS`` when a point's positions do not match the joint names.
+    """
+    traj = msg.joint_trajectory
+    points = traj.points
+    n = len(points)
+    joint_names = list(traj.joint_names)
+    jp = _stacked_floats([p.positions for p in points], len(joint_names),
+                         "joint_trajectory.points[].positions")
+    t = np.fromiter(
+        (p.time_from_start.sec + 1e-9 * p.time_from_start.nanosec for p in points),
+        dtype=float, count=n,
+    )
+    if n:
+        t = t - t[0]
+    positions = quaternions = None
+    if len(msg.end_effector_poses):
+        positions, quaternions = poses_to_arrays(msg.end_effector_poses)
+    names = [o.name for o in msg.objects]
+    op, oq = poses_to_arrays([o.pose for o in msg.objects])
+    return Demonstration(
+        t=t, joint_names=joint_names, joint_positions=jp,
+        gripper_width=np.asarray(msg.gripper_width, dtype=float).reshape(-1),
+        object_names=names, object_positions=op, object_quaternions=oq,
+        positions=positions, quaternions=quaternions,
+        robot_description=msg.robot_description, end_effector_frame=msg.end_effector_frame,
+        frame_id=msg.header.frame_id, stamp=(int(msg.header.stamp.sec), int(msg.header.stamp.nanosec)),
+        source=source,
+    )
+
+
+def demonstration_to_msg(demo: Demonstration, types: MessageFactory):
+    """:class:`Demonstration` -> ``lfd_msgs/msg/LfDDemonstration``."""
+    points = [
+        types("trajectory_msgs/msg/JointTrajectoryPoint",
+              positions=types.float_array(demo.joint_positions[i]),
+              velocities=types.float_array([]), accelerations=types.float_array([]),
+              effort=types.float_array([]),
+              time_from_start=time_from_seconds(types, demo.t[i], "Duration"))
+        for i in range(demo.n_samples)
+    ]
+    traj = types("trajectory_msgs/msg/JointTrajectory",
+                 header=_header(types, demo.stamp, demo.frame_id),
+                 joint_names=list(demo.joint_names), points=points)
+    poses = []
+    if demo.has_poses:
+        poses = [pose_to_msg(types, p, q) for p, q in zip(demo.positions, demo.quaternions)]
+    objects = [
+        types("lfd_msgs/msg/SceneObject", name=name, pose=pose_to_msg(types, p, q))
+        for name, p, q in zip(demo.object_names, demo.object_positions, demo.object_quaternions)
+    ]
+    return types(
+        "lfd_msgs/msg/LfDDemonstration",
+        header=_header(types, demo.stamp, demo.frame_id),
+        robot_description=demo.robot_description, end_effector_frame=demo.end_effector_frame,
+        joint_trajectory=traj, end_effector_poses=poses,
+        gripper_width=types.float_array(demo.gripper_width), objects=objects,
+    )
+
+
+# -- parameters ----------------------------------------------------------------------------------------
+
+_MSG_PARAMETERS = (
+    "min_segment_duration", "gripper_change_threshold", "gripper_change_min_duration",
+    "gripper_change_distance_duration", "roll_angle_change_threshold",
+    "roll_angle_change_min_duration", "roll_angle_change_distance_duration",
+    "object_distance_threshold", "smoothing_sigma",
+)
+
+
+def parameters_to_msg(params: SegmentationParameters, types: MessageFactory):
+    return types("lfd_msgs/msg/SegmentationParameters",
+                 **{k: float(getattr(params, k)) for k in _MSG_PARAMETERS})
+
+
+def parameters_from_msg(msg) -> SegmentationParameters:
+    return SegmentationParameters(**{k: float(getattr(msg, k)) for k in _MSG_PARAMETERS})
+
+
+# -- DMP -----------------------------------------------------------------------------------------------
+
+_FORMULATIONS = {"original": 0, "modified": 1}
+
+
+def dmp_to_msg(dmp, types: MessageFactory):
+    """dmp_core ``CartesianDMP`` (fitted) -> ``lfd_msgs/msg/DMP``."""
+    d = dmp.to_dict()
+    twist = types("geometry_msgs/msg/Twist", linear=_vector3(types, d["start_velocity"]),
+                  angular=_vector3(types, d["start_angular_velocity"]))
+    return types(
+        "lfd_msgs/msg/DMP",
+        formulation=_FORMULATIONS[d["formulation"]], k=float(d["k"]), d=float(d["d"]),
+        alpha_s=float(d["alpha_s"]), duration=float(d["duration"]),
+        goal_filter_alpha=float(d["goal_filter_gain"]), phase_stop_alpha=float(d["phase_stop_gain"]),
+        centers=types.float_array(d["centers"]), widths=types.float_array(d["widths"]),
+        weights=types.float_array(np.asarray(d["weights"], dtype=float).reshape(-1)),
+        start=pose_to_msg(types, d["start_position"], d["start_quaternion"]),
+        goal=pose_to_msg(types, d["goal_position"], d["goal_quaternion"]),
+        start_velocity=twist,
+    )
+
+
+def dmp_from_msg(msg):
+    """``lfd_msgs/msg/DMP`` -> dmp_core ``CartesianDMP``."""
+    from dmp_core import CartesianDMP
+
+    centers = np.asarray(msg.centers, dtype=float)
+    n_basis = centers.shape[0]
+    weights = np.asarray(msg.weights, dtype=float)
+    if weights.size != 6 * n_basis:
+        raise ValueError(f"DMP.weights has {weights.size} values, expected 6 x {n_basis}")
+    formulation = {v: k for k, v in _FORMULATIONS.items()}.get(int(msg.formulation))
+    if formulation is None:
+        raise ValueError(f"DMP.formulation {msg.formulation} is not 0 or 1")
+    sp, sq = poses_to_arrays([msg.start])
+    gp, gq = poses_to_arrays([msg.goal])
+    v, w = msg.start_velocity.linear, msg.start_velocity.angular
+    return CartesianDMP.from_dict({
+        "type": "CartesianDMP", "quaternion_order": "wxyz", "formulation": formulation,
+        "k": float(msg.k), "d": float(msg.d), "alpha_s": float(msg.alpha_s), "n_basis": n_basis,
+        "centers": centers.tolist(), "widths": np.asarray(msg.widths, dtype=float).tolist(),
+        "goal_filter_gain": float(msg.goal_filter_alpha),
+        "phase_stop_gain": float(msg.phase_stop_alpha),
+        "weights": weights.reshape(6, n_basis).tolist(),
+        "start_position": sp[0].tolist(), "start_quaternion": sq[0].tolist(),
+        "goal_position": gp[0].tolist(), "goal_quaternion": gq[0].tolist(),
+        "start_velocity": [v.x, v.y, v.z], "start_angular_velocity": [w.x, w.y, w.z],
+        "duration": float(msg.duration),
+    })
+
+
+# -- task ----------------------------------------------------------------------------------------------
+
+def task_to_msg(task: Task, types: MessageFactory):
+    """:class:`Task` -> ``lfd_msgs/msg/DMPLfDTask``."""
+    segments = [
+        types(
+            "lfd_msgs/msg/DMPLfDTaskSegment",
+            dmp=dmp_to_msg(s.dmp, types), reference_object=s.reference_object,
+            goal_offset=pose_to_msg(types, s.offset_position, s.offset_quaternion),
+            gripper_action=int(s.gripper_action), event_kind=int(s.event_kind),
+            held_object=s.held_object, start_time=float(s.start_time), end_time=float(s.end_time),
+        )
+        for s in task.segments
+    ]
+    objects = [
+        types("lfd_msgs/msg/SceneObject", name=name, pose=pose_to_msg(types, p, q))
+        for name, p, q in zip(task.object_names, task.object_positions, task.object_quaternions)
+    ]
+    return types(
+        "lfd_msgs/msg/DMPLfDTask",
+        header=_header(types, task.stamp, task.frame_id), name=task.name, source=task.source,
+        robot_description=task.robot_description, end_effector_frame=task.end_effector_frame,
+        objects=objects, segments=segments, parameters=parameters_to_msg(task.parameters, types),
+    )
+
+
+def task_from_msg(msg) -> Task:
+    """``lfd_msgs/msg/DMPLfDTask`` (rclpy or rosbags) -> :class:`Task`."""
+    segments = []
+    for s in msg.segments:
+        op, oq = poses_to_arrays([s.goal_offset])
+        segments.append(TaskSegment(
+            dmp=dmp_from_msg(s.dmp), reference_object=s.reference_object,
+            offset_position=op[0], offset_quaternion=oq[0],
+            gripper_action=GripperAction(int(s.gripper_action)),
+            event_kind=EventKind(int(s.event_kind)), held_object=s.held_object,
+            start_time=float(s.start_time), end_time=float(s.end_time),
+        ))
+    names = [o.name for o in msg.objects]
+    op, oq = poses_to_arrays([o.pose for o in msg.objects])
+    return Task(
+        name=msg.name, source=msg.source, robot_description=msg.robot_description,
+        end_effector_frame=msg.end_effector_frame, frame_id=msg.header.frame_id,
+        stamp=(int(msg.header.stamp.sec), int(msg.header.stamp.nanosec)),
+        object_names=names, object_positions=op, object_quaternions=oq, segments=segments,
+        parameters=parameters_from_msg(msg.parameters),
+    )
