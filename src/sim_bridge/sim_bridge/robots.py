@@ -30,7 +30,7 @@ import numpy as np
 __all__ = ["RobotInfo", "ROBOTS", "TOOL_DOWN", "assets_dir", "model_path", "build_robot_spec", "cache_dir"]
 
 #: Bump when the generated model changes, so cached files are rebuilt.
-_MODEL_VERSION = "5"
+_MODEL_VERSION = "7"
 
 
 @dataclass(frozen=True)
@@ -148,7 +148,7 @@ ROBOTS: dict[str, RobotInfo] = {
         torque_limits=[150.0, 150.0, 150.0, 28.0, 28.0, 28.0],
         gripper_kp=20.0,
         gripper_kv=0.5,
-        gripper_force_limit=3.0,
+        gripper_force_limit=6.0,
     ),
     "panda": RobotInfo(
         name="panda",
@@ -171,7 +171,7 @@ ROBOTS: dict[str, RobotInfo] = {
         torque_limits=[80.0, 80.0, 80.0, 80.0, 80.0, 12.0, 12.0],
         gripper_kp=1000.0,
         gripper_kv=0.0,
-        gripper_force_limit=20.0,
+        gripper_force_limit=40.0,
     ),
 }
 
@@ -276,10 +276,10 @@ def build_robot_spec(robot: str):
         if geom.contype or geom.conaffinity:
             geom.contype = 2
             geom.conaffinity = 1
-    # Pads: high friction with torsional friction, so a held can does not pivot.
+    # Pads: rubber-on-aluminium friction, with torsional friction so a held can does not pivot.
     for pad in info.finger_pads:
         geom = arm.geom(pad)
-        geom.friction = [1.5, 0.02, 0.0001]
+        geom.friction = [0.5, 0.01, 0.0001]
         geom.condim = 4
     return arm
 

@@ -42,7 +42,7 @@ class ObjectSpec:
 
 
 #: A slim 250 ml drink can (full), graspable by the 2F-140 and by the Panda hand (opens to 8 cm).
-CAN = ObjectSpec(radius=0.03, height=0.12, mass=0.27, friction=1.0)
+CAN = ObjectSpec(radius=0.03, height=0.12, mass=0.27, friction=0.5)
 #: A wide mug: 10 cm inside, so a can released above it drops in.
 CUP = ObjectSpec(radius=0.056, height=0.10, mass=0.35, friction=0.8, inner_radius=0.05)
 

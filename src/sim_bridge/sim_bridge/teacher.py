@@ -179,7 +179,7 @@ def _pouring(s: _Script, home: np.ndarray) -> None:
     # Hold the can beside the cup (on the can's side) and roll its top over the cup.
     side = np.sign(can[1] - cup[1]) or -1.0
     pour_xy = cup[:2] + np.array([0.0, 0.07 * side])
-    pour_z = cup_spec.height + 0.12
+    pour_z = cup_spec.height + 0.14
     angle = np.deg2rad(100.0) * side  # rotation about +x moves the can's top towards -y*sign
     tilted = Rotation.from_euler("x", angle).as_matrix() @ TOOL_DOWN
     s.move(s.above(can, gh + 0.12), 2.0)

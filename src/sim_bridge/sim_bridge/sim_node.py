@@ -1,0 +1,252 @@
+"""ROS 2 node ``sim_node``: the MuJoCo simulation behind ros2_control-like topics.
+
+Publishes (stamped with the simulated time)
+    ``/joint_states`` (sensor_msgs/JointState, arm then gripper joints), ``/clock``,
+    ``/gripper_width`` (sensor_msgs/JointState, the single name ``gripper_width``, opening [m]),
+    ``/sim/object_poses`` (lfd_msgs/TrackedObjects, ground truth, frame ``world``).
+Subscribes
+    ``/<arm_controller>/commands`` (std_msgs/Float64MultiArray, arm joint positions [rad] in the
+    order of /joint_states), ``/gripper_controller/commands`` (one value: opening [m]).
+Services
+    ``/reset_scene`` (lfd_msgs/srv/ResetScene), ``/move_object`` (lfd_msgs/srv/MoveObject).
+
+The node is a thin adapter: :class:`~sim_bridge.simulation.Simulation` does the work. The
+simulation is paced against a steady wall clock at ``real_time_factor`` (0 = as fast as possible)
+and publishes ``/clock``, so every node with ``use_sim_time`` follows it.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+
+from lfd_msgs.msg import SceneObject, TrackedObjects
+from lfd_msgs.srv import MoveObject, ResetScene
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from .conversions import pose_from_pose_msg, pose_msg_from_pose, stamp_fields_from_seconds
+from .robots import ROBOTS
+from .scene import SceneConfig
+from .simulation import Simulation
+
+__all__ = ["SimNode", "main"]
+
+
+def _float_param(node, name, value, description, lo, hi, step=0.0):
+    node.declare_parameter(
+        name,
+        float(value),
+        ParameterDescriptor(
+            description=description,
+            floating_point_range=[FloatingPointRange(from_value=float(lo), to_value=float(hi), step=step)],
+            read_only=True,
+        ),
+    )
+    return node.get_parameter(name).value
+
+
+class SimNode(Node):
+    """The simulation node (see the module docstring)."""
+
+    def __init__(self, **kwargs):
+        super().__init__("sim_node", **kwargs)
+        robot = self.declare_parameter(
+            "robot",
+            "panda",
+            ParameterDescriptor(description="Arm + gripper: 'ur5e' (2F-140) or 'panda' (Franka hand)", read_only=True),
+        ).value
+        if robot not in ROBOTS:
+            raise ValueError(f"parameter robot must be one of {sorted(ROBOTS)}, got {robot!r}")
+        controller = self.declare_parameter(
+            "arm_controller",
+            "arm_controller",
+            ParameterDescriptor(description="Arm commands arrive on /<arm_controller>/commands", read_only=True),
+        ).value
+        can_xy = self.declare_parameter(
+            "can_position",
+            [0.45, -0.15],
+            ParameterDescriptor(description="Can base centre (x, y) on the table [m], world frame", read_only=True),
+        ).value
+        cup_xy = self.declare_parameter(
+            "cup_position",
+            [0.40, 0.15],
+            ParameterDescriptor(description="Cup base centre (x, y) on the table [m], world frame", read_only=True),
+        ).value
+        self.joint_state_rate = _float_param(
+            self, "joint_state_rate", 500.0, "Rate of /joint_states, /gripper_width and /clock [Hz of simulated time]", 1.0, 1000.0
+        )
+        self.object_pose_rate = _float_param(
+            self, "object_pose_rate", 100.0, "Rate of /sim/object_poses [Hz of simulated time]", 1.0, 1000.0
+        )
+        self.real_time_factor = _float_param(
+            self, "real_time_factor", 1.0, "Simulated seconds per wall-clock second; 0 = as fast as possible", 0.0, 100.0
+        )
+        timestep = _float_param(self, "timestep", 0.001, "Physics timestep [s]", 0.0002, 0.005)
+        seed = self.declare_parameter(
+            "seed",
+            0,
+            ParameterDescriptor(
+                description="Seed of the simulation's random generator",
+                integer_range=[IntegerRange(from_value=0, to_value=2**31 - 1, step=1)],
+                read_only=True,
+            ),
+        ).value
+
+        scene = SceneConfig(can_position=tuple(can_xy), cup_position=tuple(cup_xy), timestep=timestep)
+        self.sim = Simulation(robot, scene=scene, seed=seed)
+        self.n_arm = len(self.sim.info.arm_joint_names)
+        dt = self.sim.timestep
+        self._steps_per_publish = max(1, int(round(1.0 / (self.joint_state_rate * dt))))
+        self._steps_per_objects = max(1, int(round(1.0 / (self.object_pose_rate * dt))))
+        self._step_count = 0
+        self._next_objects = 0.0
+
+        reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+        self.pub_joints = self.create_publisher(JointState, "/joint_states", reliable)
+        self.pub_width = self.create_publisher(JointState, "/gripper_width", reliable)
+        self.pub_clock = self.create_publisher(ClockMsg, "/clock", reliable)
+        self.pub_objects = self.create_publisher(TrackedObjects, "/sim/object_poses", reliable)
+        self.create_subscription(Float64MultiArray, f"/{controller}/commands", self._on_arm_command, 10)
+        self.create_subscription(Float64MultiArray, "/gripper_controller/commands", self._on_gripper_command, 10)
+        self.create_service(ResetScene, "/reset_scene", self._on_reset)
+        self.create_service(MoveObject, "/move_object", self._on_move)
+
+        self._joint_msg = JointState()
+        self._joint_msg.name = list(self.sim.joint_names)
+        self._width_msg = JointState()
+        self._width_msg.name = ["gripper_width"]
+        self._clock_msg = ClockMsg()
+
+        # Pace against a steady wall clock (independent of use_sim_time: this node makes the time).
+        self._wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self._tick_period = 0.005
+        self._wall_origin = None
+        self._sim_origin = 0.0
+        self.create_timer(self._tick_period, self._on_tick, clock=self._wall)
+        self._publish_state()
+        self.get_logger().info(
+            f"simulating {robot} at {self.joint_state_rate:g} Hz state rate, real-time factor "
+            f"{self.real_time_factor:g}, arm commands on /{controller}/commands"
+        )
+
+    # ------------------------------------------------------------ callbacks
+    def _on_arm_command(self, msg: Float64MultiArray) -> None:
+        if len(msg.data) != self.n_arm:
+            self.get_logger().warn(
+                f"arm command needs {self.n_arm} values (order of /joint_states), got {len(msg.data)}",
+                throttle_duration_sec=1.0,
+            )
+            return
+        try:
+            self.sim.set_arm_command(np.asarray(msg.data, dtype=float))
+        except ValueError as err:
+            self.get_logger().warn(f"arm command rejected: {err}", throttle_duration_sec=1.0)
+
+    def _on_gripper_command(self, msg: Float64MultiArray) -> None:
+        if len(msg.data) != 1 or not np.isfinite(msg.data[0]):
+            self.get_logger().warn("gripper command needs one finite value (opening [m])", throttle_duration_sec=1.0)
+            return
+        self.sim.set_gripper_command(float(msg.data[0]))
+
+    def _on_reset(self, request, response):
+        try:
+            poses = {o.name: pose_from_pose_msg(o.pose) for o in request.objects}
+            q = list(request.joint_positions) or None
+            self.sim.reset(object_poses=poses or None, arm_configuration=q)
+        except ValueError as err:
+            response.success, response.message = False, str(err)
+            return response
+        self._wall_origin = None  # restart pacing from the new time origin
+        self._step_count = 0
+        self._next_objects = 0.0
+        self._publish_state()
+        response.success, response.message = True, "scene reset"
+        return response
+
+    def _on_move(self, request, response):
+        try:
+            p, q = pose_from_pose_msg(request.pose)
+            self.sim.move_object(request.name, p, q, float(request.duration))
+        except ValueError as err:
+            response.success, response.message = False, str(err)
+            return response
+        response.success = True
+        response.message = f"moving {request.name} over {request.duration:g} s" if request.duration > 0 else "teleported"
+        return response
+
+    def _on_tick(self) -> None:
+        """Advance the simulation to where the wall clock says it should be, publishing on the way."""
+        now = time.monotonic()
+        if self._wall_origin is None:
+            self._wall_origin, self._sim_origin = now, self.sim.time
+        budget_end = now + 0.8 * self._tick_period if self.real_time_factor > 0 else now + 0.02
+        if self.real_time_factor > 0:
+            target = self._sim_origin + self.real_time_factor * (now - self._wall_origin)
+            if target - self.sim.time > 0.25 * self.real_time_factor:
+                # Too far behind (machine busy): drop the backlog instead of spiralling.
+                self._wall_origin, self._sim_origin = now, self.sim.time
+                target = self.sim.time
+        else:
+            target = np.inf
+        dt = self.sim.timestep
+        while self.context.ok() and self.sim.time + 0.5 * dt < target and time.monotonic() < budget_end:
+            n = self._steps_per_publish - (self._step_count % self._steps_per_publish)
+            self.sim.step(n)
+            self._step_count += n
+            self._publish_state()
+
+    # ------------------------------------------------------------ publishing
+    def _publish_state(self) -> None:
+        sim = self.sim
+        sec, nsec = stamp_fields_from_seconds(sim.time)
+        self._clock_msg.clock.sec, self._clock_msg.clock.nanosec = sec, nsec
+        self.pub_clock.publish(self._clock_msg)
+        msg = self._joint_msg
+        msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nsec
+        msg.position = sim.joint_positions().tolist()
+        msg.velocity = sim.joint_velocities().tolist()
+        msg.effort = sim.joint_efforts().tolist()
+        self.pub_joints.publish(msg)
+        w = self._width_msg
+        w.header.stamp.sec, w.header.stamp.nanosec = sec, nsec
+        w.position = [sim.gripper_width()]
+        self.pub_width.publish(w)
+        if sim.time + 0.5 * self.sim.timestep >= self._next_objects:
+            self._next_objects = sim.time + self._steps_per_objects * self.sim.timestep - 0.5 * self.sim.timestep
+            out = TrackedObjects()
+            out.header.stamp.sec, out.header.stamp.nanosec = sec, nsec
+            out.header.frame_id = "world"
+            for name, (p, q) in sim.object_poses().items():
+                obj = SceneObject()
+                obj.name = name
+                pose_msg_from_pose(obj.pose, p, q)
+                out.objects.append(obj)
+            self.pub_objects.publish(out)
+
+
+def main(args=None) -> None:
+    """Console script ``sim_node``."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = SimNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
