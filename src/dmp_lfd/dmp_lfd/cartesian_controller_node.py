@@ -1,0 +1,179 @@
+"""ROS 2 node ``cartesian_controller``: end-effector pose targets -> joint position commands.
+
+Subscribes
+    ``target_topic`` (geometry_msgs/PoseStamped, default ``/cartesian_controller/target``): the
+    end-effector pose to reach, in the robot's base frame; ``/joint_states`` (sensor_msgs/JointState).
+Publishes
+    ``/<controller_name>/commands`` (std_msgs/Float64MultiArray): arm joint positions [rad] in
+    ``joint_names`` order; ``/cartesian_controller/status`` (std_msgs/String): a message each time a
+    target cannot be followed (unreachable, invalid), empty strings are never sent.
+
+One IK step (:class:`dmp_lfd.ik.CartesianIK`) runs per target message, warm-started from the last
+solution; after a pause of ``reseed_after`` without targets the solver restarts from the measured
+joint positions. Without targets the last command stays, so the arm holds still.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, String
+
+from .conversions import wxyz_from_xyzw
+from .ik import CartesianIK, IKSettings
+from .ik_exceptions import IKError
+
+__all__ = ["CartesianControllerNode", "main", "declare_float", "default_joint_names"]
+
+
+def declare_float(node: Node, name: str, value: float, description: str, lo: float, hi: float,
+                  read_only: bool = True) -> float:
+    """Declare a float parameter with a description and a range; return its value."""
+    node.declare_parameter(name, float(value), ParameterDescriptor(
+        description=description, read_only=read_only,
+        floating_point_range=[FloatingPointRange(from_value=float(lo), to_value=float(hi))]))
+    return float(node.get_parameter(name).value)
+
+
+def default_joint_names(description: str) -> list[str]:
+    """Arm joint names of a built-in robot (sim_bridge), or [] (= the solver's frame chain)."""
+    try:
+        from sim_bridge.robots import ROBOTS
+    except ImportError:  # pragma: no cover
+        return []
+    info = ROBOTS.get(description)
+    return list(info.arm_joint_names) if info else []
+
+
+def default_velocity_limits(description: str, n: int) -> list[float]:
+    from .ik import PANDA_VELOCITY_LIMITS, UR5E_VELOCITY_LIMITS
+
+    table = {"panda": PANDA_VELOCITY_LIMITS, "ur5e": UR5E_VELOCITY_LIMITS}
+    limits = table.get(description)
+    return list(limits) if limits and len(limits) == n else []
+
+
+class CartesianControllerNode(Node):
+    """Differential IK from PoseStamped targets to a position controller's command topic."""
+
+    def __init__(self, **kwargs):
+        super().__init__("cartesian_controller", **kwargs)
+        ro = ParameterDescriptor
+        description = self.declare_parameter(
+            "robot_description", "panda", ro(description="URDF/MJCF path or built-in robot name "
+                                              "('panda', 'ur5e')", read_only=True)).value
+        frame = self.declare_parameter(
+            "end_effector_frame", "tcp", ro(description="Controlled frame", read_only=True)).value
+        joints = self.declare_parameter(
+            "joint_names", default_joint_names(description) or [""],
+            ro(description="Arm joints in command order (empty: the chain to the frame)",
+               read_only=True)).value
+        joints = [j for j in joints if j]
+        controller = self.declare_parameter(
+            "controller_name", "arm_controller",
+            ro(description="Commands go to /<controller_name>/commands", read_only=True)).value
+        target_topic = self.declare_parameter(
+            "target_topic", "/cartesian_controller/target",
+            ro(description="geometry_msgs/PoseStamped targets", read_only=True)).value
+        settings = IKSettings(
+            damping=declare_float(self, "damping", 1e-4, "DLS damping added to J J^T [m^2]", 0.0, 1.0),
+            posture_gain=declare_float(self, "posture_gain", -1.0,
+                                       "Null-space posture rate [1/s]; -1 = 2 on redundant arms, "
+                                       "0 otherwise", -1.0, 100.0),
+            position_margin=declare_float(self, "position_margin", 0.02,
+                                          "Distance kept from joint limits [rad]", 0.0, 0.5),
+            position_tolerance=declare_float(self, "position_tolerance", 0.005,
+                                             "Residual position error counted as not followed [m]",
+                                             1e-5, 1.0),
+            orientation_tolerance=declare_float(self, "orientation_tolerance", 0.03,
+                                                "Residual orientation error counted as not "
+                                                "followed [rad]", 1e-5, 3.2),
+            unreachable_timeout=declare_float(self, "unreachable_timeout", 0.25,
+                                              "Time a target may stay not followed [s]", 0.0, 10.0),
+        )
+        if settings.posture_gain < 0:
+            settings.posture_gain = None
+        self.reseed_after = declare_float(self, "reseed_after", 0.1,
+                                          "Pause between targets after which IK restarts from the "
+                                          "measured joints [s]", 0.001, 10.0)
+        velocity_scale = declare_float(self, "velocity_scale", 1.0,
+                                       "Fraction of the joint velocity limits to use", 0.01, 1.0)
+        self.ik = CartesianIK.from_description(description, frame, joints or None, settings=settings)
+        self.ik.velocity_limits = self.ik.velocity_limits * velocity_scale
+        limits = default_velocity_limits(description, self.ik.nq)
+        if limits:
+            self.ik.velocity_limits = np.asarray(limits) * velocity_scale
+        self.joint_names = self.ik.joint_names
+        self._index = None
+        self._measured = None
+        self._last_target_time = None
+        self._failed = False
+        self.pub_command = self.create_publisher(Float64MultiArray, f"/{controller}/commands", 10)
+        self.pub_status = self.create_publisher(String, "/cartesian_controller/status", 10)
+        self.create_subscription(JointState, "/joint_states", self._on_joint_state, 10)
+        self.create_subscription(PoseStamped, target_topic, self._on_target, 10)
+        self._command = Float64MultiArray()
+        self.get_logger().info(
+            f"cartesian controller for {description}:{frame}, joints {self.joint_names}, "
+            f"targets on {target_topic}, commands on /{controller}/commands")
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        if self._index is None or len(msg.name) != len(self._index_names):
+            names = list(msg.name)
+            if not all(n in names for n in self.joint_names):
+                return
+            self._index_names = names
+            self._index = np.array([names.index(n) for n in self.joint_names])
+        self._measured = np.asarray(msg.position, dtype=float)[self._index]
+
+    def _on_target(self, msg: PoseStamped) -> None:
+        if self._measured is None:
+            self._report("no /joint_states with the arm joints yet: target ignored")
+            return
+        now = self.get_clock().now().nanoseconds * 1e-9
+        last = self._last_target_time
+        self._last_target_time = now
+        if last is None or now - last > self.reseed_after or self._failed:
+            self.ik.reset(self._measured)
+            self._failed = False
+            dt = 0.002
+        else:
+            dt = min(max(now - last, 1e-4), 0.05)
+        p = msg.pose.position
+        o = msg.pose.orientation
+        try:
+            q = self.ik.step(np.array((p.x, p.y, p.z)),
+                             wxyz_from_xyzw(np.array((o.x, o.y, o.z, o.w))), dt)
+        except IKError as exc:
+            self._failed = True
+            self._report(str(exc))
+            return
+        self._command.data = q.tolist()
+        self.pub_command.publish(self._command)
+
+    def _report(self, text: str) -> None:
+        self.get_logger().warn(text, throttle_duration_sec=1.0)
+        self.pub_status.publish(String(data=text))
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = CartesianControllerNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,430 @@
+"""ROS 2 node ``execute_dmp_lfd``: the ``/execute_task`` action (thesis section 3.2.2, reproduction).
+
+Action
+    ``/execute_task`` (lfd_msgs/action/ExecuteTask): a task message or a task bag path, a time
+    scale. Feedback at ``feedback_rate``; result with an ``error_code`` and an ``error_msg``.
+Subscribes
+    ``/joint_states`` (arm joints, for the measured end-effector pose), ``/gripper_width``
+    (sensor_msgs/JointState, opening [m]), ``/tracked_objects`` (lfd_msgs/TrackedObjects),
+    ``/cartesian_controller/status`` (std_msgs/String: the controller could not follow).
+Publishes
+    ``target_topic`` (geometry_msgs/PoseStamped, default ``/cartesian_controller/target``): the
+    DMP's end-effector pose every control period, for :mod:`dmp_lfd.cartesian_controller_node`;
+    ``/<gripper_controller>/commands`` (std_msgs/Float64MultiArray, [opening m]).
+
+The node is a thin adapter around :class:`dmp_lfd.execution.TaskExecution`. A timer on the node's
+clock (simulated time with ``use_sim_time``) steps it at ``control_rate``.
+
+Goal policy (parameter ``goal_policy``): ``preempt`` (default) aborts a running goal when a new one
+is accepted (its result has ``PREEMPTED``), ``reject`` refuses new goals while one runs. Never two
+run at once: a new goal starts only after the old one has stopped.
+
+Faults end the goal with an error code and leave the arm holding still (no new targets: the
+controller keeps the last command): a reference object lost past ``object_timeout``, the controller
+reporting an unreachable target (``IK_FAILED``), joint states older than ``joint_state_timeout``
+(``JOINT_STATES_STALE``), a missing or unreadable task bag, a gripper that does not finish. A cancel
+stops the targets at the next control tick.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import threading
+
+import numpy as np
+import rclpy
+from action_msgs.msg import GoalStatus  # noqa: F401  (documented status values)
+from geometry_msgs.msg import PoseStamped
+from lfd_msgs.action import ExecuteTask
+from lfd_msgs.msg import TrackedObjects
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, String
+
+from .cartesian_controller_node import declare_float, default_joint_names
+from .conversions import (RclpyTypes, pose_to_msg, poses_to_arrays, seconds_from_time,
+                          task_from_msg)
+from .execution import (ExecuteErrorCode, ExecutionError, ExecutionSettings, ExecutionState,
+                        TaskExecution, segments_from_task)
+
+__all__ = ["ExecuteNode", "main", "load_task"]
+
+
+def load_task(goal) -> object:
+    """The :class:`~dmp_lfd.task_learning.Task` of an ExecuteTask goal.
+
+    Raises
+    ------
+    ExecutionError
+        ``INVALID_TASK`` (both or neither of task and bag, or an unparsable task message),
+        ``TASK_BAG_NOT_FOUND``, ``TASK_BAG_UNREADABLE``.
+    """
+    has_task = len(goal.task.segments) > 0
+    has_bag = bool(goal.task_bag_path)
+    if has_task == has_bag:
+        raise ExecutionError(ExecuteErrorCode.INVALID_TASK,
+                             "give either task (with segments) or task_bag_path, not "
+                             + ("both" if has_task else "neither"))
+    if has_task:
+        try:
+            return task_from_msg(goal.task)
+        except (ValueError, KeyError) as exc:
+            raise ExecutionError(ExecuteErrorCode.INVALID_TASK, f"task: {exc}") from exc
+    path = goal.task_bag_path
+    if not os.path.exists(path):
+        raise ExecutionError(ExecuteErrorCode.TASK_BAG_NOT_FOUND, f"task_bag_path {path!r} does not exist")
+    try:
+        from .bag_io import read_task
+
+        return read_task(path)
+    except Exception as exc:  # rosbags raises many types on a damaged bag
+        raise ExecutionError(ExecuteErrorCode.TASK_BAG_UNREADABLE,
+                             f"task_bag_path {path!r} cannot be read: {exc}") from exc
+
+
+class _Run:
+    """One goal being executed (touched by the control timer and the execute callback)."""
+
+    def __init__(self, goal_handle, execution: TaskExecution, segment_count: int):
+        self.goal_handle = goal_handle
+        self.execution = execution
+        self.segment_count = segment_count
+        self.done = threading.Event()
+        self.code = ExecuteErrorCode.INTERNAL_ERROR
+        self.message = ""
+        self.last_tick = None
+        self.next_feedback = -math.inf
+
+
+class ExecuteNode(Node):
+    """Action server executing learned tasks (see the module docstring)."""
+
+    def __init__(self, **kwargs):
+        super().__init__("execute_dmp_lfd", **kwargs)
+        pd = ParameterDescriptor
+        description = self.declare_parameter(
+            "robot_description", "panda",
+            pd(description="URDF/MJCF path or built-in robot name of the executing arm",
+               read_only=True)).value
+        frame = self.declare_parameter(
+            "end_effector_frame", "tcp", pd(description="End-effector frame", read_only=True)).value
+        joints = self.declare_parameter(
+            "joint_names", default_joint_names(description) or [""],
+            pd(description="Arm joints (empty: the chain to the frame)", read_only=True)).value
+        self.frame_id = self.declare_parameter(
+            "frame_id", "world", pd(description="Frame of targets and tracked objects",
+                                    read_only=True)).value
+        target_topic = self.declare_parameter(
+            "target_topic", "/cartesian_controller/target",
+            pd(description="Where end-effector targets go (PoseStamped)", read_only=True)).value
+        gripper_controller = self.declare_parameter(
+            "gripper_controller", "gripper_controller",
+            pd(description="Gripper commands go to /<gripper_controller>/commands",
+               read_only=True)).value
+        self.goal_policy = self.declare_parameter(
+            "goal_policy", "preempt",
+            pd(description="A new goal while one runs: 'preempt' the old one or 'reject' the new",
+               read_only=True)).value
+        if self.goal_policy not in ("preempt", "reject"):
+            raise ValueError(f"goal_policy must be 'preempt' or 'reject', got {self.goal_policy!r}")
+        self.control_rate = declare_float(self, "control_rate", 500.0,
+                                          "DMP steps per second [Hz] on the node's clock", 10.0, 2000.0)
+        self.feedback_rate = declare_float(self, "feedback_rate", 20.0, "Feedback messages a second [Hz]",
+                                           0.1, 500.0)
+        self.joint_state_timeout = declare_float(self, "joint_state_timeout", 0.25,
+                                                 "Joint states older than this abort [s]", 0.005, 10.0)
+        default_open, default_closed = 0.08, 0.0
+        try:
+            from sim_bridge.robots import ROBOTS
+            if description in ROBOTS:
+                default_open = ROBOTS[description].gripper_open_width
+                default_closed = ROBOTS[description].gripper_closed_width
+        except ImportError:  # pragma: no cover
+            pass
+        self.gripper_open = declare_float(self, "gripper_open_width", default_open,
+                                          "Opening commanded to release [m]", 0.0, 0.5)
+        self.gripper_closed = declare_float(self, "gripper_closed_width", default_closed,
+                                            "Opening commanded to grasp [m]", 0.0, 0.5)
+        d = ExecutionSettings()
+        self.settings_template = ExecutionSettings(
+            object_timeout=declare_float(self, "object_timeout", d.object_timeout,
+                                         "A reference object unseen this long aborts [s]", 0.01, 60.0),
+            goal_update_position=declare_float(self, "goal_update_position", d.goal_update_position,
+                                               "Goal change passed to the DMP [m]", 0.0, 0.1),
+            goal_filter_gain=declare_float(self, "goal_filter_gain", d.goal_filter_gain,
+                                           "Goal filter gain for DMPs learned without one", 0.0, 100.0),
+            settle_timeout=declare_float(self, "settle_timeout", d.settle_timeout,
+                                         "Longest wait for arrival at a segment's end [s]", 0.0, 30.0),
+            gripper_timeout=declare_float(self, "gripper_timeout", d.gripper_timeout,
+                                          "Longest wait for a gripper action [s]", 0.1, 60.0),
+            grasp_min_width=declare_float(self, "grasp_min_width", d.grasp_min_width,
+                                          "A grasp closing below this held nothing [m]; 0 = off",
+                                          0.0, 0.2),
+        )
+
+        from .ik import CartesianIK
+        self.kinematics = CartesianIK.from_description(description, frame,
+                                                       [j for j in joints if j] or None)
+        self.joint_names = self.kinematics.joint_names
+        self._types = RclpyTypes()
+        self._lock = threading.Lock()
+        self._run: _Run | None = None
+        self._goal_handle = None
+        self._joint_index = None
+        self._joint_names_seen = None
+        self._q = None
+        self._q_stamp = None       # node clock [s] when the last joint state arrived
+        self._width = None
+        self._controller_error = None
+        self._objects_seen: dict = {}
+
+        sensors = MutuallyExclusiveCallbackGroup()
+        self._timer_group = MutuallyExclusiveCallbackGroup()
+        self.create_subscription(JointState, "/joint_states", self._on_joint_state, 10,
+                                 callback_group=sensors)
+        self.create_subscription(JointState, "/gripper_width", self._on_width, 10,
+                                 callback_group=sensors)
+        self.create_subscription(TrackedObjects, "/tracked_objects", self._on_objects, 10,
+                                 callback_group=sensors)
+        self.create_subscription(String, "/cartesian_controller/status", self._on_controller_status,
+                                 10, callback_group=sensors)
+        self.pub_target = self.create_publisher(PoseStamped, target_topic, 10)
+        self.pub_gripper = self.create_publisher(Float64MultiArray,
+                                                 f"/{gripper_controller}/commands", 10)
+        self._action = ActionServer(
+            self, ExecuteTask, "/execute_task",
+            execute_callback=self._execute,
+            goal_callback=self._on_goal,
+            handle_accepted_callback=self._on_accepted,
+            cancel_callback=lambda _goal: CancelResponse.ACCEPT,
+            callback_group=ReentrantCallbackGroup(),
+        )
+        self._timer = self.create_timer(1.0 / self.control_rate, self._tick,
+                                        callback_group=self._timer_group)
+        self._target_msg = PoseStamped()
+        self._target_msg.header.frame_id = self.frame_id
+        self._gripper_sent = None
+        self.get_logger().info(
+            f"/execute_task ready: {description}:{frame} at {self.control_rate:g} Hz, "
+            f"goal policy {self.goal_policy}, targets on {target_topic}")
+
+    # -- clocks and sensors -----------------------------------------------------------------------
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        names = list(msg.name)
+        if names != self._joint_names_seen:
+            if not all(n in names for n in self.joint_names):
+                return
+            self._joint_names_seen = names
+            self._joint_index = np.array([names.index(n) for n in self.joint_names])
+        self._q = np.asarray(msg.position, dtype=float)[self._joint_index]
+        self._q_stamp = self._now()
+
+    def _on_width(self, msg: JointState) -> None:
+        if msg.position:
+            self._width = float(msg.position[0])
+
+    def _on_objects(self, msg: TrackedObjects) -> None:
+        stamp = seconds_from_time(msg.header.stamp)
+        if not msg.objects:
+            return
+        p, q = poses_to_arrays([o.pose for o in msg.objects])
+        for i, o in enumerate(msg.objects):
+            self._objects_seen[o.name] = (p[i], q[i], stamp)
+        run = self._run
+        if run is not None:
+            for i, o in enumerate(msg.objects):
+                run.execution.update_object(o.name, p[i], q[i], stamp)
+
+    def _on_controller_status(self, msg: String) -> None:
+        if msg.data:
+            self._controller_error = msg.data
+
+    # -- action callbacks -------------------------------------------------------------------------
+
+    def _on_goal(self, goal_request) -> GoalResponse:
+        with self._lock:
+            busy = self._goal_handle is not None and self._goal_handle.is_active
+        if busy and self.goal_policy == "reject":
+            self.get_logger().info("goal rejected: another goal is running (goal_policy=reject)")
+            return GoalResponse.REJECT
+        return GoalResponse.ACCEPT
+
+    def _on_accepted(self, goal_handle) -> None:
+        with self._lock:
+            old = self._goal_handle
+            if old is not None and old.is_active:
+                self.get_logger().info("preempting the running goal")
+                old.abort()
+            self._goal_handle = goal_handle
+        goal_handle.execute()
+
+    def _result(self, code: ExecuteErrorCode, message: str, execution: TaskExecution | None = None):
+        r = ExecuteTask.Result()
+        r.success = code == ExecuteErrorCode.SUCCESS
+        r.error_code = int(code)
+        r.error_msg = message
+        if execution is not None and execution._target is not None and self._q is not None:
+            p, q = self.kinematics.forward_kinematics(self._q)
+            summary = execution.result(self._now(), p, q)
+            r.final_position_error = summary.final_position_error
+            r.final_orientation_error = summary.final_orientation_error
+            r.segments_completed = summary.segments_completed
+        return r
+
+    def _execute(self, goal_handle):
+        """Validate the goal, hand it to the control timer, and wait until the timer ends it."""
+        # Never two at once: wait until a preempted run has stopped.
+        previous = self._run
+        if previous is not None:
+            previous.done.wait(timeout=5.0)
+        goal = goal_handle.request
+        try:
+            scale = 1.0 if goal.time_scale == 0.0 else float(goal.time_scale)
+            settings = ExecutionSettings(**{**self.settings_template.__dict__, "time_scale": scale})
+            task = load_task(goal)
+            segments = segments_from_task(task)
+            execution = TaskExecution(segments, self.gripper_open, self.gripper_closed, settings)
+            if self._q is None or self._now() - self._q_stamp > self.joint_state_timeout:
+                raise ExecutionError(ExecuteErrorCode.JOINT_STATES_STALE,
+                                     "no recent /joint_states with the arm joints "
+                                     f"{self.joint_names}")
+        except ExecutionError as exc:
+            self.get_logger().warn(f"goal refused: {exc}")
+            goal_handle.abort()
+            return self._result(exc.code, str(exc))
+        if not goal_handle.is_active:
+            return self._result(ExecuteErrorCode.PREEMPTED, "preempted before it started")
+        for name, (p, q, stamp) in self._objects_seen.items():
+            execution.update_object(name, p, q, stamp)
+        self._controller_error = None
+        p, q = self.kinematics.forward_kinematics(self._q)
+        run = _Run(goal_handle, execution, len(segments))
+        try:
+            execution.start(self._now(), p, q)
+        except ExecutionError:
+            pass  # reported by the first tick
+        self._run = run
+        while not run.done.wait(timeout=0.5):
+            if not rclpy.ok(context=self.context):
+                break
+        if self._run is run:
+            self._run = None
+        code, message = run.code, run.message
+        if code == ExecuteErrorCode.SUCCESS:
+            goal_handle.succeed()
+        elif code == ExecuteErrorCode.CANCELED:
+            goal_handle.canceled()
+        elif goal_handle.is_active:
+            goal_handle.abort()
+        self.get_logger().info(f"goal ended: {code.name} {message}")
+        return self._result(code, message, execution)
+
+    # -- control tick -----------------------------------------------------------------------------
+
+    def _end(self, run: _Run, code: ExecuteErrorCode, message: str = "") -> None:
+        run.code, run.message = code, message
+        if self._run is run:
+            self._run = None
+        run.done.set()
+
+    def _tick(self) -> None:
+        run = self._run
+        if run is None or run.done.is_set():
+            return
+        gh = run.goal_handle
+        now = self._now()
+        if not gh.is_active:
+            self._end(run, ExecuteErrorCode.PREEMPTED, "preempted by a newer goal")
+            return
+        if gh.is_cancel_requested:
+            self._end(run, ExecuteErrorCode.CANCELED, "canceled")
+            return
+        execution = run.execution
+        if execution.state == ExecutionState.FAILED:
+            err = execution.error
+            self._end(run, err.code, str(err))
+            return
+        if self._controller_error is not None:
+            self._end(run, ExecuteErrorCode.IK_FAILED, self._controller_error)
+            return
+        if self._q is None or now - self._q_stamp > self.joint_state_timeout:
+            age = math.inf if self._q_stamp is None else now - self._q_stamp
+            self._end(run, ExecuteErrorCode.JOINT_STATES_STALE,
+                      f"/joint_states not received for {age:.3f} s "
+                      f"(timeout {self.joint_state_timeout:g} s)")
+            return
+        nominal = 1.0 / self.control_rate
+        if run.last_tick is not None and now <= run.last_tick:
+            return  # the (simulated) clock has not moved
+        dt = nominal if run.last_tick is None else min(now - run.last_tick, 10 * nominal)
+        run.last_tick = now
+        p, q = self.kinematics.forward_kinematics(self._q)
+        try:
+            cmd = execution.step(now, dt, p, q, self._width)
+        except ExecutionError as exc:
+            self._end(run, exc.code, str(exc))
+            return
+        except Exception as exc:  # a bug must not leave the goal hanging
+            self._end(run, ExecuteErrorCode.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
+            return
+        self._publish_target(cmd, now)
+        if cmd.gripper_width is not None and cmd.gripper_width != self._gripper_sent:
+            self.pub_gripper.publish(Float64MultiArray(data=[float(cmd.gripper_width)]))
+            self._gripper_sent = cmd.gripper_width
+        if now >= run.next_feedback:
+            run.next_feedback = now + 1.0 / self.feedback_rate
+            self._publish_feedback(run, cmd, now)
+        if execution.state == ExecutionState.SUCCEEDED:
+            self._end(run, ExecuteErrorCode.SUCCESS, "")
+
+    def _publish_target(self, cmd, now: float) -> None:
+        msg = self._target_msg
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.pose = pose_to_msg(self._types, cmd.position, cmd.quaternion)
+        self.pub_target.publish(msg)
+
+    def _publish_feedback(self, run: _Run, cmd, now: float) -> None:
+        fb = ExecuteTask.Feedback()
+        fb.segment_index = int(cmd.segment_index)
+        fb.segment_count = int(run.segment_count)
+        fb.phase = float(cmd.phase)
+        fb.target_pose = self._target_msg
+        ref = run.execution.reference_pose()
+        if ref is not None:
+            fb.reference_object_pose.header.frame_id = self.frame_id
+            fb.reference_object_pose.pose = pose_to_msg(self._types, ref[0], ref[1])
+        fb.goal_updates = int(run.execution.goal_updates)
+        run.goal_handle.publish_feedback(fb)
+
+    def destroy_node(self):
+        self._action.destroy()
+        super().destroy_node()
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = ExecuteNode()
+        executor = MultiThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

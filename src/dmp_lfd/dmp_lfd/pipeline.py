@@ -1,0 +1,116 @@
+"""Start the LfD nodes without ``ros2 launch``: learning, execution and the Cartesian controller.
+
+``lfd_pipeline`` (console script, or ``python -m dmp_lfd.pipeline``) runs ``learn_dmp_lfd``,
+``execute_dmp_lfd`` and ``cartesian_controller`` in one process on a MultiThreadedExecutor.
+Parameters go the usual way, per node or for all::
+
+    python -m dmp_lfd.pipeline --ros-args -p use_sim_time:=true \\
+        -p execute_dmp_lfd:robot_description:=panda -p cartesian_controller:robot_description:=panda
+
+:func:`start_pipeline` starts the same thing as a subprocess (for scripts and tests), with the
+environment of the caller (keep it DDS-isolated: :func:`dmp_lfd.ros_isolation.isolate_ros_environment`).
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import subprocess
+import sys
+
+__all__ = ["build_nodes", "main", "start_pipeline", "ros_args"]
+
+
+def _learn_node_class():
+    """The learning node class of :mod:`dmp_lfd.learn_node`, or None if it is not installed."""
+    try:
+        module = importlib.import_module("dmp_lfd.learn_node")
+    except ImportError:
+        return None
+    from rclpy.node import Node
+
+    for name in ("LearnNode", "LearnDmpLfdNode", "LearnDMPLfDNode"):
+        cls = getattr(module, name, None)
+        if cls is not None:
+            return cls
+    for value in vars(module).values():
+        if isinstance(value, type) and issubclass(value, Node) and value is not Node \
+                and value.__module__ == module.__name__:
+            return value
+    return None
+
+
+def build_nodes(learn: bool = True, execute: bool = True, controller: bool = True, **node_kwargs):
+    """Create the pipeline's nodes on the current default context; returns a list of nodes."""
+    from .cartesian_controller_node import CartesianControllerNode
+    from .execute_node import ExecuteNode
+
+    nodes = []
+    if learn:
+        cls = _learn_node_class()
+        if cls is None:
+            raise RuntimeError("dmp_lfd.learn_node is not available")
+        nodes.append(cls(**node_kwargs))
+    if controller:
+        nodes.append(CartesianControllerNode(**node_kwargs))
+    if execute:
+        nodes.append(ExecuteNode(**node_kwargs))
+    return nodes
+
+
+def main(args=None) -> None:
+    """Console script ``lfd_pipeline``: flags ``--no-learn``, ``--no-execute``, ``--no-controller``."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+
+    argv = list(sys.argv[1:] if args is None else args)
+    flags = {"--no-learn", "--no-execute", "--no-controller"}
+    chosen = {a for a in argv if a in flags}
+    rest = [a for a in argv if a not in flags]
+    rclpy.init(args=[sys.argv[0], *rest])
+    nodes = []
+    executor = None
+    try:
+        nodes = build_nodes(learn="--no-learn" not in chosen, execute="--no-execute" not in chosen,
+                            controller="--no-controller" not in chosen)
+        executor = MultiThreadedExecutor(num_threads=4)
+        for node in nodes:
+            executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if executor is not None:
+            executor.shutdown()
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def ros_args(parameters: dict, node: str | None = None) -> list[str]:
+    """``--ros-args -p name:=value ...`` for a dict of parameters (lists as YAML)."""
+    out = ["--ros-args"]
+    for name, value in parameters.items():
+        if isinstance(value, bool):
+            text = "true" if value else "false"
+        elif isinstance(value, (list, tuple)):
+            text = "[" + ", ".join(repr(v) if isinstance(v, str) else str(v) for v in value) + "]"
+        else:
+            text = str(value)
+        out += ["-p", f"{node + ':' if node else ''}{name}:={text}"]
+    return out
+
+
+def start_pipeline(parameters: dict | None = None, flags=(), log_path: str | None = None,
+                   **popen_kwargs) -> subprocess.Popen:
+    """Start ``python -m dmp_lfd.pipeline`` with ``parameters`` (for every node) as a subprocess."""
+    cmd = [sys.executable, "-m", "dmp_lfd.pipeline", *flags]
+    if parameters:
+        cmd += ros_args(parameters)
+    out = open(log_path, "w") if log_path else subprocess.DEVNULL
+    return subprocess.Popen(cmd, env=dict(os.environ), stdout=out, stderr=subprocess.STDOUT,
+                            **popen_kwargs)
+
+
+if __name__ == "__main__":
+    main()
