@@ -24,6 +24,9 @@ setup(
             "learn_cli = dmp_lfd.learn_cli:main",
             "plot_segmentation = dmp_lfd.learn_cli:plot_main",
             # execution
+            "execute_node = dmp_lfd.execute_node:main",
+            "cartesian_controller_node = dmp_lfd.cartesian_controller_node:main",
+            "lfd_pipeline = dmp_lfd.pipeline:main",
         ],
     },
 )
