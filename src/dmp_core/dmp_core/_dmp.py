@@ -34,8 +34,11 @@ class DMP(DMPBase):
     regularization : float, optional (default: 1e-10)
         Relative ridge factor of the "ridge" regression.
     goal_filter_gain : float, optional (default: 0)
-        ``alpha_g`` of the goal filter ``tau gdot = alpha_g (g_target - g)``;
-        0 disables it.
+        ``alpha_g`` of the goal filter ``tau gdot = alpha_g (g_target - g)``
+        (normalised time); 0 disables it. 25 keeps the peak acceleration of an
+        8.7 cm goal jump at mid-movement within 1.02x of the unperturbed peak
+        and ends within 0.9 mm of the new goal 0.5 s after the end of a 5 s
+        movement (``bench/bench_dmp_core.py``).
     phase_stop_gain : float, optional (default: 0)
         ``alpha_e`` of phase stopping [1/m^2]; 0 disables it.
 

@@ -10,10 +10,21 @@ samples ``(s_j, f_target_j)``.
   approximation of the least-squares optimum, so neighbouring models bias each
   other where they overlap.
 * :func:`ridge_weights` minimises ``sum_j (f_j - f(s_j))^2 + lambda ||w||^2``
-  for the normalised model directly (regularised least squares). On smooth
-  demonstrations it is one to three orders of magnitude more accurate for the
-  same number of basis functions (see ``test_ridge_more_accurate_than_lwr``
-  and ``bench/bench_dmp_core.py``), hence the default.
+  for the normalised model directly (regularised least squares).
+
+Measured on the 5 s minimum-jerk pose demo of ``bench/bench_dmp_core.py``
+(0.52 m, 90 degrees), reproduction RMSE at 1 ms:
+
+=========  ====================  ====================
+n_basis    ridge                 LWR (appendix A)
+=========  ====================  ====================
+10         2.54 mm, 0.427 deg    11.5 mm, 1.93 deg
+20         0.266 mm, 0.045 deg   3.44 mm, 0.578 deg
+30         0.075 mm, 0.0125 deg  1.65 mm, 0.276 deg
+=========  ====================  ====================
+
+Ridge regression is 4-20x more accurate for the same number of basis
+functions, hence the default (``regression="ridge"``).
 """
 import numpy as np
 
