@@ -17,6 +17,7 @@ and publishes ``/clock``, so every node with ``use_sim_time`` follows it.
 
 from __future__ import annotations
 
+import array
 import time
 
 import numpy as np
@@ -52,6 +53,12 @@ def _float_param(node, name, value, description, lo, hi, step=0.0):
         ),
     )
     return node.get_parameter(name).value
+
+
+def _doubles(values: np.ndarray) -> array.array:
+    out = array.array("d")
+    out.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
+    return out
 
 
 class SimNode(Node):
@@ -212,13 +219,14 @@ class SimNode(Node):
         self.pub_clock.publish(self._clock_msg)
         msg = self._joint_msg
         msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nsec
-        msg.position = sim.joint_positions().tolist()
-        msg.velocity = sim.joint_velocities().tolist()
-        msg.effort = sim.joint_efforts().tolist()
+        # array.array('d') skips the per-element checks of list assignment (hot path at 500 Hz).
+        msg.position = _doubles(sim.joint_positions())
+        msg.velocity = _doubles(sim.joint_velocities())
+        msg.effort = _doubles(sim.joint_efforts())
         self.pub_joints.publish(msg)
         w = self._width_msg
         w.header.stamp.sec, w.header.stamp.nanosec = sec, nsec
-        w.position = [sim.gripper_width()]
+        w.position = _doubles(np.array([sim.gripper_width()]))
         self.pub_width.publish(w)
         if sim.time + 0.5 * self.sim.timestep >= self._next_objects:
             self._next_objects = sim.time + self._steps_per_objects * self.sim.timestep - 0.5 * self.sim.timestep
