@@ -172,14 +172,33 @@ def demonstration_from_msg(msg, source: str = "service request") -> Demonstratio
     """
     traj = msg.joint_trajectory
     points = traj.points
-    n = len(points)
     joint_names = list(traj.joint_names)
-    jp = _stacked_floats([p.positions for p in points], len(joint_names),
-                         "joint_trajectory.points[].positions")
-    t = np.fromiter(
-        (p.time_from_start.sec + 1e-9 * p.time_from_start.nanosec for p in points),
-        dtype=float, count=n,
-    )
+    sample_times = np.asarray(msg.sample_times, dtype=float)
+    if len(points) and sample_times.size:
+        raise LearningError(
+            ErrorCode.INCONSISTENT_LENGTHS,
+            f"joint_trajectory.points ({len(points)}) and sample_times ({sample_times.size}) are "
+            "both given: use one form",
+        )
+    if sample_times.size:  # the compact form
+        n = sample_times.size
+        flat = np.asarray(msg.joint_positions, dtype=float)
+        if flat.size != n * len(joint_names):
+            raise LearningError(
+                ErrorCode.INCONSISTENT_LENGTHS,
+                f"joint_positions has {flat.size} values, expected len(sample_times) x "
+                f"len(joint_names) = {n} x {len(joint_names)}",
+            )
+        jp = flat.reshape(n, len(joint_names))
+        t = sample_times.copy()
+    else:
+        n = len(points)
+        jp = _stacked_floats([p.positions for p in points], len(joint_names),
+                             "joint_trajectory.points[].positions")
+        t = np.fromiter(
+            (p.time_from_start.sec + 1e-9 * p.time_from_start.nanosec for p in points),
+            dtype=float, count=n,
+        )
     if n:
         t = t - t[0]
     positions = quaternions = None
@@ -198,16 +217,26 @@ def demonstration_from_msg(msg, source: str = "service request") -> Demonstratio
     )
 
 
-def demonstration_to_msg(demo: Demonstration, types: MessageFactory):
-    """:class:`Demonstration` -> ``lfd_msgs/msg/LfDDemonstration``."""
-    points = [
-        types("trajectory_msgs/msg/JointTrajectoryPoint",
-              positions=types.float_array(demo.joint_positions[i]),
-              velocities=types.float_array([]), accelerations=types.float_array([]),
-              effort=types.float_array([]),
-              time_from_start=time_from_seconds(types, demo.t[i], "Duration"))
-        for i in range(demo.n_samples)
-    ]
+def demonstration_to_msg(demo: Demonstration, types: MessageFactory, compact: bool = True):
+    """:class:`Demonstration` -> ``lfd_msgs/msg/LfDDemonstration``.
+
+    ``compact`` (default) fills ``sample_times``/``joint_positions`` instead of one
+    ``JointTrajectoryPoint`` per sample: the same content, orders of magnitude faster to send.
+    """
+    if compact:
+        points = []
+        sample_times = types.float_array(demo.t)
+        joint_positions = types.float_array(np.asarray(demo.joint_positions, float).reshape(-1))
+    else:
+        points = [
+            types("trajectory_msgs/msg/JointTrajectoryPoint",
+                  positions=types.float_array(demo.joint_positions[i]),
+                  velocities=types.float_array([]), accelerations=types.float_array([]),
+                  effort=types.float_array([]),
+                  time_from_start=time_from_seconds(types, demo.t[i], "Duration"))
+            for i in range(demo.n_samples)
+        ]
+        sample_times = joint_positions = types.float_array([])
     traj = types("trajectory_msgs/msg/JointTrajectory",
                  header=_header(types, demo.stamp, demo.frame_id),
                  joint_names=list(demo.joint_names), points=points)
@@ -222,7 +251,8 @@ def demonstration_to_msg(demo: Demonstration, types: MessageFactory):
         "lfd_msgs/msg/LfDDemonstration",
         header=_header(types, demo.stamp, demo.frame_id),
         robot_description=demo.robot_description, end_effector_frame=demo.end_effector_frame,
-        joint_trajectory=traj, end_effector_poses=poses,
+        joint_trajectory=traj, sample_times=sample_times, joint_positions=joint_positions,
+        end_effector_poses=poses,
         gripper_width=types.float_array(demo.gripper_width), objects=objects,
     )
 

@@ -414,3 +414,12 @@ def _compile_kernel():
 
 
 _chain_fk_kernel = _compile_kernel()
+
+
+def warm_up() -> None:
+    """Load (or compile) the FK kernel now, so the first real call is fast."""
+    if _chain_fk_kernel is not None:
+        _chain_fk_kernel(
+            np.zeros((1, 1)), np.zeros(1, dtype=np.int64), np.eye(3)[None], np.zeros((1, 3)),
+            np.zeros(1, dtype=np.bool_), np.array([[0.0, 0.0, 1.0]]), np.eye(3), np.zeros(3),
+        )

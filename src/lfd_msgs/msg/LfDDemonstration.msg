@@ -1,5 +1,6 @@
 # One kinesthetic demonstration of an object manipulation task (thesis section 3.2).
-# Every per-sample array has one entry per point of joint_trajectory.points (same length, same instants).
+# Every per-sample array has one entry per point of joint_trajectory.points (same length, same instants),
+# or per entry of sample_times in the compact form.
 # header.frame_id: the frame of end_effector_poses and objects (the robot base / world frame).
 
 std_msgs/Header header
@@ -11,6 +12,13 @@ string end_effector_frame     # frame (URDF link / MJCF site or body) whose pose
 
 # Joint names, positions [rad or m] and time_from_start of every sample. time_from_start must increase.
 trajectory_msgs/JointTrajectory joint_trajectory
+
+# Compact form of the same samples (optional), for long demonstrations: two flat arrays (de)serialize
+# in milliseconds, while one JointTrajectoryPoint message per sample costs tens of microseconds in
+# Python (60,000 samples: seconds). Used when joint_trajectory.points is empty; then "every per-sample
+# array" below has len(sample_times) entries.
+float64[] sample_times        # [s] time from the first sample, strictly increasing
+float64[] joint_positions     # row-major, len(sample_times) x len(joint_trajectory.joint_names)
 
 # Optional: end-effector pose per sample (position [m], orientation unit quaternion xyzw). When present
 # (same length as the trajectory), forward kinematics is skipped and robot_description may be empty.
