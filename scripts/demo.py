@@ -1,0 +1,289 @@
+#!/usr/bin/env python3
+"""The thesis end to end in simulation (``make demo``; ``DEMO_ARGS="--task pouring"`` for pouring).
+
+1. A scripted teacher demonstrates the task on the UR5e and records a rosbag2 bag.
+2. ``/learn_dmp_lfd`` learns the task from the bag (in this process if the learning node is not
+   installed; the script says which).
+3. ``/execute_task`` runs it on the Panda in ``sim_node``; the cup is pushed 10 cm aside while the
+   arm is on its way to it, and the task adapts.
+4. The simulator judges the outcome; the run is replayed from the recorded states into a GIF, and
+   the segmentation figures are written, all under ``output/``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+for sub in ("src/dmp_lfd", "src/dmp_core", "src/sim_bridge"):
+    path = os.path.join(ROOT, sub)
+    if path not in sys.path:
+        sys.path.insert(0, path)
+
+from dmp_lfd.ros_isolation import isolate_ros_environment  # noqa: E402
+
+isolate_ros_environment()
+os.environ["PYTHONPATH"] = os.pathsep.join(
+    [os.path.join(ROOT, s) for s in ("src/dmp_lfd", "src/dmp_core", "src/sim_bridge")]
+    + [os.environ.get("PYTHONPATH", "")])
+
+import numpy as np  # noqa: E402
+
+
+def parse_args(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--task", choices=("coke_in_cup", "pouring"), default="coke_in_cup")
+    parser.add_argument("--seed", type=int, default=0, help="teacher seed (placements, speed, tremor)")
+    parser.add_argument("--push", type=float, default=0.10, help="how far the cup is pushed [m] (0 = not)")
+    parser.add_argument("--real-time-factor", type=float, default=1.5,
+                        help="simulated seconds per wall second of sim_node")
+    parser.add_argument("--output", default=os.path.join(ROOT, "output"))
+    parser.add_argument("--no-gif", action="store_true")
+    return parser.parse_args(argv)
+
+
+def say(text):
+    print(f"[demo {time.strftime('%H:%M:%S')}] {text}", flush=True)
+
+
+def start(cmd, log):
+    return subprocess.Popen(cmd, env=dict(os.environ), stdout=open(log, "w"), stderr=subprocess.STDOUT)
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    wall0 = time.monotonic()
+    os.makedirs(args.output, exist_ok=True)
+    logs = os.path.join(args.output, "logs")
+    os.makedirs(logs, exist_ok=True)
+
+    import rclpy
+    from lfd_msgs.msg import TrackedObjects
+    from lfd_msgs.srv import MoveObject
+    from sensor_msgs.msg import JointState
+    from sim_bridge.robots import ROBOTS
+    from sim_bridge.scene import SceneConfig
+    from sim_bridge.teacher import record_demonstration
+
+    from dmp_lfd.client import LfdClient, TaskResult
+    from dmp_lfd.conversions import RclpyTypes, pose_to_msg, poses_to_arrays, task_from_msg, task_to_msg
+    from dmp_lfd.pipeline import _learn_node_class, ros_args, start_pipeline
+
+    # 1. Demonstration on the UR5e.
+    say(f"teacher demonstrates {args.task} on the UR5e (seed {args.seed}) ...")
+    bag, truth = record_demonstration(args.task, args.seed, os.path.join(args.output, "demos"))
+    say(f"recorded {bag} ({truth['duration']:.1f} s, teacher succeeded: {truth['success']})")
+
+    scene = SceneConfig() if args.task == "coke_in_cup" else SceneConfig(
+        can_position=(0.45, -0.12), cup_position=(0.42, 0.14))
+    have_learn_node = _learn_node_class() is not None
+    procs = [
+        start([sys.executable, "-m", "sim_bridge.sim_node",
+               *ros_args({"robot": "panda", "real_time_factor": args.real_time_factor,
+                          "can_position": list(scene.can_position),
+                          "cup_position": list(scene.cup_position)})],
+              os.path.join(logs, "sim_node.log")),
+        start([sys.executable, "-m", "sim_bridge.track_object_node",
+               *ros_args({"use_sim_time": True, "noise": 0.001})], os.path.join(logs, "track_object.log")),
+        start_pipeline({"use_sim_time": True}, flags=[] if have_learn_node else ["--no-learn"],
+                       log_path=os.path.join(logs, "pipeline.log")),
+    ]
+    rclpy.init()
+    client = None
+    states = []
+    try:
+        client = LfdClient()
+        node = client.node
+        latest = {}
+        node.create_subscription(JointState, "/joint_states", lambda m: latest.__setitem__("q", m), 10)
+        node.create_subscription(TrackedObjects, "/sim/object_poses",
+                                 lambda m: latest.__setitem__("objects", m), 10)
+        mover = node.create_client(MoveObject, "/move_object")
+        if not client.wait_for_servers(60.0, learn=have_learn_node):
+            say("the nodes did not come up; see output/logs")
+            return 1
+
+        # 2. Learning.
+        if have_learn_node:
+            say("learning through /learn_dmp_lfd ...")
+            task_msg, task_bag = client.learn(bag, args.task, save=True, robot_description="ur5e")
+            task = task_from_msg(task_msg)
+        else:
+            say("dmp_lfd.learn_node is not installed: learning in this process (same code)")
+            from dmp_lfd.bag_io import read_demonstration
+            from dmp_lfd.task_learning import learn_task
+
+            demo = read_demonstration(bag, "ur5e", "tcp", joint_names=ROBOTS["ur5e"].arm_joint_names)
+            learned = learn_task(demo, args.task)
+            task = learned.task
+            task_msg = task_to_msg(task, RclpyTypes())
+            task_bag = ""
+        say(f"learned {len(task.segments)} segments:")
+        for i, s in enumerate(task.segments):
+            say(f"  {i}: {s.dmp.tau:4.1f} s  reference {s.reference_object or '-':4s} "
+                f"gripper {s.gripper_action.name:7s} held {s.held_object or '-'}")
+
+        # 3. Execution on the Panda, the cup pushed on the way.
+        push_segment = max((i for i, s in enumerate(task.segments) if s.reference_object == "cup"),
+                           default=None)
+        say("executing on the Panda through /execute_task ...")
+        client.execute(task=task_msg) if not task_bag else client.execute(task_bag_path=task_bag)
+        pushed = False
+        t_start = time.monotonic()
+        last_seg = -1
+        while not client.is_task_complete(spin_time=0.1):
+            fb = client.feedback
+            if "q" in latest and "objects" in latest:
+                states.append((latest["q"], latest["objects"]))
+            if fb is not None and fb.segment_index != last_seg:
+                last_seg = fb.segment_index
+                say(f"segment {fb.segment_index + 1}/{fb.segment_count}, goal updates so far "
+                    f"{fb.goal_updates}")
+            if (args.push > 0 and not pushed and fb is not None and push_segment is not None
+                    and fb.segment_index == push_segment and fb.phase < 0.8):
+                cup = next(o for o in latest["objects"].objects if o.name == "cup")
+                p, q = poses_to_arrays([cup.pose])
+                request = MoveObject.Request()
+                request.name = "cup"
+                request.pose = pose_to_msg(RclpyTypes(), p[0] + [0.0, args.push, 0.0], q[0])
+                request.duration = 1.0
+                mover.call_async(request)
+                pushed = True
+                say(f"pushing the cup {args.push * 100:.0f} cm aside (+y) while the arm approaches it")
+            if time.monotonic() - t_start > 300:
+                client.cancel()
+                say("took too long: canceled")
+        r = client.result_msg
+        say(f"execution: {client.result.name}, code {client.result_code.name} {client.result_message}")
+        if r is not None:
+            say(f"  segments completed {r.segments_completed}, final error "
+                f"{r.final_position_error * 1e3:.1f} mm / {np.degrees(r.final_orientation_error):.2f} deg")
+        # let the released can settle and collect the final state
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            client.executor.spin_once(timeout_sec=0.05)
+        states.append((latest["q"], latest["objects"]))
+        _stop(procs)  # free the cores for judging and rendering
+
+        # 4. Judge from the simulator state, replay into a GIF.
+        success, detail = _judge(args.task, states, scene)
+        say(f"simulator says: {detail} -> {'SUCCESS' if success else 'FAILURE'}")
+        if not args.no_gif:
+            gif = _replay_gif(states, scene, os.path.join(args.output, f"{args.task}_panda.gif"))
+            say(f"wrote {gif}")
+        _figures(bag, args.task, args.output)
+        summary = dict(task=args.task, seed=args.seed, success=bool(success), detail=detail,
+                       action_result=client.result.name, pushed_cm=args.push * 100 if pushed else 0.0,
+                       wall_time_s=round(time.monotonic() - wall0, 1))
+        with open(os.path.join(args.output, f"demo_{args.task}.json"), "w") as handle:
+            json.dump(summary, handle, indent=2)
+        say(f"done in {summary['wall_time_s']:.0f} s wall time")
+        return 0 if success and client.result == TaskResult.SUCCEEDED else 1
+    finally:
+        if client is not None:
+            client.close()
+        rclpy.try_shutdown()
+        _stop(procs)
+
+
+def _stop(procs):
+    for p in procs:
+        if p.poll() is None:
+            p.terminate()
+    for p in procs:
+        try:
+            p.wait(10)
+        except subprocess.TimeoutExpired:
+            p.kill()
+
+
+def _figures(bag, task_name, output):
+    try:
+        from dmp_lfd import figures
+    except ImportError:
+        say("dmp_lfd.figures is not installed: no segmentation figure")
+        return
+    from sim_bridge.robots import ROBOTS
+
+    from dmp_lfd.bag_io import read_demonstration
+    from dmp_lfd.task_learning import learn_task
+
+    demo = read_demonstration(bag, "ur5e", "tcp", joint_names=ROBOTS["ur5e"].arm_joint_names)
+    learned = learn_task(demo, task_name)
+    for name in ("save_segmentation_figures", "segmentation_figures", "write_figures"):
+        fn = getattr(figures, name, None)
+        if fn is not None:
+            try:
+                paths = fn(learned, output)
+                say(f"segmentation figures: {paths}")
+            except Exception as exc:  # a figure must not stop the demo
+                say(f"segmentation figure failed: {exc}")
+            return
+    say("dmp_lfd.figures has no figure function this script knows")
+
+
+def _object_poses(msg):
+    from dmp_lfd.conversions import poses_to_arrays
+
+    p, q = poses_to_arrays([o.pose for o in msg.objects])
+    return {o.name: (p[i], q[i]) for i, o in enumerate(msg.objects)}
+
+
+def _judge(task, states, scene):
+    """Success from the simulator's ground truth (recorded /sim/object_poses)."""
+    from sim_bridge.simulation import Simulation
+
+    sim = Simulation("panda", scene=scene)
+    final = _object_poses(states[-1][1])
+    if task == "coke_in_cup":
+        for name, (p, q) in final.items():
+            sim.move_object(name, p, q)
+        inside = sim.can_in_cup()
+        return inside, "can inside the cup" if inside else "can not inside the cup"
+    # pouring: tilted over the cup at some point, then upright on the table
+    tilted_over = False
+    for _, objects in states:
+        poses = _object_poses(objects)
+        can_p, can_q = poses["can"]
+        cup_p = poses["cup"][0]
+        up_z = 2 * (can_q[0] ** 2 + can_q[3] ** 2) - 1
+        if up_z < np.cos(np.radians(60)) and np.hypot(*(can_p[:2] - cup_p[:2])) < 0.15 and can_p[2] > 0.08:
+            tilted_over = True
+    can_p, can_q = final["can"]
+    upright = 2 * (can_q[0] ** 2 + can_q[3] ** 2) - 1 > 0.95 and abs(can_p[2]) < 0.01
+    ok = tilted_over and upright
+    return ok, f"can tilted over the cup: {tilted_over}, back upright on the table: {upright}"
+
+
+def _replay_gif(states, scene, path, every=3):
+    """Render the recorded joint and object states (a kinematic replay of the run)."""
+    import mujoco
+    from sim_bridge.render import save_gif
+    from sim_bridge.simulation import Simulation
+
+    sim = Simulation("panda", scene=scene)
+    names = sim.joint_names
+    frames = []
+    for msg, objects in states[::every]:
+        index = {n: i for i, n in enumerate(msg.name)}
+        if not all(n in index for n in names):
+            continue
+        q = np.array([msg.position[index[n]] for n in names])
+        n_arm = len(sim.info.arm_joint_names)
+        sim.data.qpos[sim._arm_qadr] = q[:n_arm]
+        sim.data.qpos[sim._grip_qadr] = q[n_arm:]
+        for name, (p, qq) in _object_poses(objects).items():
+            sim._set_object(name, p, qq, np.zeros(6))
+        mujoco.mj_forward(sim.model, sim.data)
+        frames.append(sim.render(400, 300))
+    return save_gif(frames, path, fps=5.0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

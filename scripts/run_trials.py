@@ -1,0 +1,232 @@
+#!/usr/bin/env python3
+"""Randomised trials of the adaptive reproduction, judged by the simulator.
+
+One demonstration per task by the scripted teacher on the UR5e, learned once (the thesis learns
+from a single demonstration); then N trials per (task, executing arm), each with
+
+* the can and the cup placed up to +-10 cm (x and y) from the nominal scene,
+* the arm's start configuration varied by up to +-0.15 rad a joint around home,
+* one object pushed 5-15 cm in a random horizontal direction at a random moment: the reference
+  object of a randomly chosen segment (the can while it is approached, the cup later), while
+  that segment runs,
+* tracking with 1 mm noise, 30 ms latency and 5 % dropouts.
+
+Success (from the simulator state): coke_in_cup - the can ends inside the cup; pouring - the can
+was tilted over the cup and ends upright on the table. The execution runs in this process
+(the ROS-free core :func:`dmp_lfd.execution.run_in_simulation` on sim_bridge's Simulation, the
+same code the ``/execute_task`` node steps), so hundreds of trials are feasible on two cores.
+
+    python scripts/run_trials.py --trials 100            # writes output/trials/summary.json + plot
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+for sub in ("src/dmp_lfd", "src/dmp_core", "src/sim_bridge"):
+    path = os.path.join(ROOT, sub)
+    if path not in sys.path:
+        sys.path.insert(0, path)
+
+import numpy as np  # noqa: E402
+
+NOMINAL = {"coke_in_cup": ((0.45, -0.15), (0.40, 0.15)), "pouring": ((0.45, -0.12), (0.42, 0.14))}
+_worker = {}
+
+
+def learn(task: str, out_dir: str, seed: int = 0):
+    from sim_bridge.robots import ROBOTS
+    from sim_bridge.teacher import record_demonstration
+
+    from dmp_lfd.bag_io import read_demonstration
+    from dmp_lfd.task_learning import learn_task
+
+    bag = os.path.join(out_dir, f"{task}_seed{seed}")
+    if not os.path.exists(bag):
+        bag, _ = record_demonstration(task, seed, out_dir)
+    demo = read_demonstration(bag, "ur5e", "tcp", joint_names=ROBOTS["ur5e"].arm_joint_names)
+    return learn_task(demo, task).task
+
+
+def _sample_scene(rng, task):
+    can0, cup0 = (np.array(v) for v in NOMINAL[task])
+    while True:
+        can = can0 + rng.uniform(-0.10, 0.10, 2)
+        cup = cup0 + rng.uniform(-0.10, 0.10, 2)
+        if np.linalg.norm(can - cup) > 0.16:
+            return can, cup
+
+
+def _in_workspace(xy):
+    return 0.30 <= xy[0] <= 0.62 and abs(xy[1]) <= 0.32
+
+
+def run_trial(args):
+    """One trial: (task, robot, index, seed, task dict) -> result dict."""
+    task_name, robot, index, seed = args
+    from sim_bridge.robots import ROBOTS
+    from sim_bridge.simulation import Simulation
+
+    from dmp_lfd.execution import SimulatedTracker, run_in_simulation, segments_from_task
+
+    key = (robot,)
+    if key not in _worker:
+        _worker[key] = Simulation(robot)
+    sim = _worker[key]
+    task = _worker["tasks"][task_name]
+    rng = np.random.default_rng(seed)
+    can, cup = _sample_scene(rng, task_name)
+    home = np.array(ROBOTS[robot].home_configuration)
+    start_q = home + rng.uniform(-0.15, 0.15, home.size)
+    unit = np.array([1.0, 0.0, 0.0, 0.0])
+    sim.reset(object_poses={"can": (np.r_[can, 0.0], unit), "cup": (np.r_[cup, 0.0], unit)},
+              arm_configuration=start_q, seed=seed)
+    segments = segments_from_task(task)
+    candidates = [i for i, s in enumerate(task.segments) if s.reference_object]
+    k = int(rng.choice(candidates))
+    moved = task.segments[k].reference_object
+    distance = float(rng.uniform(0.05, 0.15))
+    at_phase = float(rng.uniform(0.3, 0.9))
+    push = {"done": False, "segment": k, "object": moved, "distance": distance}
+    tilted = {"over_cup": False}
+
+    def on_tick(s, execution, cmd):
+        if not push["done"] and execution.index == k and cmd.phase < at_phase:
+            poses = s.object_poses()
+            p, q = poses[moved]
+            other = poses["cup" if moved == "can" else "can"][0]
+            for _ in range(50):
+                angle = rng.uniform(0, 2 * math.pi)
+                target = p[:2] + distance * np.array([math.cos(angle), math.sin(angle)])
+                if _in_workspace(target) and np.linalg.norm(target - other[:2]) > 0.14:
+                    s.move_object(moved, np.r_[target, p[2]], q, duration=1.0)
+                    push.update(done=True, time=s.time, direction=float(angle))
+                    break
+            else:
+                push["done"] = True
+        if task_name == "pouring" and not tilted["over_cup"]:
+            poses = s.object_poses()
+            cp, cq = poses["can"]
+            up_z = 2 * (cq[0] ** 2 + cq[3] ** 2) - 1
+            if up_z < math.cos(math.radians(60)) and \
+                    np.hypot(*(cp[:2] - poses["cup"][0][:2])) < 0.15 and cp[2] > 0.08:
+                tilted["over_cup"] = True
+
+    tracker = SimulatedTracker(rate=30.0, noise=0.001, latency=0.03, dropout=0.05, seed=seed)
+    t0 = time.perf_counter()
+    run = run_in_simulation(sim, segments, tracker=tracker, on_tick=on_tick, max_time=90.0,
+                            settle_after=1.0)
+    wall = time.perf_counter() - t0
+    if task_name == "coke_in_cup":
+        success = bool(sim.can_in_cup())
+    else:
+        cp, cq = sim.object_poses()["can"]
+        upright = 2 * (cq[0] ** 2 + cq[3] ** 2) - 1 > 0.95 and abs(cp[2]) < 0.01
+        success = bool(tilted["over_cup"] and upright)
+    r = run.result
+    return dict(task=task_name, robot=robot, trial=index, seed=seed, success=success,
+                execution_success=bool(r.success), error_code=r.error_code.name,
+                error_msg=r.error_msg, segments_completed=r.segments_completed,
+                goal_updates=r.goal_updates, sim_time=round(r.duration, 2), wall_time=round(wall, 2),
+                can_start=can.round(3).tolist(), cup_start=cup.round(3).tolist(),
+                start_offset_max=float(np.abs(start_q - home).max()),
+                pushed=push["object"] if push.get("time") else "", push_distance=round(distance, 3),
+                push_segment=k, push_time=round(push.get("time", -1.0), 2))
+
+
+def _init_worker(tasks):
+    _worker["tasks"] = tasks
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--trials", type=int, default=100, help="trials per task on the Panda")
+    parser.add_argument("--ur5e-trials", type=int, default=20,
+                        help="trials per task on the UR5e (same-arm reproduction)")
+    parser.add_argument("--tasks", nargs="+", default=["coke_in_cup", "pouring"])
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--seed", type=int, default=1000)
+    parser.add_argument("--output", default=os.path.join(ROOT, "output", "trials"))
+    args = parser.parse_args(argv)
+    os.makedirs(args.output, exist_ok=True)
+    t0 = time.perf_counter()
+    tasks = {name: learn(name, os.path.join(args.output, "demos")) for name in args.tasks}
+    print(f"learned {', '.join(f'{n}: {len(t.segments)} segments' for n, t in tasks.items())} "
+          f"in {time.perf_counter() - t0:.0f} s", flush=True)
+    jobs = []
+    for name in args.tasks:
+        for robot, n in (("panda", args.trials), ("ur5e", args.ur5e_trials)):
+            jobs += [(name, robot, i, args.seed + 7919 * i + (0 if robot == "panda" else 1))
+                     for i in range(n)]
+    results = []
+    if args.workers > 1:
+        import multiprocessing as mp
+
+        with mp.get_context("fork").Pool(args.workers, initializer=_init_worker, initargs=(tasks,)) as pool:
+            for i, res in enumerate(pool.imap_unordered(run_trial, jobs)):
+                results.append(res)
+                if (i + 1) % 20 == 0:
+                    print(f"{i + 1}/{len(jobs)} trials", flush=True)
+    else:
+        _init_worker(tasks)
+        for job in jobs:
+            results.append(run_trial(job))
+    summary = {}
+    for name in args.tasks:
+        for robot in ("panda", "ur5e"):
+            rs = [r for r in results if r["task"] == name and r["robot"] == robot]
+            if not rs:
+                continue
+            ok = sum(r["success"] for r in rs)
+            failures = {}
+            for r in rs:
+                if not r["success"]:
+                    failures[r["error_code"]] = failures.get(r["error_code"], 0) + 1
+            summary[f"{name}/ur5e_demo->{robot}"] = dict(
+                trials=len(rs), successes=ok, success_rate=round(ok / len(rs), 4),
+                failures_by_code=failures,
+                mean_goal_updates=round(float(np.mean([r["goal_updates"] for r in rs])), 1))
+    out = dict(summary=summary, wall_time_s=round(time.perf_counter() - t0, 1),
+               settings=vars(args), trials=sorted(results, key=lambda r: (r["task"], r["robot"], r["trial"])))
+    path = os.path.join(args.output, "summary.json")
+    with open(path, "w") as handle:
+        json.dump(out, handle, indent=1)
+    for k, v in summary.items():
+        print(f"{k:32s} {v['successes']:4d}/{v['trials']:<4d} = {100 * v['success_rate']:5.1f} %  "
+              f"failures {v['failures_by_code']}")
+    print(f"wrote {path} ({out['wall_time_s']:.0f} s)")
+    _plot(summary, os.path.join(args.output, "success_rates.png"))
+    return 0
+
+
+def _plot(summary, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(summary)
+    rates = [100 * summary[n]["success_rate"] for n in names]
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    bars = ax.barh(names, rates, color="tab:green")
+    for bar, n in zip(bars, names):
+        ax.text(bar.get_width() + 0.5, bar.get_y() + bar.get_height() / 2,
+                f"{summary[n]['successes']}/{summary[n]['trials']}", va="center", fontsize=8)
+    ax.axvline(95, color="k", lw=0.8, ls="--")
+    ax.set_xlim(0, 110)
+    ax.set_xlabel("success [%] (simulator judged)")
+    ax.set_title("Adaptive reproduction with a moved object")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
