@@ -1,0 +1,47 @@
+"""End to end without ROS, faster than real time: the teacher demonstrates coke-in-cup on the UR5e,
+the task is learned from the recorded bag, and the Panda executes it while the cup is pushed 10 cm
+aside; the simulator must end with the can in the cup.
+
+(The same pipeline through the nodes is ``make demo``; tests/test_execute_action.py covers the
+action server itself.)
+"""
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+teacher = pytest.importorskip("sim_bridge.teacher")
+
+from sim_bridge.robots import ROBOTS  # noqa: E402
+from sim_bridge.simulation import Simulation  # noqa: E402
+
+from dmp_lfd.bag_io import read_demonstration  # noqa: E402
+from dmp_lfd.execution import SimulatedTracker, run_in_simulation, segments_from_task  # noqa: E402
+from dmp_lfd.task_learning import learn_task  # noqa: E402
+
+
+def test_ur5e_demo_to_panda_with_the_cup_pushed(tmp_path):
+    bag, truth = teacher.record_demonstration("coke_in_cup", 0, str(tmp_path))
+    assert truth["success"]
+    demo = read_demonstration(bag, "ur5e", "tcp", joint_names=ROBOTS["ur5e"].arm_joint_names)
+    task = learn_task(demo, "coke_in_cup").task
+    refs = [s.reference_object for s in task.segments]
+    assert "can" in refs and "cup" in refs
+    last_cup = max(i for i, r in enumerate(refs) if r == "cup")
+
+    sim = Simulation("panda")
+    pushed = {}
+
+    def push_cup_on_the_way(s, execution, cmd):
+        if not pushed and execution.index == last_cup and cmd.phase < 0.8:
+            p, q = s.object_poses()["cup"]
+            s.move_object("cup", p + [0.0, 0.10, 0.0], q, duration=1.0)
+            pushed["at"] = s.time
+
+    run = run_in_simulation(sim, segments_from_task(task), on_tick=push_cup_on_the_way,
+                            tracker=SimulatedTracker(noise=0.001, latency=0.03, dropout=0.05))
+    assert pushed, "the cup was never pushed"
+    assert run.result.success, run.result.error_msg
+    assert run.result.goal_updates > 0
+    cup = sim.object_poses()["cup"][0]
+    assert cup[1] == pytest.approx(0.25, abs=0.02)  # it really moved 10 cm
+    assert sim.can_in_cup()
