@@ -168,6 +168,7 @@ def read_demonstration(
     end_effector_frame: str = "",
     topics: DemonstrationTopics | None = None,
     joint_names: list | None = None,
+    known_joints=None,
 ) -> Demonstration:
     """A :class:`Demonstration` from a recorded rosbag2 bag (MCAP or sqlite3).
 
@@ -180,7 +181,9 @@ def read_demonstration(
     topics : DemonstrationTopics, optional
     joint_names : list of str, optional
         Joints to keep, in this order (e.g. the arm joints of the robot model, leaving out finger
-        joints). Default: the names of the first joint-state message.
+        joints). Default: the names of the first joint-state message (those in ``known_joints``
+        when given, e.g. ``RobotModel.joint_names``).
+    known_joints : collection of str, optional
 
     Returns
     -------
@@ -218,7 +221,7 @@ def read_demonstration(
             if conn.topic == topics.joint_states:
                 names = list(msg.name)
                 if joint_names is None:
-                    joint_names = names
+                    joint_names = [j for j in names if known_joints is None or j in known_joints]
                 if index is None or len(names) != len(index[1]) or names != index[1]:
                     missing = [j for j in joint_names if j not in names]
                     if missing:

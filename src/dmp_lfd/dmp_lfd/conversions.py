@@ -150,7 +150,7 @@ def _stacked_floats(rows, width: int, what: str) -> np.ndarray:
     if bad:
         raise LearningError(
             ErrorCode.INCONSISTENT_LENGTHS,
-            f"{what}[{bad[0]}] has {lengths[bad[0]]} values, expected {width} "
+            f"{what.format(bad[0])} has {lengths[bad[0]]} values, expected {width} "
             f"(one per joint name); {len(bad)} such points",
         )
     if n == 0 or width == 0:
@@ -194,7 +194,7 @@ def demonstration_from_msg(msg, source: str = "service request") -> Demonstratio
     else:
         n = len(points)
         jp = _stacked_floats([p.positions for p in points], len(joint_names),
-                             "joint_trajectory.points[].positions")
+                             "joint_trajectory.points[{}].positions")
         t = np.fromiter(
             (p.time_from_start.sec + 1e-9 * p.time_from_start.nanosec for p in points),
             dtype=float, count=n,

@@ -178,7 +178,10 @@ class Segmentation:
 def smooth(x: np.ndarray, sigma: float, dt: float) -> np.ndarray:
     """Gaussian smoothing along axis 0, standard deviation ``sigma`` [s] (no-op for 0).
 
-    The same result as ``scipy.ndimage.gaussian_filter1d(x, sigma / dt, axis=0, mode="nearest")``
+    The ends are mirrored (not extended with the last sample), so one noisy end sample of a
+    differentiated signal is not smeared over the kernel's width into a false event.
+
+    The same result as ``scipy.ndimage.gaussian_filter1d(x, sigma / dt, axis=0, mode="reflect")``
     (a test checks it to 1e-12): long kernels (sigma 50 ms at 1 kHz is 401 taps) are applied by FFT
     convolution (overlap-add, one column at a time) of the edge-padded signal instead of
     O(n * taps) direct sums.
@@ -189,16 +192,17 @@ def smooth(x: np.ndarray, sigma: float, dt: float) -> np.ndarray:
     sd = sigma / dt
     radius = int(4.0 * sd + 0.5)
     if radius <= 32:
-        return gaussian_filter1d(x, sd, axis=0, mode="nearest")
+        return gaussian_filter1d(x, sd, axis=0, mode="reflect")
     k = np.arange(-radius, radius + 1, dtype=float)
     kernel = np.exp(-0.5 * (k / sd) ** 2)
     kernel /= kernel.sum()
     if x.ndim == 1:
-        return oaconvolve(np.pad(x, radius, mode="edge"), kernel, mode="valid")
+        return oaconvolve(np.pad(x, radius, mode="symmetric"), kernel, mode="valid")
     cols = x.reshape(x.shape[0], -1)
     out = np.empty(cols.shape)
     for j in range(cols.shape[1]):
-        out[:, j] = oaconvolve(np.pad(cols[:, j], radius, mode="edge"), kernel, mode="valid")
+        out[:, j] = oaconvolve(np.pad(cols[:, j], radius, mode="symmetric"), kernel,
+                               mode="valid")
     return out.reshape(x.shape)
 
 

@@ -258,13 +258,18 @@ def joint_space_demo(
 
     The arm moves between joint configurations (minimum jerk), the last joint rolls to pour, and
     the objects are placed where forward kinematics puts the end effector at the grasp and over
-    the cup. ``duration`` stretches every piece. Joint noise 1e-4 rad.
+    the cup. ``duration`` stretches every piece. Joint noise 1e-4 rad. Only the revolute joints
+    move (a model with gripper fingers keeps them at their neutral position).
     """
-    names = robot_model.joint_names
+    model = robot_model.model
+    names = [model.names[j] for j in range(1, model.njoints)
+             if model.joints[j].nq == 1 and model.joints[j].shortname().startswith(
+                 ("JointModelR", "JointModelRevolute"))]
     nj = len(names)
+    qidx = [model.joints[model.getJointId(n)].idx_q for n in names]
     rng = np.random.default_rng(seed)
-    lower = np.maximum(robot_model.model.lowerPositionLimit[:nj], -2.5)
-    upper = np.minimum(robot_model.model.upperPositionLimit[:nj], 2.5)
+    lower = np.maximum(model.lowerPositionLimit[qidx], -2.5)
+    upper = np.minimum(model.upperPositionLimit[qidx], 2.5)
     mid = 0.5 * (lower + upper)
     span = 0.5 * (upper - lower)
     home = mid + 0.1 * span

@@ -63,5 +63,5 @@ def test_band_clusters_rate_independent():
 @pytest.mark.parametrize("sigma", [0.005, 0.05, 0.2])
 def test_smooth_equals_gaussian_filter1d(sigma):
     x = np.random.default_rng(1).normal(size=(5000, 3))
-    ref = gaussian_filter1d(x, sigma / 0.001, axis=0, mode="nearest")
+    ref = gaussian_filter1d(x, sigma / 0.001, axis=0, mode="reflect")
     assert np.max(np.abs(smooth(x, sigma, 0.001) - ref)) < 1e-12

@@ -1,0 +1,111 @@
+"""``learn_cli``: demonstration bag -> task bag (and figures), without a running ROS graph.
+
+    learn_cli DEMO_BAG --robot ur5e --ee-frame right_hand --out DIR --name NAME [--figures DIR]
+    plot_segmentation DEMO_BAG --robot ur5e --ee-frame right_hand --figures DIR
+
+The demonstration bag is what ``ros2 bag record /joint_states /gripper_width /tracked_objects``
+writes (MCAP or sqlite3); the task bag is an MCAP rosbag2 bag with one ``lfd_msgs/DMPLfDTask``.
+Segmentation parameters (thesis Table 4.1) are options named like the node's parameters.
+Exit status: 0 on success, 2 on a learning error (the message names the problem), 1 otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+from . import bag_io
+from .errors import LearningError
+from .parameters import PARAMETER_SPECS, DmpSettings, SegmentationParameters
+from .robot_model import RobotModel
+from .segmentation import EventKind, GripperAction
+from .task_learning import learn_task
+
+
+def _parser(figures_only: bool) -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="plot_segmentation" if figures_only else "learn_cli",
+        description="Render the segmentation figures of a demonstration bag." if figures_only
+        else "Learn a DMP task from a recorded demonstration bag and save it as a task bag.")
+    p.add_argument("bag", help="demonstration bag directory (MCAP or sqlite3)")
+    p.add_argument("--robot", default="", help="URDF/MJCF path or robot name (e.g. ur5e, panda)")
+    p.add_argument("--ee-frame", default="", help="end-effector frame of the robot description")
+    p.add_argument("--joints", default="", help="comma-separated joints to use (default: the "
+                   "robot's joints found in the joint states)")
+    if not figures_only:
+        p.add_argument("--out", required=True, help="directory for the task bag")
+        p.add_argument("--name", default="", help="task name (default: the bag's name)")
+    p.add_argument("--figures", default="", required=figures_only,
+                   help="directory for the segmentation figures (PNG)")
+    p.add_argument("--joint-states-topic", default="/joint_states")
+    p.add_argument("--gripper-topic", default="/gripper_width")
+    p.add_argument("--objects-topic", default="/tracked_objects")
+    for spec in PARAMETER_SPECS:
+        p.add_argument("--" + spec.name.replace("_", "-"), type=float, default=spec.default,
+                       metavar=spec.unit.upper().replace("/", "_"),
+                       help=f"{spec.description} Default {spec.default} {spec.unit}.")
+    p.add_argument("--roll-axis", type=int, default=2, choices=(0, 1, 2))
+    p.add_argument("--n-basis", type=int, default=DmpSettings.n_basis)
+    p.add_argument("--formulation", default=DmpSettings.formulation, choices=("modified", "original"))
+    return p
+
+
+def run(argv=None, figures_only: bool = False) -> int:
+    args = _parser(figures_only).parse_args(argv)
+    name = "" if figures_only else (args.name or os.path.basename(os.path.normpath(args.bag)))
+    params = SegmentationParameters(
+        **{s.name: getattr(args, s.name) for s in PARAMETER_SPECS}, roll_axis=args.roll_axis)
+    try:
+        t0 = time.perf_counter()
+        known = None
+        models = {}
+        if args.robot:
+            model = RobotModel.from_description(args.robot, args.ee_frame)
+            known = set(model.joint_names)
+            models[(args.robot, args.ee_frame)] = model
+        joints = [j for j in args.joints.split(",") if j] or None
+        demo = bag_io.read_demonstration(
+            args.bag, args.robot, args.ee_frame,
+            bag_io.DemonstrationTopics(args.joint_states_topic, args.gripper_topic,
+                                       args.objects_topic),
+            joint_names=joints, known_joints=known)
+        t1 = time.perf_counter()
+        result = learn_task(demo, name or "segmentation", params,
+                            DmpSettings(args.n_basis, args.formulation), robot_models=models)
+        t2 = time.perf_counter()
+    except LearningError as exc:
+        print(f"error {exc.code.name} ({int(exc.code)}): {exc}", file=sys.stderr)
+        return 2
+    print(f"{demo.n_samples} samples, {demo.t[-1]:.2f} s, objects {demo.object_names}; "
+          f"read {t1 - t0:.2f} s, learned {1e3 * (t2 - t1):.0f} ms")
+    for k, s in enumerate(result.task.segments):
+        action = {GripperAction.GRASP: "grasp", GripperAction.RELEASE: "release"}.get(
+            s.gripper_action, "-")
+        print(f"  segment {k + 1}: {s.start_time:7.3f} -> {s.end_time:7.3f} s  "
+              f"{EventKind(s.event_kind).name.lower():9s} gripper {action:7s} "
+              f"reference {s.reference_object or '-':8s} held {s.held_object or '-'}")
+    if not figures_only:
+        os.makedirs(args.out, exist_ok=True)
+        path = bag_io.write_task(result.task, os.path.join(args.out, name))
+        print(f"task bag: {path}")
+    if args.figures:
+        from .figures import render_segmentation_figures
+
+        for path in render_segmentation_figures(result, args.figures,
+                                                name or os.path.basename(os.path.normpath(args.bag))):
+            print(f"figure: {path}")
+    return 0
+
+
+def main(argv=None) -> None:
+    sys.exit(run(argv))
+
+
+def plot_main(argv=None) -> None:
+    sys.exit(run(argv, figures_only=True))
+
+
+if __name__ == "__main__":
+    main()
