@@ -1,0 +1,107 @@
+"""Bags both ways: a recorded demonstration (MCAP and sqlite3) in, a task bag out and back."""
+
+import os
+
+import numpy as np
+import pytest
+import yaml
+
+from dmp_lfd import bag_io
+from dmp_lfd import synthetic_demos as sd
+from dmp_lfd.learn_cli import run as learn_cli
+from dmp_lfd.robot_model import RobotModel
+from dmp_lfd.task_learning import learn_task
+
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return RobotModel.from_description("panda", "right_hand")
+
+
+@pytest.fixture(scope="module")
+def joint_demo(robot):
+    return sd.joint_space_demo(robot, duration=24.0, rate=200.0, seed=2)
+
+
+@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
+def test_demonstration_bag_round_trip(tmp_path, robot, joint_demo, storage):
+    demo = joint_demo.demonstration
+    path = bag_io.write_demonstration(demo, tmp_path / "demo", storage=storage, gripper_rate=50.0)
+    meta = yaml.safe_load(open(os.path.join(path, "metadata.yaml")))["rosbag2_bagfile_information"]
+    assert meta["version"] == 9 and meta["storage_identifier"] == storage
+    read = bag_io.read_demonstration(path, robot.description_path, "right_hand",
+                                     known_joints=set(robot.joint_names))
+    assert read.joint_names == demo.joint_names
+    np.testing.assert_allclose(read.t, demo.t, atol=1e-6)
+    np.testing.assert_array_equal(read.joint_positions, demo.joint_positions)
+    # The gripper, recorded at 50 Hz, is interpolated onto the 200 Hz joint stamps.
+    assert np.max(np.abs(read.gripper_width - demo.gripper_width)) < 1e-3
+    assert read.object_names == ["can", "cup"]
+    np.testing.assert_allclose(read.object_positions, demo.object_positions, atol=1e-12)
+    assert read.object_trajectories["can"][0].shape == (demo.n_samples, 3)
+    a = learn_task(demo, "a")
+    b = learn_task(read, "b")
+    assert [(e.kind, e.gripper_action, e.reference_object) for e in a.segmentation.events] == \
+        [(e.kind, e.gripper_action, e.reference_object) for e in b.segmentation.events]
+    for ea, eb in zip(a.segmentation.events, b.segmentation.events):
+        assert abs(ea.time - eb.time) <= 0.05
+
+
+def test_task_bag_round_trip(tmp_path):
+    result = learn_task(sd.pouring(rate=200.0).demonstration, "pouring")
+    path = bag_io.write_task(result.task, tmp_path / "pouring")
+    meta = yaml.safe_load(open(os.path.join(path, "metadata.yaml")))["rosbag2_bagfile_information"]
+    assert sorted(os.listdir(path)) == sorted(["metadata.yaml"] + meta["relative_file_paths"])
+    assert meta["storage_identifier"] == "mcap" and meta["message_count"] == 1
+    topic = meta["topics_with_message_count"][0]["topic_metadata"]
+    assert topic["type"] == "lfd_msgs/msg/DMPLfDTask" and topic["serialization_format"] == "cdr"
+    task = bag_io.read_task(path)
+    assert task.name == "pouring" and task.object_names == ["can", "cup"]
+    assert len(task.segments) == len(result.task.segments) == 5
+    for a, b in zip(result.task.segments, task.segments):
+        assert (a.reference_object, a.gripper_action, a.event_kind, a.held_object) == \
+            (b.reference_object, b.gripper_action, b.event_kind, b.held_object)
+        np.testing.assert_allclose(b.offset_position, a.offset_position, atol=1e-12)
+        np.testing.assert_allclose(b.offset_quaternion, a.offset_quaternion, atol=1e-12)
+        ra, rb = a.dmp.rollout(0.01), b.dmp.rollout(0.01)
+        for x, y in zip(ra, rb):
+            np.testing.assert_array_equal(x, y)
+    # Saving again replaces the bag.
+    assert bag_io.write_task(result.task, tmp_path / "pouring") == path
+
+
+def test_task_bag_readable_by_mcap(tmp_path):
+    from mcap.reader import make_reader
+
+    result = learn_task(sd.coke_in_cup(rate=100.0).demonstration, "coke")
+    path = bag_io.write_task(result.task, tmp_path / "coke")
+    meta = yaml.safe_load(open(os.path.join(path, "metadata.yaml")))["rosbag2_bagfile_information"]
+    with open(os.path.join(path, meta["relative_file_paths"][0]), "rb") as f:
+        reader = make_reader(f)
+        schemas = [s.name for s in reader.get_summary().schemas.values()]
+        channels = [c.topic for c in reader.get_summary().channels.values()]
+    assert schemas == ["lfd_msgs/msg/DMPLfDTask"] and channels == [bag_io.TASK_TOPIC]
+
+
+def test_read_task_msg_as_rclpy_message(tmp_path):
+    pytest.importorskip("rclpy")
+    lfd_msgs = pytest.importorskip("lfd_msgs.msg")
+    result = learn_task(sd.coke_in_cup(rate=100.0).demonstration, "coke")
+    msg = bag_io.read_task_msg(bag_io.write_task(result.task, tmp_path / "coke"))
+    assert isinstance(msg, lfd_msgs.DMPLfDTask)
+    assert [s.reference_object for s in msg.segments] == ["can", "cup", "can", "cup", ""]
+
+
+def test_learn_cli_bag_to_task_and_figures(tmp_path, robot, joint_demo):
+    demo_bag = bag_io.write_demonstration(joint_demo.demonstration, tmp_path / "demo")
+    code = learn_cli([demo_bag, "--robot", robot.description_path, "--ee-frame", "right_hand",
+                      "--out", str(tmp_path / "tasks"), "--name", "demo",
+                      "--figures", str(tmp_path / "figs")])
+    assert code == 0
+    task = bag_io.read_task(tmp_path / "tasks" / "demo")
+    assert task.segments[0].reference_object == "can"
+    assert sorted(os.listdir(tmp_path / "figs")) == [
+        "demo_distance.png", "demo_gripper.png", "demo_roll.png", "demo_trajectory.png"]
+    assert learn_cli([demo_bag, "--robot", robot.description_path, "--ee-frame", "nope",
+                      "--out", str(tmp_path / "tasks")]) == 2
