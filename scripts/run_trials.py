@@ -74,7 +74,8 @@ def run_trial(args):
     from sim_bridge.robots import ROBOTS
     from sim_bridge.simulation import Simulation
 
-    from dmp_lfd.execution import SimulatedTracker, run_in_simulation, segments_from_task
+    from dmp_lfd.execution import (ExecutionSettings, SimulatedTracker, run_in_simulation,
+                                    segments_from_task)
 
     key = (robot,)
     if key not in _worker:
@@ -121,8 +122,9 @@ def run_trial(args):
 
     tracker = SimulatedTracker(rate=30.0, noise=0.001, latency=0.03, dropout=0.05, seed=seed)
     t0 = time.perf_counter()
+    settings = ExecutionSettings(symmetric_objects=("can", "cup"))
     run = run_in_simulation(sim, segments, tracker=tracker, on_tick=on_tick, max_time=90.0,
-                            settle_after=1.0)
+                            settle_after=1.0, settings=settings)
     wall = time.perf_counter() - t0
     if task_name == "coke_in_cup":
         success = bool(sim.can_in_cup())

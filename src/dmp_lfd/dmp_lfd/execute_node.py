@@ -151,7 +151,13 @@ class ExecuteNode(Node):
         self.gripper_closed = declare_float(self, "gripper_closed_width", default_closed,
                                             "Opening commanded to grasp [m]", 0.0, 0.5)
         d = ExecutionSettings()
+        symmetric = self.declare_parameter(
+            "symmetric_objects", [""],
+            pd(description="Objects symmetric about their z axis (e.g. can, cup): their tracked "
+                           "orientation is ignored, the demonstration's is used",
+               read_only=True)).value
         self.settings_template = ExecutionSettings(
+            symmetric_objects=tuple(n for n in symmetric if n),
             object_timeout=declare_float(self, "object_timeout", d.object_timeout,
                                          "A reference object unseen this long aborts [s]", 0.01, 60.0),
             goal_update_position=declare_float(self, "goal_update_position", d.goal_update_position,

@@ -119,6 +119,10 @@ class ExecutionSettings:
     grasp_min_width : float
         [m] a grasp that closes below this opening held nothing: ``GRIPPER_FAILED``. 0 disables the
         check.
+    symmetric_objects : tuple of str
+        Objects symmetric about their own z axis (a can, a cup): their tracked orientation is
+        ignored and the orientation they had in the demonstration is used with their tracked
+        position, so that yaw noise or a can spun by a push does not turn the gripper.
     """
 
     time_scale: float = 1.0
@@ -136,6 +140,7 @@ class ExecutionSettings:
     gripper_still_speed: float = 0.005
     gripper_still_time: float = 0.2
     grasp_min_width: float = 0.01
+    symmetric_objects: tuple = ()
 
     def validate(self) -> None:
         """Raise :class:`ExecutionError` (``INVALID_TIME_SCALE``) on a time scale that is not > 0."""
@@ -162,6 +167,9 @@ class ExecutionSegment:
         Gripper command when the segment ends.
     held_object : str
         Object in the gripper during the segment (empty = none).
+    reference_demo_quaternion : ndarray, shape (4,), optional
+        Orientation (wxyz) of the reference object in the demonstration (used for symmetric
+        objects, see :attr:`ExecutionSettings.symmetric_objects`).
     """
 
     dmp: object
@@ -170,6 +178,7 @@ class ExecutionSegment:
     goal_offset_quaternion: np.ndarray = field(default_factory=lambda: np.array([1.0, 0, 0, 0]))
     gripper_action: GripperAction = GripperAction.NONE
     held_object: str = ""
+    reference_demo_quaternion: np.ndarray | None = None
 
 
 def segments_from_task(task) -> list[ExecutionSegment]:
@@ -185,6 +194,8 @@ def segments_from_task(task) -> list[ExecutionSegment]:
     if not task.segments:
         raise ExecutionError(ExecuteErrorCode.INVALID_TASK, "the task has no segments")
     out = []
+    demo_orientation = {name: np.asarray(q, dtype=float)
+                        for name, q in zip(task.object_names, task.object_quaternions)}
     for s in task.segments:
         out.append(ExecutionSegment(
             dmp=CartesianDMP.from_dict(s.dmp.to_dict()),
@@ -193,6 +204,7 @@ def segments_from_task(task) -> list[ExecutionSegment]:
             goal_offset_quaternion=np.asarray(s.offset_quaternion, dtype=float).copy(),
             gripper_action=GripperAction(int(s.gripper_action)),
             held_object=s.held_object,
+            reference_demo_quaternion=demo_orientation.get(s.reference_object),
         ))
     return out
 
@@ -356,7 +368,11 @@ class TaskExecution:
                 f"(timeout {self.settings.object_timeout:.2f} s)")
         if seen is None:
             return None  # not seen yet, still within the timeout
-        p, q = _compose(seen[0], seen[1], seg.goal_offset_position, seg.goal_offset_quaternion)
+        q_obj = seen[1]
+        if seg.reference_object in self.settings.symmetric_objects and \
+                seg.reference_demo_quaternion is not None:
+            q_obj = seg.reference_demo_quaternion
+        p, q = _compose(seen[0], q_obj, seg.goal_offset_position, seg.goal_offset_quaternion)
         return p, q, seen[2]
 
     def _fail(self, error: ExecutionError) -> ExecutionError:

@@ -163,3 +163,20 @@ def test_waits_for_a_first_sighting_then_gives_up(sim):
         execution.step(1.1, 0.002, p, q)
     assert info.value.code == ExecuteErrorCode.OBJECT_LOST
     assert "never seen" in str(info.value)
+
+
+def test_symmetric_objects_keep_the_demonstrated_orientation(sim):
+    segments = coke_in_cup_segments(sim)[:1]
+    segments[0].reference_demo_quaternion = np.array([1.0, 0.0, 0.0, 0.0])
+    yaw = np.array([np.cos(np.pi / 4), 0.0, 0.0, np.sin(np.pi / 4)])  # can spun by 90 deg
+    p, q = sim.end_effector_pose()
+    can = sim.object_poses()["can"][0]
+    for symmetric, expect_turn in (((), True), (("can",), False)):
+        execution = TaskExecution(segments, 0.08,
+                                  settings=ExecutionSettings(symmetric_objects=symmetric))
+        execution.update_object("can", can, yaw, 0.0)
+        execution.start(0.0, p, q)
+        gp, gq = execution.goal
+        np.testing.assert_allclose(gp, can + [0, 0, GRASP_Z], atol=1e-12)
+        turned = abs(abs(float(np.dot(gq, DOWN))) - 1.0) > 1e-6
+        assert turned == expect_turn
