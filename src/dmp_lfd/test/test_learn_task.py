@@ -74,3 +74,14 @@ def test_joint_demonstration_goes_through_forward_kinematics():
     release = next(e for e in events if e.gripper_action == GripperAction.RELEASE)
     assert abs(grasp.time - truth.events[0].time) < 0.1 and grasp.reference_object == "can"
     assert release.reference_object == "cup"
+
+
+def test_core_does_not_import_rclpy():
+    import subprocess
+    import sys
+
+    code = ("import sys; import dmp_lfd.task_learning, dmp_lfd.segmentation, dmp_lfd.bag_io, "
+            "dmp_lfd.conversions, dmp_lfd.figures, dmp_lfd.learn_cli, dmp_lfd.robot_model; "
+            "print('rclpy' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
