@@ -207,7 +207,7 @@ def _trajectory_figure(result: LearningResult) -> Figure:
             o = seg.tracks[ev.reference_object].pose_at(ev.index)[0]
             ax.plot([p[0], o[0]], [p[1], o[1]], [p[2], o[2]], "--", color="r", lw=0.8)
     for p, texts in groups:
-        ax.text(p[0], p[1], p[2] + 0.015, "\n".join(texts), fontsize=9, color="darkred")
+        ax.text(p[0], p[1] + 0.012, p[2] + 0.02, "\n".join(texts), fontsize=9, color="darkred")
     ax.plot([pos[0, 0]], [pos[0, 1]], [pos[0, 2]], "o", color="k", ms=6)
     ax.text(pos[0, 0], pos[0, 1], pos[0, 2] + 0.02, "start", fontsize=9)
     ax.set_xlabel("x [m]")
