@@ -19,6 +19,13 @@ if [ "$(cat "$_lfd_venv/ros_mode")" = wheels ]; then
 fi
 if [ -f "$_lfd_ws/install/local_setup.bash" ]; then
   source "$_lfd_ws/install/local_setup.bash"
+  # The nodes' console scripts live where `ros2 run` looks; the wheels have no `ros2`, so put them on PATH.
+  for _lfd_pkg in "$_lfd_ws"/install/*/; do
+    _lfd_bin="${_lfd_pkg}lib/$(basename "$_lfd_pkg")"
+    [ -d "$_lfd_bin" ] || continue
+    case ":$PATH:" in *":$_lfd_bin:"*) ;; *) PATH="$_lfd_bin:$PATH" ;; esac
+  done
+  export PATH
 fi
 
 # DDS must never leave this machine: loopback discovery only, no static peers, and a domain of our own
@@ -30,4 +37,4 @@ export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 # Offscreen rendering on the CPU.
 export MUJOCO_GL="${MUJOCO_GL:-egl}"
 export PYOPENGL_PLATFORM="${PYOPENGL_PLATFORM:-egl}"
-unset _lfd_ws _lfd_venv
+unset _lfd_ws _lfd_venv _lfd_bin _lfd_pkg
