@@ -6,9 +6,10 @@ from a single demonstration); then N trials per (task, executing arm), each with
 
 * the can and the cup placed up to +-10 cm (x and y) from the nominal scene,
 * the arm's start configuration varied by up to +-0.15 rad a joint around home,
-* one object pushed 5-15 cm in a random horizontal direction at a random moment: the reference
-  object of a randomly chosen segment (the can while it is approached, the cup later), while
-  that segment runs,
+* one object pushed 5-15 cm (over 1 s) in a random horizontal direction at a random moment of a
+  randomly chosen segment: the cup during a segment that refers to it, or the can while it is
+  approached for its first grasp; only while the tool is more than 15 cm away from the object
+  (a person does not pull it out of the gripper) and along a path clear of the other object,
 * tracking with 1 mm noise, 30 ms latency and 5 % dropouts.
 
 Success (from the simulator state): coke_in_cup - the can ends inside the cup; pouring - the can
@@ -74,6 +75,7 @@ def run_trial(args):
     from sim_bridge.robots import ROBOTS
     from sim_bridge.simulation import Simulation
 
+    from dmp_lfd.segmentation import GripperAction
     from dmp_lfd.execution import (ExecutionSettings, SimulatedTracker, run_in_simulation,
                                     segments_from_task)
 
@@ -90,28 +92,44 @@ def run_trial(args):
     sim.reset(object_poses={"can": (np.r_[can, 0.0], unit), "cup": (np.r_[cup, 0.0], unit)},
               arm_configuration=start_q, seed=seed)
     segments = segments_from_task(task)
-    candidates = [i for i, s in enumerate(task.segments) if s.reference_object]
+    # The cup while a segment refers to it, or the can while it is approached for its first grasp.
+    first_grasp = next((i for i, s in enumerate(task.segments)
+                        if s.reference_object == "can" and s.gripper_action == GripperAction.GRASP),
+                       None)
+    candidates = [i for i, s in enumerate(task.segments) if s.reference_object == "cup"]
+    if first_grasp is not None:
+        candidates.append(first_grasp)
     k = int(rng.choice(candidates))
     moved = task.segments[k].reference_object
     distance = float(rng.uniform(0.05, 0.15))
-    at_phase = float(rng.uniform(0.3, 0.9))
+    at_phase = float(rng.uniform(0.2, 0.95))
     push = {"done": False, "segment": k, "object": moved, "distance": distance}
     tilted = {"over_cup": False}
 
+    def clear_path(a, b, other):
+        """The pushed object's straight path keeps 12 cm from the other object's centre."""
+        d = b - a
+        u = np.clip(np.dot(other - a, d) / max(np.dot(d, d), 1e-12), 0.0, 1.0)
+        return np.linalg.norm(a + u * d - other) > 0.12
+
     def on_tick(s, execution, cmd):
+        # A person moves the object while the arm is on its way, never out of the gripper's hands:
+        # only while the tool is more than 15 cm away from it (horizontally).
         if not push["done"] and execution.index == k and cmd.phase < at_phase:
             poses = s.object_poses()
             p, q = poses[moved]
-            other = poses["cup" if moved == "can" else "can"][0]
-            for _ in range(50):
-                angle = rng.uniform(0, 2 * math.pi)
-                target = p[:2] + distance * np.array([math.cos(angle), math.sin(angle)])
-                if _in_workspace(target) and np.linalg.norm(target - other[:2]) > 0.14:
-                    s.move_object(moved, np.r_[target, p[2]], q, duration=1.0)
-                    push.update(done=True, time=s.time, direction=float(angle))
-                    break
-            else:
-                push["done"] = True
+            tool = s.end_effector_pose()[0]
+            if np.linalg.norm(tool[:2] - p[:2]) > 0.15:
+                other = poses["cup" if moved == "can" else "can"][0][:2]
+                for _ in range(50):
+                    angle = rng.uniform(0, 2 * math.pi)
+                    target = p[:2] + distance * np.array([math.cos(angle), math.sin(angle)])
+                    if _in_workspace(target) and clear_path(p[:2], target, other):
+                        s.move_object(moved, np.r_[target, p[2]], q, duration=1.0)
+                        push.update(done=True, time=s.time, direction=float(angle))
+                        break
+                else:
+                    push["done"] = True
         if task_name == "pouring" and not tilted["over_cup"]:
             poses = s.object_poses()
             cp, cq = poses["can"]
@@ -123,15 +141,22 @@ def run_trial(args):
     tracker = SimulatedTracker(rate=30.0, noise=0.001, latency=0.03, dropout=0.05, seed=seed)
     t0 = time.perf_counter()
     settings = ExecutionSettings(symmetric_objects=("can", "cup"))
+    frames = _worker.get("frames")
     run = run_in_simulation(sim, segments, tracker=tracker, on_tick=on_tick, max_time=90.0,
-                            settle_after=1.0, settings=settings)
+                            settle_after=1.0, settings=settings,
+                            frame_every=0.25 if frames is not None else 0.0)
+    if frames is not None:
+        frames.extend(run.frames)
     wall = time.perf_counter() - t0
+    judged = {}
     if task_name == "coke_in_cup":
         success = bool(sim.can_in_cup())
     else:
         cp, cq = sim.object_poses()["can"]
-        upright = 2 * (cq[0] ** 2 + cq[3] ** 2) - 1 > 0.95 and abs(cp[2]) < 0.01
+        upright = bool(2 * (cq[0] ** 2 + cq[3] ** 2) - 1 > 0.95 and abs(cp[2]) < 0.01)
         success = bool(tilted["over_cup"] and upright)
+        judged = dict(tilted_over_cup=tilted["over_cup"], upright_at_end=upright,
+                      can_end=cp.round(3).tolist())
     r = run.result
     return dict(task=task_name, robot=robot, trial=index, seed=seed, success=success,
                 execution_success=bool(r.success), error_code=r.error_code.name,
@@ -140,7 +165,7 @@ def run_trial(args):
                 can_start=can.round(3).tolist(), cup_start=cup.round(3).tolist(),
                 start_offset_max=float(np.abs(start_q - home).max()),
                 pushed=push["object"] if push.get("time") else "", push_distance=round(distance, 3),
-                push_segment=k, push_time=round(push.get("time", -1.0), 2))
+                push_segment=k, push_time=round(push.get("time", -1.0), 2), **judged)
 
 
 def _init_worker(tasks):
@@ -156,7 +181,18 @@ def main(argv=None) -> int:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=1000)
     parser.add_argument("--output", default=os.path.join(ROOT, "output", "trials"))
+    parser.add_argument("--replay", nargs=3, metavar=("TASK", "ROBOT", "SEED"),
+                        help="run one trial again and write a GIF of it")
     args = parser.parse_args(argv)
+    if args.replay:
+        name, robot, seed = args.replay[0], args.replay[1], int(args.replay[2])
+        _init_worker({name: learn(name, os.path.join(args.output, "demos"))})
+        _worker["frames"] = []
+        res = run_trial((name, robot, 0, seed))
+        print(json.dumps(res, indent=1))
+        from sim_bridge.render import save_gif
+        print(save_gif(_worker["frames"], os.path.join(args.output, f"replay_{name}_{robot}_{seed}.gif"), fps=8))
+        return 0
     os.makedirs(args.output, exist_ok=True)
     t0 = time.perf_counter()
     tasks = {name: learn(name, os.path.join(args.output, "demos")) for name in args.tasks}

@@ -301,7 +301,8 @@ class IKSettings:
         Residual orientation error [rad] above which the target counts as not followed.
     unreachable_timeout : float
         Time [s] the target may stay not followed before :meth:`CartesianIK.step` raises
-        :class:`TargetUnreachable`.
+        :class:`TargetUnreachable`. Passing close to a wrist singularity under the velocity limits
+        leaves a residual for up to about 0.7 s (UR5e pouring), hence the default of 1 s.
     """
 
     damping: float = 1e-4
@@ -309,7 +310,7 @@ class IKSettings:
     position_margin: float = 0.02
     position_tolerance: float = 0.005
     orientation_tolerance: float = 0.03
-    unreachable_timeout: float = 0.25
+    unreachable_timeout: float = 1.0
 
 
 @dataclass
