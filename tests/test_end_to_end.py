@@ -45,3 +45,21 @@ def test_ur5e_demo_to_panda_with_the_cup_pushed(tmp_path):
     cup = sim.object_poses()["cup"][0]
     assert cup[1] == pytest.approx(0.25, abs=0.02)  # it really moved 10 cm
     assert sim.can_in_cup()
+
+
+@pytest.mark.slow
+def test_demo_through_the_nodes(tmp_path):
+    """``scripts/demo.py`` through sim_node, /learn_dmp_lfd and /execute_task (about a minute)."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    done = subprocess.run([sys.executable, os.path.join(root, "scripts", "demo.py"), "--no-gif",
+                           "--real-time-factor", "2.0", "--output", str(tmp_path)],
+                          env=dict(os.environ), capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    with open(tmp_path / "demo_coke_in_cup.json") as handle:
+        summary = json.load(handle)
+    assert summary["success"] and summary["pushed_cm"] == pytest.approx(10.0)
