@@ -98,12 +98,27 @@ def test_invalid_goals_get_error_codes(client):
     assert client.result_code == ExecuteErrorCode.INVALID_TIME_SCALE
 
 
-def test_cancel_stops_the_arm(client):
+def test_cancel_stops_the_arm(client, ros_node):
+    from sensor_msgs.msg import JointState
+
+    states = []
+    sub = ros_node.create_subscription(JointState, "/joint_states", states.append, 50)
     assert client.execute(task=_task(HOME + [0.0, 0.15, -0.05], 6.0))
     _wait_for_feedback(client)
+    end = time.monotonic() + 1.0
+    while time.monotonic() < end:  # let it get going
+        client.executor.spin_once(timeout_sec=0.05)
+    moving = max(np.abs(m.velocity[:7]).max() for m in states[-20:])
     assert client.cancel()
     assert client.wait(20) == TaskResult.CANCELED
     assert client.result_code == ExecuteErrorCode.CANCELED
+    states.clear()
+    end = time.monotonic() + 1.0
+    while time.monotonic() < end:
+        client.executor.spin_once(timeout_sec=0.05)
+    ros_node.destroy_subscription(sub)
+    assert moving > 0.02  # it was moving ...
+    assert max(np.abs(m.velocity[:7]).max() for m in states[-20:]) < 0.01  # ... and holds still
 
 
 def test_a_second_goal_preempts_the_first(client, ros_node):
