@@ -12,6 +12,7 @@ ROS-free core modules:
 - :mod:`sim_bridge.conversions`: the one place that turns messages into numpy and back.
 
 Nodes (thin adapters): :mod:`sim_bridge.sim_node`, :mod:`sim_bridge.track_object_node`.
+(:mod:`sim_bridge.serialized` keeps the simulation's high-rate messages serialized, patched per sample.)
 
 Quaternions: MuJoCo and this package's numpy API use w x y z (scalar first); ROS messages use
 x y z w. Conversions are explicit (``quaternion_xyzw_from_wxyz`` and back).

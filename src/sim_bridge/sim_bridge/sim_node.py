@@ -17,7 +17,6 @@ and publishes ``/clock``, so every node with ``use_sim_time`` follows it.
 
 from __future__ import annotations
 
-import array
 import time
 
 import numpy as np
@@ -34,9 +33,10 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from .conversions import pose_from_pose_msg, pose_msg_from_pose, stamp_fields_from_seconds
+from .conversions import pose_from_pose_msg, quaternion_xyzw_from_wxyz, stamp_fields_from_seconds
 from .robots import ROBOTS
 from .scene import SceneConfig
+from .serialized import SerializedMessage, marker_doubles
 from .simulation import Simulation
 
 __all__ = ["SimNode", "main"]
@@ -53,12 +53,6 @@ def _float_param(node, name, value, description, lo, hi, step=0.0):
         ),
     )
     return node.get_parameter(name).value
-
-
-def _doubles(values: np.ndarray) -> array.array:
-    out = array.array("d")
-    out.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
-    return out
 
 
 class SimNode(Node):
@@ -111,7 +105,7 @@ class SimNode(Node):
         scene = SceneConfig(can_position=tuple(can_xy), cup_position=tuple(cup_xy), timestep=timestep)
         self.sim = Simulation(robot, scene=scene, seed=seed)
         self.n_arm = len(self.sim.info.arm_joint_names)
-        dt = self.sim.timestep
+        self._dt = dt = self.sim.timestep
         self._steps_per_publish = max(1, int(round(1.0 / (self.joint_state_rate * dt))))
         self._steps_per_objects = max(1, int(round(1.0 / (self.object_pose_rate * dt))))
         self._step_count = 0
@@ -127,11 +121,7 @@ class SimNode(Node):
         self.create_service(ResetScene, "/reset_scene", self._on_reset)
         self.create_service(MoveObject, "/move_object", self._on_move)
 
-        self._joint_msg = JointState()
-        self._joint_msg.name = list(self.sim.joint_names)
-        self._width_msg = JointState()
-        self._width_msg.name = ["gripper_width"]
-        self._clock_msg = ClockMsg()
+        self._build_messages()
 
         # Pace against a steady wall clock (independent of use_sim_time: this node makes the time).
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
@@ -204,7 +194,7 @@ class SimNode(Node):
                 target = self.sim.time
         else:
             target = np.inf
-        dt = self.sim.timestep
+        dt = self._dt
         while self.context.ok() and self.sim.time + 0.5 * dt < target and time.monotonic() < budget_end:
             n = self._steps_per_publish - (self._step_count % self._steps_per_publish)
             self.sim.step(n)
@@ -212,33 +202,56 @@ class SimNode(Node):
             self._publish_state()
 
     # ------------------------------------------------------------ publishing
+    def _build_messages(self) -> None:
+        """Serialize the published messages once; each sample patches stamps and values in place."""
+        clock = ClockMsg()
+        self._clock = SerializedMessage(clock, clock.clock)
+
+        names = list(self.sim.joint_names)
+        joints = JointState(name=names)
+        joints.position, joints.velocity, joints.effort = (marker_doubles(len(names)) for _ in range(3))
+        self._joints = SerializedMessage(joints, joints.header.stamp)
+        self._position = self._joints.view(joints.position)
+        self._velocity = self._joints.view(joints.velocity)
+        self._effort = self._joints.view(joints.effort)
+
+        width = JointState(name=["gripper_width"], position=marker_doubles(1))
+        self._width_msg = SerializedMessage(width, width.header.stamp)
+        self._width = self._width_msg.view(width.position)
+
+        objects = TrackedObjects()
+        objects.header.frame_id = "world"
+        markers = {}
+        for name in self.sim.object_names:
+            obj = SceneObject(name=name)
+            p, o = obj.pose.position, obj.pose.orientation
+            markers[name] = marker_doubles(7)  # position x y z, quaternion x y z w
+            p.x, p.y, p.z, o.x, o.y, o.z, o.w = markers[name]
+            objects.objects.append(obj)
+        self._objects = SerializedMessage(objects, objects.header.stamp)
+        self._object_poses = {name: self._objects.view(values) for name, values in markers.items()}
+
     def _publish_state(self) -> None:
         sim = self.sim
         sec, nsec = stamp_fields_from_seconds(sim.time)
-        self._clock_msg.clock.sec, self._clock_msg.clock.nanosec = sec, nsec
-        self.pub_clock.publish(self._clock_msg)
-        msg = self._joint_msg
-        msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nsec
-        # array.array('d') skips the per-element checks of list assignment (hot path at 500 Hz).
-        msg.position = _doubles(sim.joint_positions())
-        msg.velocity = _doubles(sim.joint_velocities())
-        msg.effort = _doubles(sim.joint_efforts())
-        self.pub_joints.publish(msg)
-        w = self._width_msg
-        w.header.stamp.sec, w.header.stamp.nanosec = sec, nsec
-        w.position = _doubles(np.array([sim.gripper_width()]))
-        self.pub_width.publish(w)
-        if sim.time + 0.5 * self.sim.timestep >= self._next_objects:
-            self._next_objects = sim.time + self._steps_per_objects * self.sim.timestep - 0.5 * self.sim.timestep
-            out = TrackedObjects()
-            out.header.stamp.sec, out.header.stamp.nanosec = sec, nsec
-            out.header.frame_id = "world"
+        self._clock.set_stamp(sec, nsec)
+        self.pub_clock.publish(self._clock.data())
+        self._joints.set_stamp(sec, nsec)
+        sim.joint_positions(out=self._position)
+        sim.joint_velocities(out=self._velocity)
+        sim.joint_efforts(out=self._effort)
+        self.pub_joints.publish(self._joints.data())
+        self._width_msg.set_stamp(sec, nsec)
+        self._width[0] = sim.gripper_width()
+        self.pub_width.publish(self._width_msg.data())
+        if sim.time + 0.5 * self._dt >= self._next_objects:
+            self._next_objects = sim.time + self._steps_per_objects * self._dt - 0.5 * self._dt
+            self._objects.set_stamp(sec, nsec)
             for name, (p, q) in sim.object_poses().items():
-                obj = SceneObject()
-                obj.name = name
-                pose_msg_from_pose(obj.pose, p, q)
-                out.objects.append(obj)
-            self.pub_objects.publish(out)
+                pose = self._object_poses[name]
+                pose[:3] = p
+                pose[3:] = quaternion_xyzw_from_wxyz(q)
+            self.pub_objects.publish(self._objects.data())
 
 
 def main(args=None) -> None:

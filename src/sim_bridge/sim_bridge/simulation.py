@@ -28,6 +28,22 @@ def _slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
     return (np.sin((1 - s) * theta) * q0 + np.sin(s * theta) * q1) / np.sin(theta)
 
 
+def _index(addresses: np.ndarray):
+    """``addresses`` as a slice when they are consecutive (indexing with it is cheaper)."""
+    addresses = np.asarray(addresses)
+    if addresses.size and np.array_equal(addresses, np.arange(addresses[0], addresses[0] + addresses.size)):
+        return slice(int(addresses[0]), int(addresses[0]) + addresses.size)
+    return addresses
+
+
+def _gather(source: np.ndarray, index, out: np.ndarray | None = None) -> np.ndarray:
+    """``source[index]`` as a new array, or written into ``out`` (returned)."""
+    if out is None:
+        return np.array(source[index])
+    out[:] = source[index]
+    return out
+
+
 class _Move:
     """A straight-line push of a free body from one pose to another over a duration."""
 
@@ -95,10 +111,15 @@ class Simulation:
         self._arm_vadr = np.array([m.jnt_dofadr[jid(n)] for n in info.arm_joint_names])
         self._grip_qadr = np.array([m.jnt_qposadr[jid(n)] for n in info.gripper_joint_names])
         self._grip_vadr = np.array([m.jnt_dofadr[jid(n)] for n in info.gripper_joint_names])
+        # Where the arm and gripper joint states sit (read at every published sample).
+        self._joint_q = _index(np.concatenate([self._arm_qadr, self._grip_qadr]))
+        self._joint_v = _index(np.concatenate([self._arm_vadr, self._grip_vadr]))
         self._arm_act = np.array([m.actuator(p + f"{n}_position").id for n in info.arm_joint_names])
         self._grip_act = np.array(
             [m.actuator(p + f"{n}_position").id for n in info.gripper_actuated_joints]
         )
+        self._n_arm = len(self._arm_act)
+        self._arm_force = _index(self._arm_act)
         self._tcp = m.body(p + info.end_effector_frame).id
         self._pads = [m.geom(p + g).id for g in info.finger_pads]
         self.object_names = ["can", "cup"]
@@ -139,9 +160,9 @@ class Simulation:
         self.gripper_closed_width = float(max(widths.min(), 0.0))
 
     def _width_from(self, d) -> float:
-        a, b = (d.geom_xpos[g] for g in self._pads)
-        axis = d.xmat[self._tcp].reshape(3, 3)[:, 1]
-        return float(abs(np.dot(a - b, axis)) - 2 * self.info.pad_half_thickness)
+        pad_a, pad_b = self._pads
+        axis = d.xmat[self._tcp, 1::3]  # y axis of the tool: column 1 of the row-major rotation
+        return float(abs(np.dot(d.geom_xpos[pad_a] - d.geom_xpos[pad_b], axis)) - 2 * self.info.pad_half_thickness)
 
     # ------------------------------------------------------------------ state
     @property
@@ -167,18 +188,24 @@ class Simulation:
         """Arm joint velocities [rad/s], shape (n_arm,)."""
         return self.data.qvel[self._arm_vadr].copy()
 
-    def joint_positions(self) -> np.ndarray:
-        """Arm and gripper joint positions, in :attr:`joint_names` order."""
-        return np.concatenate([self.data.qpos[self._arm_qadr], self.data.qpos[self._grip_qadr]])
+    def joint_positions(self, out: np.ndarray | None = None) -> np.ndarray:
+        """Arm and gripper joint positions, in :attr:`joint_names` order.
 
-    def joint_velocities(self) -> np.ndarray:
-        """Arm and gripper joint velocities, in :attr:`joint_names` order."""
-        return np.concatenate([self.data.qvel[self._arm_vadr], self.data.qvel[self._grip_vadr]])
+        ``out``, if given, is a float64 array of that length filled in place and returned.
+        """
+        return _gather(self.data.qpos, self._joint_q, out)
 
-    def joint_efforts(self) -> np.ndarray:
-        """Actuator torques [N m] of the arm joints (gripper joints report 0)."""
-        out = np.zeros(len(self.joint_names))
-        out[: len(self._arm_act)] = self.data.actuator_force[self._arm_act]
+    def joint_velocities(self, out: np.ndarray | None = None) -> np.ndarray:
+        """Arm and gripper joint velocities, in :attr:`joint_names` order (``out`` as above)."""
+        return _gather(self.data.qvel, self._joint_v, out)
+
+    def joint_efforts(self, out: np.ndarray | None = None) -> np.ndarray:
+        """Actuator torques [N m] of the arm joints (gripper joints report 0; ``out`` as above)."""
+        if out is None:
+            out = np.zeros(len(self.joint_names))
+        else:
+            out[self._n_arm :] = 0.0
+        out[: self._n_arm] = self.data.actuator_force[self._arm_force]
         return out
 
     def gripper_width(self) -> float:
