@@ -12,7 +12,9 @@ Services
 
 The node is a thin adapter: :class:`~sim_bridge.simulation.Simulation` does the work. The
 simulation is paced against a steady wall clock at ``real_time_factor`` (0 = as fast as possible)
-and publishes ``/clock``, so every node with ``use_sim_time`` follows it.
+and publishes ``/clock``, so every node with ``use_sim_time`` follows it. The published messages
+are kept serialized and patched per sample (:mod:`sim_bridge.serialized`): at 500 Hz, building
+and serializing message objects would cost more than the physics.
 """
 
 from __future__ import annotations
@@ -205,18 +207,18 @@ class SimNode(Node):
     def _build_messages(self) -> None:
         """Serialize the published messages once; each sample patches stamps and values in place."""
         clock = ClockMsg()
-        self._clock = SerializedMessage(clock, clock.clock)
+        self._clock = SerializedMessage.from_message(clock, clock.clock)
 
         names = list(self.sim.joint_names)
         joints = JointState(name=names)
         joints.position, joints.velocity, joints.effort = (marker_doubles(len(names)) for _ in range(3))
-        self._joints = SerializedMessage(joints, joints.header.stamp)
+        self._joints = SerializedMessage.from_message(joints, joints.header.stamp)
         self._position = self._joints.view(joints.position)
         self._velocity = self._joints.view(joints.velocity)
         self._effort = self._joints.view(joints.effort)
 
         width = JointState(name=["gripper_width"], position=marker_doubles(1))
-        self._width_msg = SerializedMessage(width, width.header.stamp)
+        self._width_msg = SerializedMessage.from_message(width, width.header.stamp)
         self._width = self._width_msg.view(width.position)
 
         objects = TrackedObjects()
@@ -228,7 +230,7 @@ class SimNode(Node):
             markers[name] = marker_doubles(7)  # position x y z, quaternion x y z w
             p.x, p.y, p.z, o.x, o.y, o.z, o.w = markers[name]
             objects.objects.append(obj)
-        self._objects = SerializedMessage(objects, objects.header.stamp)
+        self._objects = SerializedMessage.from_message(objects, objects.header.stamp)
         self._object_poses = {name: self._objects.view(values) for name, values in markers.items()}
 
     def _publish_state(self) -> None:

@@ -18,7 +18,7 @@ def test_joint_state_stamp_and_arrays_patched_in_place():
     names = ["a", "bb", "ccc"]
     msg = JointState(name=names, position=marker_doubles(3), velocity=marker_doubles(3), effort=marker_doubles(3))
     msg.header.frame_id = "base"
-    template = SerializedMessage(msg, msg.header.stamp)
+    template = SerializedMessage.from_message(msg, msg.header.stamp)
     position, velocity, effort = (template.view(v) for v in (msg.position, msg.velocity, msg.effort))
     for k in range(3):
         template.set_stamp(12 + k, 345_000_000 + k)
@@ -35,7 +35,7 @@ def test_joint_state_stamp_and_arrays_patched_in_place():
 
 def test_clock_and_missing_markers():
     msg = Clock()
-    template = SerializedMessage(msg, msg.clock)
+    template = SerializedMessage.from_message(msg, msg.clock)
     template.set_stamp(7, 999_999_999)
     out = deserialize_message(template.data(), Clock)
     assert (out.clock.sec, out.clock.nanosec) == (7, 999_999_999)
