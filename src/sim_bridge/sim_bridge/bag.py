@@ -13,7 +13,8 @@ import os
 
 import numpy as np
 
-from .conversions import quaternion_xyzw_from_wxyz
+from .conversions import quaternion_xyzw_from_wxyz, stamp_fields_from_seconds
+from .serialized import STAMP_MARKER, SerializedMessage, marker_doubles
 
 __all__ = [
     "lfd_msgs_dir",
@@ -95,34 +96,43 @@ class BagRecorder:
         }
         T = self.store.types
         self._Header, self._JointState = T["std_msgs/msg/Header"], T["sensor_msgs/msg/JointState"]
+        self._Time = T["builtin_interfaces/msg/Time"]
         self._Tracked, self._Scene = T["lfd_msgs/msg/TrackedObjects"], T["lfd_msgs/msg/SceneObject"]
         self._Pose, self._Point = T["geometry_msgs/msg/Pose"], T["geometry_msgs/msg/Point"]
         self._Quat = T["geometry_msgs/msg/Quaternion"]
+        self._joint_state_templates = {}
 
     def _write(self, topic: str, t: float, msg, typename: str):
         self.writer.write(self._conn[topic], int(round(t * 1e9)), self.store.serialize_cdr(msg, typename))
 
     def joint_state(self, t: float, names, position, velocity, effort) -> None:
         """Record one ``/joint_states`` sample at simulated time ``t`` [s]."""
-        msg = self._JointState(
-            header=self._Header(stamp=_stamp(self.store, t), frame_id=""),
-            name=list(names),
-            position=np.asarray(position, dtype=np.float64),
-            velocity=np.asarray(velocity, dtype=np.float64),
-            effort=np.asarray(effort, dtype=np.float64),
-        )
-        self._write(JOINT_STATES, t, msg, "sensor_msgs/msg/JointState")
+        self._write_joint_state(JOINT_STATES, t, names, (position, velocity, effort))
 
     def gripper_width(self, t: float, width: float) -> None:
         """Record one ``/gripper_width`` sample (JointState named ``gripper_width``) [m]."""
-        msg = self._JointState(
-            header=self._Header(stamp=_stamp(self.store, t), frame_id=""),
-            name=["gripper_width"],
-            position=np.array([width], dtype=np.float64),
-            velocity=np.zeros(0),
-            effort=np.zeros(0),
-        )
-        self._write(GRIPPER_WIDTH, t, msg, "sensor_msgs/msg/JointState")
+        self._write_joint_state(GRIPPER_WIDTH, t, ["gripper_width"], ([width], (), ()))
+
+    def _write_joint_state(self, topic: str, t: float, names, arrays) -> None:
+        # Thousands of samples with the same names and sizes: serialize once, patch the values.
+        arrays = [np.asarray(a, dtype=np.float64) for a in arrays]
+        key = (topic, tuple(names), tuple(a.size for a in arrays))
+        if key not in self._joint_state_templates:
+            markers = [marker_doubles(a.size) for a in arrays]
+            msg = self._JointState(
+                header=self._Header(stamp=self._Time(sec=STAMP_MARKER[0], nanosec=STAMP_MARKER[1]), frame_id=""),
+                name=list(names),
+                position=np.array(markers[0]),
+                velocity=np.array(markers[1]),
+                effort=np.array(markers[2]),
+            )
+            template = SerializedMessage(self.store.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
+            self._joint_state_templates[key] = template, [template.view(m) for m in markers]
+        template, views = self._joint_state_templates[key]
+        template.set_stamp(*stamp_fields_from_seconds(t))
+        for view, values in zip(views, arrays):
+            view[:] = values
+        self.writer.write(self._conn[topic], int(round(t * 1e9)), template.data())
 
     def tracked_objects(self, t: float, stamp: float, poses: dict) -> None:
         """Record one ``/tracked_objects`` message published at ``t``, observed at ``stamp`` [s].

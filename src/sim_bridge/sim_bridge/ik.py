@@ -102,6 +102,7 @@ class IkSolver:
             raise ValueError(f"target must have shape (4, 4), got {target.shape}")
         goal = pin.SE3(target[:3, :3], target[:3, 3])
         q = np.array(q0, dtype=float)
+        damping = self.damping * np.eye(6)
         err = np.inf
         for _ in range(max_iterations):
             pin.framesForwardKinematics(self.model, self.data, q)
@@ -111,6 +112,6 @@ class IkSolver:
             if err < tolerance:
                 return q
             J = pin.computeFrameJacobian(self.model, self.data, q, self.frame_id, pin.LOCAL)
-            dq = J.T @ np.linalg.solve(J @ J.T + self.damping * np.eye(6), e)
+            dq = J.T @ np.linalg.solve(J @ J.T + damping, e)
             q = np.clip(q + step * dq, self.lower, self.upper)
         raise IkNoSolution(target, err, q)

@@ -12,7 +12,7 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from .ik import IkSolver
 
-__all__ = ["minimum_jerk", "interpolate_pose", "CartesianDriver"]
+__all__ = ["minimum_jerk", "pose_path", "interpolate_pose", "CartesianDriver"]
 
 
 def minimum_jerk(s):
@@ -22,13 +22,23 @@ def minimum_jerk(s):
     return s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
 
 
+def pose_path(start: np.ndarray, goal: np.ndarray) -> Callable[[float], np.ndarray]:
+    """The straight line / slerp from ``start`` to ``goal``: a function of the fraction s in [0, 1]."""
+    start, goal = np.array(start, dtype=float), np.array(goal, dtype=float)
+    slerp = Slerp([0.0, 1.0], Rotation.from_matrix(np.stack([start[:3, :3], goal[:3, :3]])))
+
+    def pose(s: float) -> np.ndarray:
+        out = np.eye(4)
+        out[:3, 3] = (1 - s) * start[:3, 3] + s * goal[:3, 3]
+        out[:3, :3] = slerp([s]).as_matrix()[0]
+        return out
+
+    return pose
+
+
 def interpolate_pose(start: np.ndarray, goal: np.ndarray, s: float) -> np.ndarray:
     """Pose at fraction s in [0, 1] of the straight line / slerp from ``start`` to ``goal``."""
-    out = np.eye(4)
-    out[:3, 3] = (1 - s) * start[:3, 3] + s * goal[:3, 3]
-    rots = Rotation.from_matrix(np.stack([start[:3, :3], goal[:3, :3]]))
-    out[:3, :3] = Slerp([0.0, 1.0], rots)([s]).as_matrix()[0]
-    return out
+    return pose_path(start, goal)(s)
 
 
 class CartesianDriver:
@@ -99,10 +109,10 @@ class CartesianDriver:
 
     def move_to(self, goal: np.ndarray, duration: float) -> None:
         """Minimum-jerk motion from the current commanded pose to ``goal`` in ``duration`` [s]."""
-        start = self.pose.copy()
+        path = pose_path(self.pose, goal)
         n = max(1, int(round(duration / self.ik_period)))
         for i in range(1, n + 1):
-            target = interpolate_pose(start, goal, float(minimum_jerk(i / n)))
+            target = path(float(minimum_jerk(i / n)))
             target[:3, 3] += self._tremor()
             self._go(target)
         self.pose = np.array(goal, dtype=float)

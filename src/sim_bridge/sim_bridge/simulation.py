@@ -119,7 +119,7 @@ class Simulation:
             [m.actuator(p + f"{n}_position").id for n in info.gripper_actuated_joints]
         )
         self._n_arm = len(self._arm_act)
-        self._arm_force = _index(self._arm_act)
+        self._arm_actuators = _index(self._arm_act)  # ctrl and actuator_force of the arm
         self._tcp = m.body(p + info.end_effector_frame).id
         self._pads = [m.geom(p + g).id for g in info.finger_pads]
         self.object_names = ["can", "cup"]
@@ -205,7 +205,7 @@ class Simulation:
             out = np.zeros(len(self.joint_names))
         else:
             out[self._n_arm :] = 0.0
-        out[: self._n_arm] = self.data.actuator_force[self._arm_force]
+        out[: self._n_arm] = self.data.actuator_force[self._arm_actuators]
         return out
 
     def gripper_width(self) -> float:
@@ -258,12 +258,11 @@ class Simulation:
             If ``q`` has the wrong shape or non-finite values.
         """
         q = np.asarray(q, dtype=float).reshape(-1)
-        n = len(self._arm_act)
-        if q.shape != (n,):
-            raise ValueError(f"q must have shape ({n},), got {q.shape}")
-        if not np.all(np.isfinite(q)):
+        if q.shape != (self._n_arm,):
+            raise ValueError(f"q must have shape ({self._n_arm},), got {q.shape}")
+        if not np.isfinite(q).all():
             raise ValueError("q must be finite")
-        self.data.ctrl[self._arm_act] = q
+        self.data.ctrl[self._arm_actuators] = q
 
     def arm_command(self) -> np.ndarray:
         """Current arm position targets [rad]."""
