@@ -1,9 +1,10 @@
 """Real-time factor of the headless simulation, per arm, with and without the node publishing.
 
 Run: ``source scripts/env.sh && python bench/bench_sim.py [--trials 3] [--seconds 2]``.
-Prints medians over the trials. "node" runs ``sim_node`` in this process as fast as possible
-(real_time_factor 0) publishing /joint_states, /gripper_width and /clock at 500 Hz of simulated
-time and the object poses at 100 Hz, with nobody subscribed.
+Prints medians over the trials, with the 1-minute load average (the machine may be shared).
+"node" runs ``sim_node`` in this process as fast as possible (real_time_factor 0) publishing
+/joint_states, /gripper_width and /clock at 500 Hz of simulated time and the object poses at
+100 Hz, with nobody subscribed.
 """
 
 import argparse
@@ -77,7 +78,11 @@ def main():
     for robot in ("ur5e", "panda"):
         for mode, fn in (("headless", bench_headless), ("node", bench_node)):
             values = [fn(robot, args.seconds) for _ in range(args.trials)]
-            print(f"{robot:<6} {mode:<9} {statistics.median(values):10.1f}  " + " ".join(f"{v:.1f}" for v in values))
+            print(
+                f"{robot:<6} {mode:<9} {statistics.median(values):10.1f}  "
+                + " ".join(f"{v:.1f}" for v in values)
+                + f"  (load average {os.getloadavg()[0]:.2f})"
+            )
 
 
 if __name__ == "__main__":
