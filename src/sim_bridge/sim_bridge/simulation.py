@@ -128,6 +128,7 @@ class Simulation:
         self._obj_vadr = {n: m.jnt_dofadr[m.joint(f"{n}_joint").id] for n in self.object_names}
         self._moves: dict[str, _Move] = {}
         self._renderer = None
+        self._data_width_inputs = self._width_inputs(self.data)  # views: follow every step
         self._calibrate_gripper()
         self._initial_poses = self.scene.initial_poses()
         self._initial_arm = np.array(info.home_configuration, dtype=float)
@@ -159,10 +160,16 @@ class Simulation:
         self.gripper_open_width = float(widths.max())
         self.gripper_closed_width = float(max(widths.min(), 0.0))
 
-    def _width_from(self, d) -> float:
+    def _width_inputs(self, d):
+        """Views into ``d`` of both pad positions and the tool's y axis (closing direction)."""
         pad_a, pad_b = self._pads
-        axis = d.xmat[self._tcp, 1::3]  # y axis of the tool: column 1 of the row-major rotation
-        return float(abs(np.dot(d.geom_xpos[pad_a] - d.geom_xpos[pad_b], axis)) - 2 * self.info.pad_half_thickness)
+        return d.geom_xpos[pad_a], d.geom_xpos[pad_b], d.xmat[self._tcp, 1::3]  # column 1 of the rotation
+
+    def _width_from(self, d) -> float:
+        return self._pad_opening(*self._width_inputs(d))
+
+    def _pad_opening(self, pad_a, pad_b, axis) -> float:
+        return float(abs(np.dot(pad_a - pad_b, axis)) - 2 * self.info.pad_half_thickness)
 
     # ------------------------------------------------------------------ state
     @property
@@ -210,7 +217,7 @@ class Simulation:
 
     def gripper_width(self) -> float:
         """Current opening between the finger pads [m]."""
-        return max(self._width_from(self.data), 0.0)
+        return max(self._pad_opening(*self._data_width_inputs), 0.0)
 
     def end_effector_pose(self):
         """Pose of the end-effector frame in the world.
