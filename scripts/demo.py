@@ -216,16 +216,11 @@ def _figures(bag, task_name, output):
 
     demo = read_demonstration(bag, "ur5e", "tcp", joint_names=ROBOTS["ur5e"].arm_joint_names)
     learned = learn_task(demo, task_name)
-    for name in ("save_segmentation_figures", "segmentation_figures", "write_figures"):
-        fn = getattr(figures, name, None)
-        if fn is not None:
-            try:
-                paths = fn(learned, output)
-                say(f"segmentation figures: {paths}")
-            except Exception as exc:  # a figure must not stop the demo
-                say(f"segmentation figure failed: {exc}")
-            return
-    say("dmp_lfd.figures has no figure function this script knows")
+    try:
+        paths = figures.render_segmentation_figures(learned, output, prefix=f"{task_name}_")
+        say(f"segmentation figures: {', '.join(os.path.relpath(p, ROOT) for p in paths)}")
+    except Exception as exc:  # a figure must not stop the demo
+        say(f"segmentation figure failed: {exc}")
 
 
 def _object_poses(msg):

@@ -22,7 +22,7 @@ run at once: a new goal starts only after the old one has stopped.
 Faults end the goal with an error code and leave the arm holding still (no new targets: the
 controller keeps the last command): a reference object lost past ``object_timeout``, the controller
 reporting an unreachable target (``IK_FAILED``), joint states older than ``joint_state_timeout``
-(``JOINT_STATES_STALE``), a missing or unreadable task bag, a gripper that does not finish. A cancel
+(``JOINT_STATES_STALE``; only time in which the node's own timer ran counts), a missing or unreadable task bag, a gripper that does not finish. A cancel
 stops the targets at the next control tick.
 """
 
@@ -99,6 +99,8 @@ class _Run:
         self.message = ""
         self.last_tick = None
         self.next_feedback = -math.inf
+        self.q_stamp_seen = None
+        self.stale_time = 0.0
 
 
 class ExecuteNode(Node):
@@ -362,17 +364,23 @@ class ExecuteNode(Node):
         if self._controller_error is not None:
             self._end(run, ExecuteErrorCode.IK_FAILED, self._controller_error)
             return
-        if self._q is None or now - self._q_stamp > self.joint_state_timeout:
-            age = math.inf if self._q_stamp is None else now - self._q_stamp
-            self._end(run, ExecuteErrorCode.JOINT_STATES_STALE,
-                      f"/joint_states not received for {age:.3f} s "
-                      f"(timeout {self.joint_state_timeout:g} s)")
-            return
         nominal = 1.0 / self.control_rate
         if run.last_tick is not None and now <= run.last_tick:
             return  # the (simulated) clock has not moved
         dt = nominal if run.last_tick is None else min(now - run.last_tick, 10 * nominal)
         run.last_tick = now
+        # Staleness counts only time in which this node ticked: when the process itself was held
+        # up (a busy machine), the clock jumps but the joint states are waiting in the queue.
+        if self._q_stamp != run.q_stamp_seen:
+            run.q_stamp_seen = self._q_stamp
+            run.stale_time = 0.0
+        else:
+            run.stale_time += min(dt, 2 * nominal)
+        if self._q is None or run.stale_time > self.joint_state_timeout:
+            self._end(run, ExecuteErrorCode.JOINT_STATES_STALE,
+                      f"/joint_states not received for {run.stale_time:.3f} s of control ticks "
+                      f"(timeout {self.joint_state_timeout:g} s)")
+            return
         p, q = self.kinematics.forward_kinematics(self._q)
         try:
             cmd = execution.step(now, dt, p, q, self._width)

@@ -61,6 +61,7 @@ def build_nodes(learn: bool = True, execute: bool = True, controller: bool = Tru
 def main(args=None) -> None:
     """Console script ``lfd_pipeline``: flags ``--no-learn``, ``--no-execute``, ``--no-controller``."""
     import rclpy
+    from rclpy._rclpy_pybind11 import RCLError
     from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 
     argv = list(sys.argv[1:] if args is None else args)
@@ -79,6 +80,9 @@ def main(args=None) -> None:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RCLError:
+        if rclpy.ok():  # a real error, not the context going away under a signal
+            raise
     finally:
         if executor is not None:
             executor.shutdown()
