@@ -5,10 +5,12 @@
 
 1. Control tick on the Panda: ``CartesianDMP.step`` + ``CartesianIK.step`` at 500 Hz along a
    0.3 m, 3 s movement, 20 repetitions; median and p99 of the wall time of a tick.
-2. Latency from a new object pose to a new target: the object pose enters
+2. Latency from a new object pose to a new target: in-process, the object pose enters
    :class:`~dmp_lfd.execution.TaskExecution` (what the node's /tracked_objects callback does) and
-   the next control tick's target already moves towards the new goal. The latency is therefore
-   at most one control period plus the tick's compute time; both are printed.
+   the next control tick's target already moves towards the new goal. Through ROS: sim_node and
+   the pipeline run as processes, this script publishes ``/tracked_objects`` with the cup moved
+   and measures the wall time until ``/execute_dmp_lfd/goal`` (published in the tick whose target
+   first uses the new goal) arrives back (``--no-ros`` skips it).
 3. ``make demo`` wall time: read from output/demo_<task>.json when a demo has been run.
 """
 import json
@@ -85,12 +87,114 @@ def main():
     print(f"object pose -> new goal in the next tick: always (200/200); compute "
           f"median {np.median(lat):.1f} us, p99 {np.percentile(lat, 99):.1f} us; "
           f"worst-case latency = one control period ({DT * 1e3:.0f} ms at 500 Hz) + compute")
+    if "--no-ros" not in sys.argv:
+        ros_latency()
     for task in ("coke_in_cup", "pouring"):
         path = os.path.join(ROOT, "output", f"demo_{task}.json")
         if os.path.exists(path):
             with open(path) as handle:
                 d = json.load(handle)
             print(f"make demo ({task}): {d['wall_time_s']:.0f} s wall time, success {d['success']}")
+
+
+def ros_latency(samples: int = 40):
+    import subprocess
+
+    from dmp_lfd.ros_isolation import isolate_ros_environment
+
+    isolate_ros_environment()
+    os.environ["PYTHONPATH"] = os.pathsep.join(
+        [os.path.join(ROOT, s) for s in ("src/dmp_lfd", "src/dmp_core", "src/sim_bridge")]
+        + [os.environ.get("PYTHONPATH", "")])
+    import rclpy
+    from geometry_msgs.msg import PoseStamped
+    from lfd_msgs.msg import SceneObject, TrackedObjects
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from dmp_lfd.client import LfdClient
+    from dmp_lfd.conversions import RclpyTypes, pose_to_msg, task_to_msg
+    from dmp_lfd.pipeline import ros_args, start_pipeline
+    from dmp_lfd.segmentation import EventKind, GripperAction
+    from dmp_lfd.task_learning import Task, TaskSegment
+
+    procs = [subprocess.Popen([sys.executable, "-m", "sim_bridge.sim_node",
+                               *ros_args({"robot": "panda", "real_time_factor": 1.0})],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT),
+             *start_pipeline({"use_sim_time": True}, flags=["--no-learn"])]
+    rclpy.init()
+    node = rclpy.create_node("bench_latency", parameter_overrides=[
+        Parameter("use_sim_time", Parameter.Type.BOOL, True)])
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    client = LfdClient(node=node, executor=executor)
+    types = RclpyTypes()
+    cup = np.array([0.40, 0.15, 0.0])
+    state = {"cup": cup.copy(), "received": []}
+    pub = node.create_publisher(TrackedObjects, "/tracked_objects", 10)
+
+    def publish():
+        msg = TrackedObjects()
+        msg.header.stamp = node.get_clock().now().to_msg()
+        msg.header.frame_id = "world"
+        msg.objects = [SceneObject(name="cup", pose=pose_to_msg(types, state["cup"], [1.0, 0, 0, 0]))]
+        pub.publish(msg)
+
+    node.create_timer(0.02, publish)
+    node.create_subscription(PoseStamped, "/execute_dmp_lfd/goal",
+                             lambda m: state["received"].append((time.perf_counter(), m)), 10)
+    try:
+        assert client.wait_for_servers(30.0, learn=False), "pipeline did not start"
+        home = np.array([0.39983, 0.0, 0.34873])
+        goal = cup + [0.0, 0.0, 0.25]
+        t = np.linspace(0, 30, 301)
+        path = home + np.outer(t / 30, goal - home)
+        seg = TaskSegment(dmp=CartesianDMP(n_basis=10).fit(t, path, np.tile(DOWN, (t.size, 1))),
+                          reference_object="cup", offset_position=np.array([0, 0, 0.25]),
+                          offset_quaternion=DOWN, gripper_action=GripperAction.NONE,
+                          event_kind=EventKind.END, held_object="", start_time=0.0, end_time=30.0)
+        task = Task(name="bench", source="bench", robot_description="panda", end_effector_frame="tcp",
+                    frame_id="world", stamp=(0, 0), object_names=["cup"],
+                    object_positions=cup[None], object_quaternions=np.array([[1.0, 0, 0, 0]]),
+                    segments=[seg])
+        assert client.execute(task=task_to_msg(task, types))
+        end = time.monotonic() + 3.0
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.01)
+        latencies = []
+        for k in range(samples):
+            state["cup"] = cup + [0.0, 0.02 * (1 + k % 2), 0.0]
+            expect = state["cup"] + [0.0, 0.0, 0.25]
+            state["received"].clear()
+            t_pub = time.perf_counter()
+            publish()
+            deadline = t_pub + 1.0
+            got = None
+            while got is None and time.perf_counter() < deadline:
+                executor.spin_once(timeout_sec=0.001)
+                for t_recv, m in state["received"]:
+                    p = m.pose.position
+                    if np.allclose([p.x, p.y, p.z], expect, atol=1e-6):
+                        got = t_recv
+                        break
+            if got is not None:
+                latencies.append(got - t_pub)
+            end = time.monotonic() + 0.1
+            while time.monotonic() < end:
+                executor.spin_once(timeout_sec=0.01)
+        client.cancel()
+        lat = np.array(latencies) * 1e3
+        print(f"through ROS (/tracked_objects -> node -> next tick -> /execute_dmp_lfd/goal back, "
+              f"500 Hz, {lat.size}/{samples} answered): median {np.median(lat):.2f} ms, "
+              f"p90 {np.percentile(lat, 90):.2f} ms, max {lat.max():.2f} ms")
+    finally:
+        client.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            p.wait(10)
 
 
 if __name__ == "__main__":

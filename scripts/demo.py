@@ -91,8 +91,9 @@ def main(argv=None) -> int:
               os.path.join(logs, "sim_node.log")),
         start([sys.executable, "-m", "sim_bridge.track_object_node",
                *ros_args({"use_sim_time": True, "noise": 0.001})], os.path.join(logs, "track_object.log")),
-        start_pipeline({"use_sim_time": True, "symmetric_objects": ["can", "cup"]}, flags=[] if have_learn_node else ["--no-learn"],
-                       log_path=os.path.join(logs, "pipeline.log")),
+        *start_pipeline({"use_sim_time": True, "symmetric_objects": ["can", "cup"]},
+                        flags=[] if have_learn_node else ["--no-learn"],
+                        log_path=os.path.join(logs, "pipeline.log")),
     ]
     rclpy.init()
     client = None

@@ -56,8 +56,10 @@ def system(tmp_path_factory):
                 *ros_args({"robot": "panda", "real_time_factor": 2.0})],
         "track": [sys.executable, "-m", "sim_bridge.track_object_node",
                   *ros_args({"use_sim_time": True})],
-        "pipeline": [sys.executable, "-m", "dmp_lfd.pipeline", "--no-learn",
-                     *ros_args({"use_sim_time": True, "object_timeout": 0.5, "control_rate": 250.0})],
+        "controller": [sys.executable, "-m", "dmp_lfd.pipeline", "--no-learn", "--no-execute",
+                       *ros_args({"use_sim_time": True})],
+        "execute": [sys.executable, "-m", "dmp_lfd.pipeline", "--no-learn", "--no-controller",
+                    *ros_args({"use_sim_time": True, "object_timeout": 0.5, "control_rate": 250.0})],
     }
     procs = {k: subprocess.Popen(v, env=dict(os.environ), stdout=open(logs / f"{k}.log", "w"),
                                  stderr=subprocess.STDOUT) for k, v in cmds.items()}
@@ -105,10 +107,11 @@ def test_cancel_stops_the_arm(client, ros_node):
     sub = ros_node.create_subscription(JointState, "/joint_states", states.append, 50)
     assert client.execute(task=_task(HOME + [0.0, 0.15, -0.05], 6.0))
     _wait_for_feedback(client)
-    end = time.monotonic() + 1.0
-    while time.monotonic() < end:  # let it get going
+    end = time.monotonic() + 5.0
+    moving = 0.0
+    while time.monotonic() < end and moving < 0.02:  # let it get going
         client.executor.spin_once(timeout_sec=0.05)
-    moving = max(np.abs(m.velocity[:7]).max() for m in states[-20:])
+        moving = max((np.abs(m.velocity[:7]).max() for m in states[-20:]), default=0.0)
     assert client.cancel()
     assert client.wait(20) == TaskResult.CANCELED
     assert client.result_code == ExecuteErrorCode.CANCELED
@@ -117,7 +120,7 @@ def test_cancel_stops_the_arm(client, ros_node):
     while time.monotonic() < end:
         client.executor.spin_once(timeout_sec=0.05)
     ros_node.destroy_subscription(sub)
-    assert moving > 0.02  # it was moving ...
+    assert moving >= 0.02  # it was moving ...
     assert max(np.abs(m.velocity[:7]).max() for m in states[-20:]) < 0.01  # ... and holds still
 
 

@@ -98,7 +98,7 @@ class CartesianControllerNode(Node):
         )
         if settings.posture_gain < 0:
             settings.posture_gain = None
-        self.reseed_after = declare_float(self, "reseed_after", 0.1,
+        self.reseed_after = declare_float(self, "reseed_after", 0.5,
                                           "Pause between targets after which IK restarts from the "
                                           "measured joints [s]", 0.001, 10.0)
         velocity_scale = declare_float(self, "velocity_scale", 1.0,
@@ -115,8 +115,9 @@ class CartesianControllerNode(Node):
         self._failed = False
         self.pub_command = self.create_publisher(Float64MultiArray, f"/{controller}/commands", 10)
         self.pub_status = self.create_publisher(String, "/cartesian_controller/status", 10)
-        self.create_subscription(JointState, "/joint_states", self._on_joint_state, 10)
-        self.create_subscription(PoseStamped, target_topic, self._on_target, 10)
+        # Newest only (depth 1): a busy process skips stale messages instead of queueing them.
+        self.create_subscription(JointState, "/joint_states", self._on_joint_state, 1)
+        self.create_subscription(PoseStamped, target_topic, self._on_target, 1)
         self._command = Float64MultiArray()
         self.get_logger().info(
             f"cartesian controller for {description}:{frame}, joints {self.joint_names}, "
@@ -139,7 +140,12 @@ class CartesianControllerNode(Node):
         last = self._last_target_time
         self._last_target_time = now
         if last is None or now - last > self.reseed_after or self._failed:
+            # A new stream of targets (or one after a failure): start from the measured joints.
+            # A short gap (a busy machine) keeps the time the target has not been followed.
+            carried = self.ik.status.not_followed_time if (
+                last is not None and not self._failed and now - last < 2.0) else 0.0
             self.ik.reset(self._measured)
+            self.ik.status.not_followed_time = carried
             self._failed = False
             dt = 0.002
         else:

@@ -10,7 +10,9 @@ Subscribes
 Publishes
     ``target_topic`` (geometry_msgs/PoseStamped, default ``/cartesian_controller/target``): the
     DMP's end-effector pose every control period, for :mod:`dmp_lfd.cartesian_controller_node`;
-    ``/<gripper_controller>/commands`` (std_msgs/Float64MultiArray, [opening m]).
+    ``/<gripper_controller>/commands`` (std_msgs/Float64MultiArray, [opening m]);
+    ``/execute_dmp_lfd/goal`` (geometry_msgs/PoseStamped): the running segment's goal each time it
+    changes (segment start, moved reference object), stamped with the object observation.
 
 The node is a thin adapter around :class:`dmp_lfd.execution.TaskExecution`. A timer on the node's
 clock (simulated time with ``use_sim_time``) steps it at ``control_rate``.
@@ -101,6 +103,7 @@ class _Run:
         self.next_feedback = -math.inf
         self.q_stamp_seen = None
         self.stale_time = 0.0
+        self.goal_key = None
 
 
 class ExecuteNode(Node):
@@ -187,21 +190,27 @@ class ExecuteNode(Node):
         self._joint_names_seen = None
         self._q = None
         self._q_stamp = None       # node clock [s] when the last joint state arrived
+        self._first_joint_state = threading.Event()
         self._width = None
         self._controller_error = None
         self._objects_seen: dict = {}
 
+        # Only the newest joint state matters: depth 1, so a busy process skips old ones instead
+        # of working through a backlog. Object poses get a group of their own so that they never
+        # queue behind joint states (the latency from a moved object to a new target).
         sensors = MutuallyExclusiveCallbackGroup()
+        objects_group = MutuallyExclusiveCallbackGroup()
         self._timer_group = MutuallyExclusiveCallbackGroup()
-        self.create_subscription(JointState, "/joint_states", self._on_joint_state, 10,
+        self.create_subscription(JointState, "/joint_states", self._on_joint_state, 1,
                                  callback_group=sensors)
-        self.create_subscription(JointState, "/gripper_width", self._on_width, 10,
+        self.create_subscription(JointState, "/gripper_width", self._on_width, 1,
                                  callback_group=sensors)
         self.create_subscription(TrackedObjects, "/tracked_objects", self._on_objects, 10,
-                                 callback_group=sensors)
+                                 callback_group=objects_group)
         self.create_subscription(String, "/cartesian_controller/status", self._on_controller_status,
                                  10, callback_group=sensors)
         self.pub_target = self.create_publisher(PoseStamped, target_topic, 10)
+        self.pub_goal = self.create_publisher(PoseStamped, "/execute_dmp_lfd/goal", 10)
         self.pub_gripper = self.create_publisher(Float64MultiArray,
                                                  f"/{gripper_controller}/commands", 10)
         self._action = ActionServer(
@@ -235,6 +244,7 @@ class ExecuteNode(Node):
             self._joint_index = np.array([names.index(n) for n in self.joint_names])
         self._q = np.asarray(msg.position, dtype=float)[self._joint_index]
         self._q_stamp = self._now()
+        self._first_joint_state.set()
 
     def _on_width(self, msg: JointState) -> None:
         if msg.position:
@@ -295,6 +305,8 @@ class ExecuteNode(Node):
         if previous is not None:
             previous.done.wait(timeout=5.0)
         goal = goal_handle.request
+        # Right after start-up the first joint state may still be on its way.
+        self._first_joint_state.wait(timeout=2.0)
         try:
             scale = 1.0 if goal.time_scale == 0.0 else float(goal.time_scale)
             settings = ExecutionSettings(**{**self.settings_template.__dict__, "time_scale": scale})
@@ -391,6 +403,10 @@ class ExecuteNode(Node):
             self._end(run, ExecuteErrorCode.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
             return
         self._publish_target(cmd, now)
+        key = (execution.index, execution.goal_updates, execution.state == ExecutionState.WAITING)
+        if key != run.goal_key and execution.state != ExecutionState.WAITING:
+            run.goal_key = key
+            self._publish_goal(execution)
         if cmd.gripper_width is not None and cmd.gripper_width != self._gripper_sent:
             self.pub_gripper.publish(Float64MultiArray(data=[float(cmd.gripper_width)]))
             self._gripper_sent = cmd.gripper_width
@@ -405,6 +421,19 @@ class ExecuteNode(Node):
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.pose = pose_to_msg(self._types, cmd.position, cmd.quaternion)
         self.pub_target.publish(msg)
+
+    def _publish_goal(self, execution) -> None:
+        gp, gq = execution.goal
+        msg = PoseStamped()
+        msg.header.frame_id = self.frame_id
+        ref = execution.reference_pose()
+        if ref is not None and math.isfinite(ref[2]):
+            ns = int(round(ref[2] * 1e9))
+            msg.header.stamp.sec, msg.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+        else:
+            msg.header.stamp = self.get_clock().now().to_msg()
+        msg.pose = pose_to_msg(self._types, gp, gq)
+        self.pub_goal.publish(msg)
 
     def _publish_feedback(self, run: _Run, cmd, now: float) -> None:
         fb = ExecuteTask.Feedback()

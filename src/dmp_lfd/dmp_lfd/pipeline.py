@@ -7,8 +7,8 @@ Parameters go the usual way, per node or for all::
     python -m dmp_lfd.pipeline --ros-args -p use_sim_time:=true \\
         -p execute_dmp_lfd:robot_description:=panda -p cartesian_controller:robot_description:=panda
 
-:func:`start_pipeline` starts the same thing as a subprocess (for scripts and tests), with the
-environment of the caller (keep it DDS-isolated: :func:`dmp_lfd.ros_isolation.isolate_ros_environment`).
+:func:`start_pipeline` starts the same nodes as subprocesses (the controller in a process of its
+own) for scripts and tests, with the environment of the caller (keep it DDS-isolated: :func:`dmp_lfd.ros_isolation.isolate_ros_environment`).
 """
 
 from __future__ import annotations
@@ -106,14 +106,28 @@ def ros_args(parameters: dict, node: str | None = None) -> list[str]:
 
 
 def start_pipeline(parameters: dict | None = None, flags=(), log_path: str | None = None,
-                   **popen_kwargs) -> subprocess.Popen:
-    """Start ``python -m dmp_lfd.pipeline`` with ``parameters`` (for every node) as a subprocess."""
-    cmd = [sys.executable, "-m", "dmp_lfd.pipeline", *flags]
-    if parameters:
-        cmd += ros_args(parameters)
-    out = open(log_path, "w") if log_path else subprocess.DEVNULL
-    return subprocess.Popen(cmd, env=dict(os.environ), stdout=out, stderr=subprocess.STDOUT,
-                            **popen_kwargs)
+                   separate_controller: bool = True, **popen_kwargs) -> list[subprocess.Popen]:
+    """Start the pipeline as subprocesses with ``parameters`` (for every node); returns them.
+
+    With ``separate_controller`` (default) the Cartesian controller runs in a process of its own
+    and learning + execution in another: in one Python process the two 500 Hz loops share one
+    interpreter lock, which on a two-core machine put the object-to-target latency at about
+    200 ms instead of about 10 ms (``bench/bench_execution.py``).
+    """
+    def spawn(cmd, suffix):
+        out = open(log_path + suffix, "w") if log_path else subprocess.DEVNULL
+        return subprocess.Popen(cmd + (ros_args(parameters) if parameters else []),
+                                env=dict(os.environ), stdout=out, stderr=subprocess.STDOUT,
+                                **popen_kwargs)
+
+    flags = list(flags)
+    procs = []
+    if separate_controller and "--no-controller" not in flags:
+        procs.append(spawn([sys.executable, "-m", "dmp_lfd.pipeline", "--no-learn", "--no-execute"],
+                           ".controller"))
+        flags.append("--no-controller")
+    procs.append(spawn([sys.executable, "-m", "dmp_lfd.pipeline", *flags], ""))
+    return procs
 
 
 if __name__ == "__main__":
