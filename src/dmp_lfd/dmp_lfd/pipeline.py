@@ -13,7 +13,6 @@ own) for scripts and tests, with the environment of the caller (keep it DDS-isol
 
 from __future__ import annotations
 
-import importlib
 import os
 import subprocess
 import sys
@@ -22,22 +21,12 @@ __all__ = ["build_nodes", "main", "start_pipeline", "ros_args"]
 
 
 def _learn_node_class():
-    """The learning node class of :mod:`dmp_lfd.learn_node`, or None if it is not installed."""
+    """:class:`dmp_lfd.learn_node.LearnNode`, or None if the learning node is not installed."""
     try:
-        module = importlib.import_module("dmp_lfd.learn_node")
+        from .learn_node import LearnNode
     except ImportError:
         return None
-    from rclpy.node import Node
-
-    for name in ("LearnNode", "LearnDmpLfdNode", "LearnDMPLfDNode"):
-        cls = getattr(module, name, None)
-        if cls is not None:
-            return cls
-    for value in vars(module).values():
-        if isinstance(value, type) and issubclass(value, Node) and value is not Node \
-                and value.__module__ == module.__name__:
-            return value
-    return None
+    return LearnNode
 
 
 def build_nodes(learn: bool = True, execute: bool = True, controller: bool = True, **node_kwargs):
