@@ -25,6 +25,7 @@ build: $(BUILD_STAMP)
 $(BUILD_STAMP): $(SETUP_STAMP) $(BUILD_INPUTS)
 	$(ENV) && colcon build --symlink-install --event-handlers console_cohesion- summary+ \
 	  --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE=$$(which python)
+	$(ENV) && python scripts/warm_numba_cache.py
 	touch $(BUILD_STAMP)
 
 test: $(BUILD_STAMP)
