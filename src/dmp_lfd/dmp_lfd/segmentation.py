@@ -6,7 +6,8 @@ Steps, in the order of thesis section 3.3.4, each a function here:
    single-linkage clustering in time of the samples outside the noise band
    (``gripper_change_threshold``, ``gripper_change_distance_duration``,
    ``gripper_change_min_duration``); each cluster is a grasp (closing) or a release (opening) at the
-   moment just before the gripper starts to move.
+   moment just before the gripper starts its dominant motion (a contact bump merged into the
+   cluster does not count).
 2. :func:`track_objects`: which object is held from a grasp to its release (the nearest one at the
    grasp), its pose updated at the release (it moved rigidly with the end effector), and the
    manipulation intervals.
@@ -218,6 +219,20 @@ def _onset_index(v: np.ndarray, first: int, lower: int, level: float) -> int:
     return max(i - 1, lower)
 
 
+def _dominant_run_start(v: np.ndarray, first: int, last: int, threshold: float) -> int:
+    """First sample of the run outside the band that holds the cluster's peak ``|v|``.
+
+    The run is the stretch around the peak where ``v`` keeps the peak's sign and stays outside
+    ``threshold``; a cluster ``first..last`` (inclusive) may hold smaller runs before it.
+    """
+    peak = first + int(np.argmax(np.abs(v[first:last + 1])))
+    sign = 1.0 if v[peak] >= 0.0 else -1.0
+    i = peak
+    while i > first and sign * v[i - 1] > threshold:
+        i -= 1
+    return i
+
+
 def detect_gripper_events(
     t: np.ndarray, width: np.ndarray, params: SegmentationParameters
 ) -> tuple[np.ndarray, np.ndarray, list, list, list]:
@@ -239,6 +254,17 @@ def detect_gripper_events(
         Clusters outside the band that last at least / less than ``gripper_change_min_duration``.
     events : list of (int, GripperAction)
         Event sample (just before the gripper starts to move) and kind, one per kept cluster.
+
+    Notes
+    -----
+    The event is the moment just before the gripper starts its *dominant* motion (thesis section
+    3.3.2), not the cluster's first sample: the peak ``|smoothed velocity|`` of the cluster, back to
+    the start of the run outside the band that holds it, then back to where the motion begins
+    (``ONSET_FRACTION`` of the band, or where the velocity stops decreasing). A cluster can start
+    with a small bump of its own: setting a held object down on the table pushes the fingers
+    about a second before they open, and single linkage (``gripper_change_distance_duration``)
+    merges that bump and the opening into one cluster. Taking its first sample would release
+    where the object was still being lowered.
     """
     dt = _nominal_dt(t)
     v = np.gradient(width, t)
@@ -253,7 +279,8 @@ def detect_gripper_events(
         segment = vs[c.first:c.last + 1]
         outside = segment[np.abs(segment) > params.gripper_change_threshold]
         action = GripperAction.GRASP if outside.sum() < 0.0 else GripperAction.RELEASE
-        index = _onset_index(vs, c.first, lower, ONSET_FRACTION * params.gripper_change_threshold)
+        start = _dominant_run_start(vs, c.first, c.last, params.gripper_change_threshold)
+        index = _onset_index(vs, start, lower, ONSET_FRACTION * params.gripper_change_threshold)
         events.append((index, action))
         lower = c.last
     return v, vs, kept, rejected, events
