@@ -44,16 +44,17 @@ _worker = {}
 
 def learn(task: str, out_dir: str, seed: int = 0):
     from sim_bridge.robots import ROBOTS
-    from sim_bridge.teacher import record_demonstration
+    from sim_bridge.teacher import ROLL_AXIS, record_demonstration
 
     from dmp_lfd.bag_io import read_demonstration
+    from dmp_lfd.parameters import SegmentationParameters
     from dmp_lfd.task_learning import learn_task
 
     bag = os.path.join(out_dir, f"{task}_seed{seed}")
     if not os.path.exists(bag):
         bag, _ = record_demonstration(task, seed, out_dir)
     demo = read_demonstration(bag, "ur5e", "tcp", joint_names=ROBOTS["ur5e"].arm_joint_names)
-    return learn_task(demo, task).task
+    return learn_task(demo, task, SegmentationParameters(roll_axis=ROLL_AXIS)).task
 
 
 def _sample_scene(rng, task):

@@ -16,6 +16,7 @@ from sim_bridge.simulation import Simulation  # noqa: E402
 
 from dmp_lfd.bag_io import read_demonstration  # noqa: E402
 from dmp_lfd.execution import SimulatedTracker, run_in_simulation, segments_from_task  # noqa: E402
+from dmp_lfd.parameters import SegmentationParameters  # noqa: E402
 from dmp_lfd.task_learning import learn_task  # noqa: E402
 
 
@@ -23,7 +24,7 @@ def test_ur5e_demo_to_panda_with_the_cup_pushed(tmp_path):
     bag, truth = teacher.record_demonstration("coke_in_cup", 0, str(tmp_path))
     assert truth["success"]
     demo = read_demonstration(bag, "ur5e", "tcp", joint_names=ROBOTS["ur5e"].arm_joint_names)
-    task = learn_task(demo, "coke_in_cup").task
+    task = learn_task(demo, "coke_in_cup", SegmentationParameters(roll_axis=teacher.ROLL_AXIS)).task
     refs = [s.reference_object for s in task.segments]
     assert "can" in refs and "cup" in refs
     last_cup = max(i for i, r in enumerate(refs) if r == "cup")

@@ -15,6 +15,8 @@ Tasks (thesis section 4.2):
 
 Grasps are from above (tool z down, fingers closing along the world y axis); the pouring roll is
 a rotation about the tool's x axis (horizontal, perpendicular to the fingers' closing direction).
+So its demonstrations are learned with ``roll_axis`` :data:`ROLL_AXIS` (``learn_cli --roll-axis 0``,
+the learning node's ``roll_axis`` parameter), not the default z (the approach axis of a side grasp).
 """
 
 from __future__ import annotations
@@ -36,9 +38,13 @@ from .scene import SceneConfig
 from .simulation import Simulation
 from .tracking import ObjectTracker, TrackerConfig
 
-__all__ = ["TASKS", "TeacherConfig", "record_demonstration", "perform", "main"]
+__all__ = ["TASKS", "ROLL_AXIS", "TeacherConfig", "record_demonstration", "perform", "main"]
 
 TASKS = ("coke_in_cup", "pouring")
+
+#: End-effector axis of the teacher's roll (0 = x, for ``SegmentationParameters.roll_axis``): the
+#: teacher grasps from above, tool z pointing down, so a pour tilts the tool about its x axis.
+ROLL_AXIS = 0
 
 
 class TeacherConfig:
@@ -352,16 +358,20 @@ def _poses_json(poses: dict) -> dict:
 
 
 def main(argv=None) -> int:
-    """Console script ``record_demo``."""
+    """Console script ``record_demo``; its bags are learned with ``--roll-axis`` :data:`ROLL_AXIS`."""
     parser = argparse.ArgumentParser(
         prog="record_demo",
         description=(
             "Perform one of the thesis's tasks with a scripted kinesthetic teacher on the simulated "
             "UR5e and record it: a rosbag2 MCAP bag of /joint_states (500 Hz), /gripper_width and "
             "/tracked_objects (30 Hz), as `ros2 bag record` would, plus OUT/<task>_seed<N>.json "
-            "with the true event times [s] from the first joint-state sample."
+            "with the true event times [s] from the first joint-state sample. The teacher grasps "
+            f"from above and pours by rolling about the tool's x axis: learn its bags with "
+            f"--roll-axis {ROLL_AXIS} (learn_dmp_lfd parameter roll_axis:={ROLL_AXIS})."
         ),
-        epilog="Example: record_demo --task coke_in_cup --seed 3 --out demos/",
+        epilog=("Example: record_demo --task pouring --seed 3 --out demos/ && "
+                f"learn_cli demos/pouring_seed3 --robot ur5e --ee-frame tcp --roll-axis {ROLL_AXIS} "
+                "--out tasks/"),
     )
     parser.add_argument("--task", choices=TASKS, required=True, help="coke_in_cup or pouring (thesis 4.2)")
     parser.add_argument("--seed", type=int, default=0, help="seeds placement, speed, tremor, noise (default 0)")
