@@ -176,6 +176,10 @@ class ExecuteNode(Node):
             grasp_min_width=declare_float(self, "grasp_min_width", d.grasp_min_width,
                                           "A grasp closing below this held nothing [m]; 0 = off",
                                           0.0, 0.2),
+            departure_distance=declare_float(
+                self, "departure_distance", d.departure_distance,
+                "How far a segment departs as demonstrated before its goal adapts [m]; 0 = at once",
+                0.0, 1.0),
         )
 
         from .ik import CartesianIK

@@ -12,6 +12,13 @@ machine that the caller ticks at the control rate (the ROS node from a timer, th
    pose moves the goal by more than a threshold, the DMP gets the new goal; its goal filter makes
    the change smooth. A later segment uses the newest pose when it starts. Segments without a
    reference object keep the learned goal (task frame).
+   The adaptation waits for the departure: until the demonstrated motion has left its start by
+   ``departure_distance``, the DMP's goal is the start plus the demonstrated displacement, so
+   the segment begins exactly as demonstrated (translated); over that distance the goal blends
+   into the adapted one. Without this, the modified DMP (eq. 2.5) applies most of a
+   start-to-goal change in the first tenth of the segment (its attractor moves with ``1 - s``):
+   sideways while a grasped can still stands on the table, or while the open fingers are still
+   around a released one, which drags or knocks it over.
 3. When the DMP has run its duration and its pose has converged to the goal, and the measured end
    effector has arrived, the segment's gripper action is commanded; the next segment starts when
    the gripper has finished (its opening stopped changing).
@@ -86,6 +93,36 @@ class ExecutionState(IntEnum):
     FAILED = 6
 
 
+#: [m/rad] a rotation counts as this lever times its angle when measuring the departure of a
+#: segment from its start (a point 10 cm from the tool centre).
+DEPARTURE_LEVER = 0.1
+
+
+def departure_profile(dmp, distance: float, dt: float = 0.01):
+    """Goal blend of a segment over its normalised time: ``(u, m)`` or None (adapt at once).
+
+    ``m(u)`` rises from 0 to 1 (minimum jerk) while the learned motion, rolled out from its own
+    start to its own goal, first gets ``distance`` [m] away from its start (position plus
+    :data:`DEPARTURE_LEVER` times the angle); a segment that moves less than that over its
+    whole duration uses its largest departure instead. ``u = t / tau`` in ``[0, 1]``.
+    """
+    if distance <= 0.0:
+        return None
+    dmp.reset()
+    t, positions, _, _, quaternions, _ = dmp.rollout(dt)
+    dmp.reset()
+    angle = np.array([rotation_angle(q, quaternions[0]) for q in quaternions])
+    away = np.maximum.accumulate(np.linalg.norm(positions - positions[0], axis=1)
+                                 + DEPARTURE_LEVER * angle)
+    reach = min(distance, float(away[-1]))
+    if reach < 1e-4:
+        return None
+    x = np.clip(away / reach, 0.0, 1.0)
+    m = x ** 3 * (10.0 - 15.0 * x + 6.0 * x ** 2)
+    m[-1] = 1.0
+    return t / t[-1], m
+
+
 @dataclass
 class ExecutionSettings:
     """Tunable numbers of an execution (the ROS node exposes each as a parameter).
@@ -123,6 +160,10 @@ class ExecutionSettings:
         Objects symmetric about their own z axis (a can, a cup): their tracked orientation is
         ignored and the orientation they had in the demonstration is used with their tracked
         position, so that yaw noise or a can spun by a push does not turn the gripper.
+    departure_distance : float
+        [m] how far the demonstrated motion must have left a segment's start (position, plus
+        :data:`DEPARTURE_LEVER` times the rotation angle) before the goal adapts to the scene;
+        0 adapts from the first tick (the plain DMP).
     """
 
     time_scale: float = 1.0
@@ -141,6 +182,7 @@ class ExecutionSettings:
     gripper_still_time: float = 0.2
     grasp_min_width: float = 0.01
     symmetric_objects: tuple = ()
+    departure_distance: float = 0.05
 
     def validate(self) -> None:
         """Raise :class:`ExecutionError` (``INVALID_TIME_SCALE``) on a time scale that is not > 0."""
@@ -301,6 +343,14 @@ class TaskExecution:
             self._durations.append(tau)
             if seg.dmp.goal_filter_gain == 0.0 and self.settings.goal_filter_gain > 0.0:
                 seg.dmp.goal_filter_gain = self.settings.goal_filter_gain
+        # Demonstrated displacement (goal - start) and departure blend of every segment.
+        self._displacements = [np.asarray(seg.dmp.goal_position, dtype=float)
+                               - np.asarray(seg.dmp.start_position_, dtype=float)
+                               for seg in self.segments]
+        self._departures = [departure_profile(seg.dmp, self.settings.departure_distance)
+                            for seg in self.segments]
+        self._blend_start = np.zeros(3)  # start + demonstrated displacement of the running segment
+        self._blending = False
         self.state = ExecutionState.IDLE
         self.index = 0
         self.goal_updates = 0
@@ -420,8 +470,10 @@ class TaskExecution:
         dmp = seg.dmp
         dmp.tau = self._durations[self.index] * self.settings.time_scale
         dmp.reset(position=p, quaternion=q, velocity=v, angular_velocity=w)
-        dmp.set_goal(position=gp, quaternion=gq)
         self._goal = (gp, gq)
+        self._blend_start = p + self._displacements[self.index]
+        self._blending = self._departures[self.index] is not None
+        self._apply_goal()
         self._goal_stamp = stamp
         self._segment_start = now
         self._phase_start = now
@@ -442,9 +494,24 @@ class TaskExecution:
         moved = np.linalg.norm(gp - self._goal[0]) > self.settings.goal_update_position or \
             rotation_angle(gq, self._goal[1]) > self.settings.goal_update_angle
         if moved:
-            seg.dmp.set_goal(position=gp, quaternion=gq)
             self._goal = (gp, gq)
+            self._apply_goal()
             self.goal_updates += 1
+
+    def _apply_goal(self) -> None:
+        """Pass the goal to the DMP, its position blended from the demonstrated displacement
+        into the adapted goal while the segment departs (:func:`departure_profile`)."""
+        seg = self.segments[self.index]
+        gp, gq = self._goal
+        if self._blending:
+            u_grid, m_grid = self._departures[self.index]
+            s = seg.dmp.phase
+            u = math.log(s) / -seg.dmp.alpha_s if s > 0.0 else 1.0
+            m = float(np.interp(u, u_grid, m_grid))
+            if m >= 1.0:
+                self._blending = False
+            gp = self._blend_start + m * (gp - self._blend_start)
+        seg.dmp.set_goal(position=gp, quaternion=gq)
 
     def step(self, now: float, dt: float, position, quaternion,
              gripper_width: float | None = None) -> ExecutionCommand:
@@ -485,6 +552,8 @@ class TaskExecution:
             self._maybe_update_goal(now)
         except ExecutionError as exc:
             raise self._fail(exc)
+        if self._blending:
+            self._apply_goal()
         p_meas = np.asarray(position, dtype=float)
         q_meas = np.asarray(quaternion, dtype=float)
         tp, tv, _, tq, tw = dmp.step(dt)
