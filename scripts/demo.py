@@ -2,8 +2,8 @@
 """The thesis end to end in simulation (``make demo``; ``DEMO_ARGS="--task pouring"`` for pouring).
 
 1. A scripted teacher demonstrates the task on the UR5e and records a rosbag2 bag.
-2. ``/learn_dmp_lfd`` learns the task from the bag (in this process if the learning node is not
-   installed; the script says which).
+2. ``/learn_dmp_lfd`` learns the task from the bag (``roll_axis`` of the teacher's grasp from
+   above, :data:`sim_bridge.teacher.ROLL_AXIS`).
 3. ``/execute_task`` runs it on the Panda in ``sim_node``; the cup is pushed 10 cm aside while the
    arm is on its way to it, and the task adapts.
 4. The simulator judges the outcome; the run is replayed from the recorded states into a GIF, and
@@ -19,21 +19,13 @@ import subprocess
 import sys
 import time
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(HERE)
-for sub in ("src/dmp_lfd", "src/dmp_core", "src/sim_bridge"):
-    path = os.path.join(ROOT, sub)
-    if path not in sys.path:
-        sys.path.insert(0, path)
+import numpy as np
 
-from dmp_lfd.ros_isolation import isolate_ros_environment  # noqa: E402
+from dmp_lfd.ros_isolation import isolate_ros_environment
 
 isolate_ros_environment()
-os.environ["PYTHONPATH"] = os.pathsep.join(
-    [os.path.join(ROOT, s) for s in ("src/dmp_lfd", "src/dmp_core", "src/sim_bridge")]
-    + [os.environ.get("PYTHONPATH", "")])
 
-import numpy as np  # noqa: E402
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def parse_args(argv=None):
@@ -67,13 +59,13 @@ def main(argv=None) -> int:
     from lfd_msgs.msg import TrackedObjects
     from lfd_msgs.srv import MoveObject
     from sensor_msgs.msg import JointState
-    from sim_bridge.robots import ROBOTS
     from sim_bridge.scene import SceneConfig
-    from sim_bridge.teacher import record_demonstration
+    from sim_bridge.teacher import ROLL_AXIS, record_demonstration
 
     from dmp_lfd.client import LfdClient, TaskResult
-    from dmp_lfd.conversions import RclpyTypes, pose_to_msg, poses_to_arrays, task_from_msg, task_to_msg
-    from dmp_lfd.pipeline import _learn_node_class, ros_args, start_pipeline
+    from dmp_lfd.conversions import RclpyTypes, pose_to_msg, poses_to_arrays, task_from_msg
+    from dmp_lfd.learn_node import NODE_NAME as LEARN_NODE
+    from dmp_lfd.pipeline import ros_args, start_pipeline
 
     # 1. Demonstration on the UR5e.
     say(f"teacher demonstrates {args.task} on the UR5e (seed {args.seed}) ...")
@@ -82,7 +74,6 @@ def main(argv=None) -> int:
 
     scene = SceneConfig() if args.task == "coke_in_cup" else SceneConfig(
         can_position=(0.45, -0.12), cup_position=(0.42, 0.14))
-    have_learn_node = _learn_node_class() is not None
     procs = [
         start([sys.executable, "-m", "sim_bridge.sim_node",
                *ros_args({"robot": "panda", "real_time_factor": args.real_time_factor,
@@ -91,8 +82,8 @@ def main(argv=None) -> int:
               os.path.join(logs, "sim_node.log")),
         start([sys.executable, "-m", "sim_bridge.track_object_node",
                *ros_args({"use_sim_time": True, "noise": 0.001})], os.path.join(logs, "track_object.log")),
-        *start_pipeline({"use_sim_time": True, "symmetric_objects": ["can", "cup"]},
-                        flags=[] if have_learn_node else ["--no-learn"],
+        *start_pipeline({"use_sim_time": True, "symmetric_objects": ["can", "cup"],
+                         f"{LEARN_NODE}:roll_axis": ROLL_AXIS},
                         log_path=os.path.join(logs, "pipeline.log")),
     ]
     rclpy.init()
@@ -102,29 +93,23 @@ def main(argv=None) -> int:
         client = LfdClient()
         node = client.node
         latest = {}
+        tilted = {"over_cup": False}  # judged on every /sim/object_poses message (100 Hz)
+
+        def on_objects(msg):
+            latest["objects"] = msg
+            tilted["over_cup"] = tilted["over_cup"] or _tilted_over_cup(_object_poses(msg))
+
         node.create_subscription(JointState, "/joint_states", lambda m: latest.__setitem__("q", m), 10)
-        node.create_subscription(TrackedObjects, "/sim/object_poses",
-                                 lambda m: latest.__setitem__("objects", m), 10)
+        node.create_subscription(TrackedObjects, "/sim/object_poses", on_objects, 10)
         mover = node.create_client(MoveObject, "/move_object")
-        if not client.wait_for_servers(60.0, learn=have_learn_node):
+        if not client.wait_for_servers(60.0):
             say("the nodes did not come up; see output/logs")
             return 1
 
         # 2. Learning.
-        if have_learn_node:
-            say("learning through /learn_dmp_lfd ...")
-            task_msg, task_bag = client.learn(bag, args.task, save=True, robot_description="ur5e")
-            task = task_from_msg(task_msg)
-        else:
-            say("dmp_lfd.learn_node is not installed: learning in this process (same code)")
-            from dmp_lfd.bag_io import read_demonstration
-            from dmp_lfd.task_learning import learn_task
-
-            demo = read_demonstration(bag, "ur5e", "tcp", joint_names=ROBOTS["ur5e"].arm_joint_names)
-            learned = learn_task(demo, args.task)
-            task = learned.task
-            task_msg = task_to_msg(task, RclpyTypes())
-            task_bag = ""
+        say(f"learning through /learn_dmp_lfd (roll_axis {ROLL_AXIS}) ...")
+        task_msg, task_bag = client.learn(bag, args.task, save=True, robot_description="ur5e")
+        task = task_from_msg(task_msg)
         say(f"learned {len(task.segments)} segments:")
         for i, s in enumerate(task.segments):
             say(f"  {i}: {s.dmp.tau:4.1f} s  reference {s.reference_object or '-':4s} "
@@ -173,7 +158,7 @@ def main(argv=None) -> int:
         _stop(procs)  # free the cores for judging and rendering
 
         # 4. Judge from the simulator state, replay into a GIF.
-        success, detail = _judge(args.task, states, scene)
+        success, detail = _judge(args.task, states, scene, tilted["over_cup"])
         say(f"simulator says: {detail} -> {'SUCCESS' if success else 'FAILURE'}")
         if not args.no_gif:
             gif = _replay_gif(states, scene, os.path.join(args.output, f"{args.task}_panda.gif"))
@@ -211,12 +196,14 @@ def _figures(bag, task_name, output):
         say("dmp_lfd.figures is not installed: no segmentation figure")
         return
     from sim_bridge.robots import ROBOTS
+    from sim_bridge.teacher import ROLL_AXIS
 
     from dmp_lfd.bag_io import read_demonstration
+    from dmp_lfd.parameters import SegmentationParameters
     from dmp_lfd.task_learning import learn_task
 
     demo = read_demonstration(bag, "ur5e", "tcp", joint_names=ROBOTS["ur5e"].arm_joint_names)
-    learned = learn_task(demo, task_name)
+    learned = learn_task(demo, task_name, SegmentationParameters(roll_axis=ROLL_AXIS))
     try:
         paths = figures.render_segmentation_figures(learned, output, prefix=f"{task_name}_")
         say(f"segmentation figures: {', '.join(os.path.relpath(p, ROOT) for p in paths)}")
@@ -231,8 +218,18 @@ def _object_poses(msg):
     return {o.name: (p[i], q[i]) for i, o in enumerate(msg.objects)}
 
 
-def _judge(task, states, scene):
-    """Success from the simulator's ground truth (recorded /sim/object_poses)."""
+def _tilted_over_cup(poses) -> bool:
+    """The can is tilted more than 60 degrees, above the table, near the cup (ground truth poses)."""
+    can_p, can_q = poses["can"]
+    cup_p = poses["cup"][0]
+    up_z = 2 * (can_q[0] ** 2 + can_q[3] ** 2) - 1
+    return bool(up_z < np.cos(np.radians(60)) and np.hypot(*(can_p[:2] - cup_p[:2])) < 0.15
+                and can_p[2] > 0.08)
+
+
+def _judge(task, states, scene, tilted_over):
+    """Success from the simulator's ground truth (/sim/object_poses): for pouring, whether the can
+    was ever ``tilted_over`` the cup (checked on every message) and its final pose."""
     from sim_bridge.simulation import Simulation
 
     sim = Simulation("panda", scene=scene)
@@ -243,14 +240,6 @@ def _judge(task, states, scene):
         inside = sim.can_in_cup()
         return inside, "can inside the cup" if inside else "can not inside the cup"
     # pouring: tilted over the cup at some point, then upright on the table
-    tilted_over = False
-    for _, objects in states:
-        poses = _object_poses(objects)
-        can_p, can_q = poses["can"]
-        cup_p = poses["cup"][0]
-        up_z = 2 * (can_q[0] ** 2 + can_q[3] ** 2) - 1
-        if up_z < np.cos(np.radians(60)) and np.hypot(*(can_p[:2] - cup_p[:2])) < 0.15 and can_p[2] > 0.08:
-            tilted_over = True
     can_p, can_q = final["can"]
     upright = 2 * (can_q[0] ** 2 + can_q[3] ** 2) - 1 > 0.95 and abs(can_p[2]) < 0.01
     ok = tilted_over and upright
