@@ -158,7 +158,7 @@ def main(argv=None) -> int:
         _stop(procs)  # free the cores for judging and rendering
 
         # 4. Judge from the simulator state, replay into a GIF.
-        success, detail = _judge(args.task, states, scene, tilted["over_cup"])
+        success, detail = _judge(args.task, states, tilted["over_cup"])
         say(f"simulator says: {detail} -> {'SUCCESS' if success else 'FAILURE'}")
         if not args.no_gif:
             gif = _replay_gif(states, scene, os.path.join(args.output, f"{args.task}_panda.gif"))
@@ -219,31 +219,25 @@ def _object_poses(msg):
 
 
 def _tilted_over_cup(poses) -> bool:
-    """The can is tilted more than 60 degrees, above the table, near the cup (ground truth poses)."""
-    can_p, can_q = poses["can"]
-    cup_p = poses["cup"][0]
-    up_z = 2 * (can_q[0] ** 2 + can_q[3] ** 2) - 1
-    return bool(up_z < np.cos(np.radians(60)) and np.hypot(*(can_p[:2] - cup_p[:2])) < 0.15
-                and can_p[2] > 0.08)
+    """The can pours into the cup (ground-truth poses; ``sim_bridge.judge``)."""
+    from sim_bridge.judge import can_pours_into_cup
+
+    return can_pours_into_cup(poses["can"], poses["cup"])
 
 
-def _judge(task, states, scene, tilted_over):
-    """Success from the simulator's ground truth (/sim/object_poses): for pouring, whether the can
-    was ever ``tilted_over`` the cup (checked on every message) and its final pose."""
-    from sim_bridge.simulation import Simulation
+def _judge(task, states, tilted_over):
+    """Success from the simulator's ground truth (/sim/object_poses, ``sim_bridge.judge``): for
+    pouring, whether the can ever poured into the cup (checked on every message) and its final pose."""
+    from sim_bridge.judge import can_in_cup, can_upright_on_table
 
-    sim = Simulation("panda", scene=scene)
     final = _object_poses(states[-1][1])
     if task == "coke_in_cup":
-        for name, (p, q) in final.items():
-            sim.move_object(name, p, q)
-        inside = sim.can_in_cup()
+        inside = can_in_cup(final["can"], final["cup"])
         return inside, "can inside the cup" if inside else "can not inside the cup"
-    # pouring: tilted over the cup at some point, then upright on the table
-    can_p, can_q = final["can"]
-    upright = 2 * (can_q[0] ** 2 + can_q[3] ** 2) - 1 > 0.95 and abs(can_p[2]) < 0.01
+    # pouring: poured into the cup at some point, then upright on the table
+    upright = can_upright_on_table(final["can"])
     ok = tilted_over and upright
-    return ok, f"can tilted over the cup: {tilted_over}, back upright on the table: {upright}"
+    return ok, f"can poured into the cup: {tilted_over}, back upright on the table: {upright}"
 
 
 def _replay_gif(states, scene, path, every=3):

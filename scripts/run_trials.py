@@ -12,8 +12,9 @@ from a single demonstration); then N trials per (task, executing arm), each with
   (a person does not pull it out of the gripper) and along a path clear of the other object,
 * tracking with 1 mm noise, 30 ms latency and 5 % dropouts.
 
-Success (from the simulator state): coke_in_cup - the can ends inside the cup; pouring - the can
-was tilted over the cup and ends upright on the table. The execution runs in this process
+Success (from the simulator state, ``sim_bridge.judge``): coke_in_cup - the can ends inside the
+cup; pouring - the can poured into the cup (tilted past 60 deg with its mouth above the rim, within
+3 cm of the opening) and ends upright on the table. The execution runs in this process
 (the ROS-free core :func:`dmp_lfd.execution.run_in_simulation` on sim_bridge's Simulation, the
 same code the ``/execute_task`` node steps), so hundreds of trials are feasible on two cores.
 
@@ -75,6 +76,7 @@ def run_trial(args):
     task_name, robot, index, seed = args
     from sim_bridge.robots import ROBOTS
     from sim_bridge.simulation import Simulation
+    from sim_bridge.judge import can_upright_on_table
 
     from dmp_lfd.segmentation import GripperAction
     from dmp_lfd.execution import (ExecutionSettings, SimulatedTracker, run_in_simulation,
@@ -132,12 +134,7 @@ def run_trial(args):
                 else:
                     push["done"] = True
         if task_name == "pouring" and not tilted["over_cup"]:
-            poses = s.object_poses()
-            cp, cq = poses["can"]
-            up_z = 2 * (cq[0] ** 2 + cq[3] ** 2) - 1
-            if up_z < math.cos(math.radians(60)) and \
-                    np.hypot(*(cp[:2] - poses["cup"][0][:2])) < 0.15 and cp[2] > 0.08:
-                tilted["over_cup"] = True
+            tilted["over_cup"] = s.can_pours_into_cup()
 
     tracker = SimulatedTracker(rate=30.0, noise=0.001, latency=0.03, dropout=0.05, seed=seed)
     t0 = time.perf_counter()
@@ -154,7 +151,7 @@ def run_trial(args):
         success = bool(sim.can_in_cup())
     else:
         cp, cq = sim.object_poses()["can"]
-        upright = bool(2 * (cq[0] ** 2 + cq[3] ** 2) - 1 > 0.95 and abs(cp[2]) < 0.01)
+        upright = can_upright_on_table((cp, cq))
         success = bool(tilted["over_cup"] and upright)
         judged = dict(tilted_over_cup=tilted["over_cup"], upright_at_end=upright,
                       can_end=cp.round(3).tolist())

@@ -3,6 +3,8 @@
 Serves ``/learn_dmp_lfd`` (answers with the request's task name and a NO_GRIPPER_EVENT error) and
 ``/execute_task`` (two feedback messages, then a result naming the goal's task). Exits on SIGTERM.
 """
+import time
+
 import rclpy
 from rclpy.action import ActionServer
 from rclpy.executors import ExternalShutdownException
@@ -27,9 +29,16 @@ class InterfacePeer(Node):
 
     def _execute(self, goal_handle):
         count = len(goal_handle.request.task.segments)
+        # Feedback is a topic: publish it only once the client's subscription is matched (bounded).
+        for _ in range(100):
+            if self.count_subscribers("/execute_task/_action/feedback") > 0:
+                break
+            time.sleep(0.05)
         for index in range(count):
             feedback = ExecuteTask.Feedback(segment_index=index, segment_count=count, phase=0.5)
             goal_handle.publish_feedback(feedback)
+        # The client drops feedback that arrives after the result; let the feedback land first.
+        time.sleep(0.5)
         goal_handle.succeed()
         return ExecuteTask.Result(success=True, error_msg=goal_handle.request.task.name,
                                   segments_completed=count)

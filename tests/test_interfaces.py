@@ -42,7 +42,7 @@ def test_service_and_action_work_between_two_processes(ros_node, start_process):
     assert peer.stdout.readline().strip() == "ready"
 
     client = ros_node.create_client(LearnDMPLfD, "learn_dmp_lfd")
-    assert client.wait_for_service(timeout_sec=10.0), "the peer's service never appeared"
+    assert client.wait_for_service(timeout_sec=30.0), "the peer's service never appeared"
     request = LearnDMPLfD.Request(task_name="coke_in_cup")
     request.demonstration.gripper_width = [0.08, 0.07, 0.02]
     response = spin_until(ros_node, client.call_async(request))
@@ -51,7 +51,7 @@ def test_service_and_action_work_between_two_processes(ros_node, start_process):
     assert response.task.name == "coke_in_cup"
 
     action = ActionClient(ros_node, ExecuteTask, "execute_task")
-    assert action.wait_for_server(timeout_sec=10.0)
+    assert action.wait_for_server(timeout_sec=30.0)
     goal = ExecuteTask.Goal(time_scale=1.0)
     goal.task.name = "pouring"
     goal.task.segments = [DMPLfDTaskSegment(), DMPLfDTaskSegment(), DMPLfDTaskSegment()]
@@ -61,7 +61,7 @@ def test_service_and_action_work_between_two_processes(ros_node, start_process):
     assert goal_handle.accepted
     result = spin_until(ros_node, goal_handle.get_result_async()).result
     assert (result.success, result.error_msg, result.segments_completed) == (True, "pouring", 3)
-    deadline = ros_node.get_clock().now().nanoseconds + 2e9
+    deadline = ros_node.get_clock().now().nanoseconds + 10e9
     while len(feedback) < 3 and ros_node.get_clock().now().nanoseconds < deadline:
         ros_node.executor_for_test.spin_once(timeout_sec=0.05)
     assert feedback == [0, 1, 2]

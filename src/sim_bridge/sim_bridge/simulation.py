@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from .robots import ROBOTS, RobotInfo
+from . import judge
 from .scene import SceneConfig, build_scene_spec
 
 __all__ = ["Simulation", "ROBOT_PREFIX"]
@@ -243,17 +244,14 @@ class Simulation:
     def can_in_cup(self) -> bool:
         """Whether the can's centre is inside the cup: within its inner radius, below its rim."""
         poses = self.object_poses()
-        can_p, can_q = poses["can"]
-        cup_p, cup_q = poses["cup"]
-        can = self.scene.objects["can"]
-        cup = self.scene.objects["cup"]
-        can_r = np.empty(9)
-        self._mj.mju_quat2Mat(can_r, can_q)
-        cup_r = np.empty(9)
-        self._mj.mju_quat2Mat(cup_r, cup_q)
-        centre = can_p + can_r.reshape(3, 3)[:, 2] * can.height / 2
-        local = cup_r.reshape(3, 3).T @ (centre - cup_p)
-        return bool(np.hypot(local[0], local[1]) < cup.inner_radius and 0.0 < local[2] < cup.height)
+        return judge.can_in_cup(poses["can"], poses["cup"], self.scene.objects["can"],
+                                self.scene.objects["cup"])
+
+    def can_pours_into_cup(self) -> bool:
+        """Whether the can is tilted over the cup with its mouth above the opening, now."""
+        poses = self.object_poses()
+        return judge.can_pours_into_cup(poses["can"], poses["cup"], self.scene.objects["can"],
+                                        self.scene.objects["cup"])
 
     # --------------------------------------------------------------- commands
     def set_arm_command(self, q) -> None:
