@@ -15,7 +15,7 @@ import numpy as np
 
 from . import _fit_kernels as fk
 from . import _kernels as kn
-from ._base import DMPBase, DEFAULT_K, DEFAULT_ALPHA_S
+from ._base import DMPBase
 from ._validation import (check_array, check_quaternion_array, check_scalar,
                           check_times)
 
@@ -53,16 +53,7 @@ regularization, goal_filter_gain :
         Duration of the demonstration [s]; default ``tau``.
     """
 
-    def __init__(self, n_basis: int = 30, formulation: str = "modified",
-                 k: float = DEFAULT_K, d: float = None,
-                 alpha_s: float = DEFAULT_ALPHA_S,
-                 width_heuristic: str = "overlap", basis_overlap: float = 0.5,
-                 regression: str = "ridge", regularization: float = 1e-10,
-                 goal_filter_gain: float = 0.0, phase_stop_gain: float = 0.0):
-        super().__init__(n_basis, formulation, k, d, alpha_s, width_heuristic,
-                         basis_overlap, regression, regularization,
-                         goal_filter_gain, phase_stop_gain)
-        self._s_index = kn.CS_S
+    _s_index = kn.CS_S  # phase slot of the flat state
 
     # ------------------------------------------------------------------
     def fit(self, t, positions, quaternions, velocities=None,

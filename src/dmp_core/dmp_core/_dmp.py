@@ -2,7 +2,7 @@
 import numpy as np
 
 from . import _kernels as kn
-from ._base import DMPBase, DEFAULT_K, DEFAULT_ALPHA_S
+from ._base import DMPBase
 from ._transformation import derivatives_from_positions
 from ._validation import check_array, check_scalar, check_times
 
@@ -54,16 +54,6 @@ class DMP(DMPBase):
     duration_ : float
         Duration of the demonstration [s]; default ``tau``.
     """
-
-    def __init__(self, n_basis: int = 30, formulation: str = "modified",
-                 k: float = DEFAULT_K, d: float = None,
-                 alpha_s: float = DEFAULT_ALPHA_S,
-                 width_heuristic: str = "overlap", basis_overlap: float = 0.5,
-                 regression: str = "ridge", regularization: float = 1e-10,
-                 goal_filter_gain: float = 0.0, phase_stop_gain: float = 0.0):
-        super().__init__(n_basis, formulation, k, d, alpha_s, width_heuristic,
-                         basis_overlap, regression, regularization,
-                         goal_filter_gain, phase_stop_gain)
 
     # ------------------------------------------------------------------
     def fit(self, t, positions, velocities=None, accelerations=None):
