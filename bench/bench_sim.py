@@ -9,21 +9,15 @@ Prints medians over the trials, with the 1-minute load average (the machine may 
 
 import argparse
 import os
-import random
 import statistics
 import time
 
 
 def _isolate_dds():
     """Loopback discovery, no static peers, a domain of our own (before rclpy starts)."""
-    try:
-        from dmp_lfd.ros_isolation import isolate_ros_environment
+    from dmp_lfd.ros_isolation import isolate_ros_environment
 
-        isolate_ros_environment()
-    except ImportError:
-        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-        os.environ.pop("ROS_STATIC_PEERS", None)
-        os.environ["ROS_DOMAIN_ID"] = str(random.randint(101, 199))
+    isolate_ros_environment()
 
 
 def bench_headless(robot: str, seconds: float) -> float:

@@ -29,10 +29,11 @@ if [ -f "$_lfd_ws/install/local_setup.bash" ]; then
 fi
 
 # DDS must never leave this machine: loopback discovery only, no static peers, and a domain of our own
-# (a random one unless the caller chose; the test suite claims a free one per run).
+# (a random one in 61-101 unless the caller chose; the test suite claims a free one in 1-60 per run;
+# on Linux, ids above 101 put DDS ports into the ephemeral port range).
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 unset ROS_STATIC_PEERS
-export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 100) + 101 ))}"
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 41) + 61 ))}"
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 # Offscreen rendering on the CPU.
 export MUJOCO_GL="${MUJOCO_GL:-egl}"

@@ -36,7 +36,8 @@ else
   # The wheels' CMake exports name the build machine's Python and numpy include directories.
   py_inc=$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["include"])')
   np_inc=$("$venv/bin/python" -c 'import numpy; print(numpy.get_include())')
-  grep -rlE '/opt/python/cp311-cp311' "$venv/share" --include='*.cmake' 2>/dev/null | while read -r f; do
+  # (after a first run nothing matches any more: grep's exit 1 must not stop the script)
+  { grep -rlE '/opt/python/cp311-cp311' "$venv/share" --include='*.cmake' 2>/dev/null || true; } | while read -r f; do
     sed -i -e "s|/opt/python/cp311-cp311/lib/python3.11/site-packages/numpy/_core/include|$np_inc|g" \
            -e "s|/opt/python/cp311-cp311/include/python3.11|$py_inc|g" "$f"
   done

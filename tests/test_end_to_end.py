@@ -5,7 +5,6 @@ aside; the simulator must end with the can in the cup.
 (The same pipeline through the nodes is ``make demo``; tests/test_execute_action.py covers the
 action server itself.)
 """
-import numpy as np
 import pytest
 
 pytest.importorskip("mujoco")

@@ -22,7 +22,7 @@ def test_ros_processes_keep_dds_on_this_machine():
     out = subprocess.run([PYTHON, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     assert out[0] == "LOCALHOST"
     assert out[1] == "None"
-    assert 1 <= int(out[2]) <= 100
+    assert 1 <= int(out[2]) <= 60
 
 
 def test_two_runs_never_share_a_ros_domain():
@@ -39,4 +39,4 @@ def test_env_script_isolates_an_interactive_shell():
                           "${ROS_STATIC_PEERS:-unset} $ROS_DOMAIN_ID"],
                          capture_output=True, text=True, env=env, check=True).stdout.split()
     assert out[:2] == ["LOCALHOST", "unset"]
-    assert 101 <= int(out[2]) <= 200
+    assert 61 <= int(out[2]) <= 101

@@ -350,12 +350,13 @@ def test_phase_stopping_slows_the_phase(fitted):
         dmp.step(0.002, current_position=stuck, current_quaternion=q[0])
     s_stopped = dmp.phase
     dmp.reset()
-    for _ in range(200):
-        dmp.step(0.002, current_position=np.array(dmp.step(0.0001)[0]))
+    for _ in range(200):  # a robot that follows exactly: no slowing
+        dmp.step(0.002)
     s_free = dmp.phase
     dmp.phase_stop_gain = 0.0
-    assert s_stopped > s_free
-    assert s_stopped > dc.phase(0.4, dmp.alpha_s, dmp.tau)
+    s_nominal = dc.phase(0.4, dmp.alpha_s, dmp.tau)
+    assert s_free == pytest.approx(s_nominal, rel=1e-6)
+    assert s_stopped > 1.2 * s_nominal
 
 
 def test_goal_filter_smooths_goal_jump(fitted):
@@ -430,7 +431,7 @@ def test_bad_input_raises_value_error_naming_argument(fitted):
     bad[5, 1] = np.nan
     with pytest.raises(ValueError, match="positions"):
         CartesianDMP().fit(t, bad, q)
-    with pytest.raises(ValueError, match="t"):
+    with pytest.raises(ValueError, match=r"^t must be strictly increasing"):
         CartesianDMP().fit(t[::-1], p, q)
     with pytest.raises(ValueError, match="velocities"):
         CartesianDMP().fit(t, p, q, velocities=p[:10])

@@ -36,7 +36,7 @@ import threading
 
 import numpy as np
 import rclpy
-from action_msgs.msg import GoalStatus  # noqa: F401  (documented status values)
+
 from geometry_msgs.msg import PoseStamped
 from lfd_msgs.action import ExecuteTask
 from lfd_msgs.msg import TrackedObjects
@@ -462,7 +462,7 @@ def main(args=None) -> None:
     node = None
     try:
         node = ExecuteNode()
-        executor = MultiThreadedExecutor()
+        executor = MultiThreadedExecutor(num_threads=4)  # a preempting goal waits while the timer ends the old one
         executor.add_node(node)
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -125,7 +125,7 @@ def departure_profile(dmp, distance: float, dt: float = 0.01):
 
 @dataclass
 class ExecutionSettings:
-    """Tunable numbers of an execution (the ROS node exposes each as a parameter).
+    """Tunable numbers of an execution (the ROS node declares the main ones as parameters).
 
     Attributes
     ----------

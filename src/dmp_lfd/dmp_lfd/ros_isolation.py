@@ -11,8 +11,9 @@ import os
 import tempfile
 from collections.abc import MutableMapping
 
-#: Domains claimed by runs of this workspace; 0 (the ROS default) is left to other software.
-DOMAIN_RANGE = range(1, 101)
+#: Domains claimed by runs of this workspace; 0 (the ROS default) is left to other software,
+#: 61-101 to interactive shells (scripts/env.sh), and ids above 101 clash with Linux's ephemeral ports.
+DOMAIN_RANGE = range(1, 61)
 _LOCK_DIR = os.path.join(tempfile.gettempdir(), "lfd_dmp_ros_domains")
 _held_locks: dict[int, int] = {}
 

@@ -1,6 +1,5 @@
 """A segment departs as demonstrated before its goal adapts to a moved reference object."""
 import numpy as np
-import pytest
 from dmp_core import CartesianDMP
 
 from dmp_lfd.execution import (ExecutionSegment, ExecutionSettings, ExecutionState,
