@@ -17,6 +17,7 @@ import array
 import importlib
 
 import numpy as np
+from dmp_core import quaternion_wxyz_from_xyzw, quaternion_xyzw_from_wxyz
 
 from .demonstration import Demonstration
 from .errors import ErrorCode, LearningError
@@ -35,16 +36,9 @@ __all__ = [
 ]
 
 
-def wxyz_from_xyzw(q: np.ndarray) -> np.ndarray:
-    """Quaternions (..., 4) xyzw (messages) to wxyz (core)."""
-    q = np.asarray(q, dtype=float)
-    return np.concatenate([q[..., 3:4], q[..., 0:3]], axis=-1)
-
-
-def xyzw_from_wxyz(q: np.ndarray) -> np.ndarray:
-    """Quaternions (..., 4) wxyz (core) to xyzw (messages)."""
-    q = np.asarray(q, dtype=float)
-    return np.concatenate([q[..., 1:4], q[..., 0:1]], axis=-1)
+# Quaternions (..., 4): xyzw in messages, wxyz in the core; the reordering is dmp_core's.
+wxyz_from_xyzw = quaternion_wxyz_from_xyzw
+xyzw_from_wxyz = quaternion_xyzw_from_wxyz
 
 
 # -- factories --------------------------------------------------------------------------------------

@@ -23,7 +23,7 @@ Defaults, and where they differ from Table 4.1
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass, fields
 from typing import NamedTuple
 
 __all__ = ["ParameterSpec", "PARAMETER_SPECS", "SegmentationParameters", "DmpSettings"]
@@ -98,9 +98,6 @@ class SegmentationParameters:
                 )
         if self.roll_axis not in (0, 1, 2):
             raise ValueError(f"roll_axis must be 0, 1 or 2 (x, y, z), got {self.roll_axis}")
-
-    def as_dict(self) -> dict:
-        return asdict(self)
 
     @classmethod
     def names(cls) -> list[str]:

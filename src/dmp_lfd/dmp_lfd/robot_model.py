@@ -141,11 +141,6 @@ class RobotModel:
             raise InvalidRobotDescription(description, f"cannot be loaded: {exc}") from exc
         return cls(model, end_effector_frame, path)
 
-    @property
-    def frame_names(self) -> list[str]:
-        """Names of all frames of the model."""
-        return [f.name for f in self.model.frames]
-
     def configuration_indices(self, joint_names: Sequence[str]) -> np.ndarray:
         """Indices into the configuration vector of ``joint_names``.
 

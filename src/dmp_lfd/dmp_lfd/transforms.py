@@ -13,7 +13,6 @@ __all__ = [
     "quaternion_multiply",
     "quaternion_conjugate",
     "quaternion_from_matrix",
-    "matrix_from_quaternion",
     "rotate_vector",
     "make_quaternions_continuous",
     "pose_compose",
@@ -52,19 +51,6 @@ def rotate_vector(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     w = q[..., :1]
     t = 2.0 * np.cross(u, v)
     return v + w * t + np.cross(u, t)
-
-
-def matrix_from_quaternion(q: np.ndarray) -> np.ndarray:
-    """Rotation matrices (..., 3, 3) from unit quaternions (..., 4) wxyz."""
-    w, x, y, z = np.moveaxis(np.asarray(q, dtype=float), -1, 0)
-    return np.stack(
-        (
-            np.stack((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)), -1),
-            np.stack((2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)), -1),
-            np.stack((2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)), -1),
-        ),
-        axis=-2,
-    )
 
 
 def quaternion_from_matrix(r: np.ndarray) -> np.ndarray:

@@ -65,8 +65,8 @@ def typestore():
 
 
 def _stamp(store, t: float):
-    ns = int(round(t * 1e9))
-    return store.types["builtin_interfaces/msg/Time"](sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    sec, nanosec = stamp_fields_from_seconds(t)
+    return store.types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec)
 
 
 class BagRecorder:

@@ -5,6 +5,7 @@ the ROS demo (ground-truth poses from ``/sim/object_poses``) judge alike.
 """
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
 from .scene import CAN, CUP, ObjectSpec
@@ -17,13 +18,10 @@ POUR_TILT_DEG = 60.0
 POUR_MARGIN = 0.03
 
 
-def _rotation_wxyz(q: np.ndarray) -> np.ndarray:
-    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
+def _rotation_wxyz(q) -> np.ndarray:
+    r = np.empty(9)
+    mujoco.mju_quat2Mat(r, np.asarray(q, dtype=float) / np.linalg.norm(q))
+    return r.reshape(3, 3)
 
 
 def up_axis(quaternion_wxyz) -> np.ndarray:

@@ -12,7 +12,7 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from .ik import IkSolver
 
-__all__ = ["minimum_jerk", "pose_path", "interpolate_pose", "CartesianDriver"]
+__all__ = ["minimum_jerk", "pose_path", "CartesianDriver"]
 
 
 def minimum_jerk(s):
@@ -34,11 +34,6 @@ def pose_path(start: np.ndarray, goal: np.ndarray) -> Callable[[float], np.ndarr
         return out
 
     return pose
-
-
-def interpolate_pose(start: np.ndarray, goal: np.ndarray, s: float) -> np.ndarray:
-    """Pose at fraction s in [0, 1] of the straight line / slerp from ``start`` to ``goal``."""
-    return pose_path(start, goal)(s)
 
 
 class CartesianDriver:

@@ -332,8 +332,3 @@ def pinocchio_arm_model(robot: str):
 
 
 __all__.append("pinocchio_arm_model")
-
-
-def home_configuration(robot: str) -> np.ndarray:
-    """Arm home configuration [rad] as an array, shape (n_arm,)."""
-    return np.array(_robot(robot).home_configuration, dtype=float)

@@ -30,6 +30,7 @@ import sys
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from . import judge
 from .bag import BagRecorder
 from .ik import pose_matrix
 from .motion import CartesianDriver
@@ -320,7 +321,7 @@ def record_demonstration(task: str, seed: int, out_dir: str, config: TeacherConf
         robot=sim.robot,
         end_effector_frame=sim.info.end_effector_frame,
         speed=speed,
-        success=bool(sim.can_in_cup()) if task == "coke_in_cup" else bool(_pour_success(sim, rec)),
+        success=bool(sim.can_in_cup()) if task == "coke_in_cup" else judge.can_upright_on_table(sim.object_poses()["can"]),
         duration=rel(rec.joints[-1][0]),
         time_origin="first /joint_states sample",
         bag=os.path.basename(bag_path),
@@ -341,13 +342,6 @@ def record_demonstration(task: str, seed: int, out_dir: str, config: TeacherConf
     with open(bag_path + ".json", "w") as handle:
         json.dump(ground_truth, handle, indent=2)
     return bag_path, ground_truth
-
-
-def _pour_success(sim: Simulation, rec) -> bool:
-    """Pouring succeeded when the can stands back on the table, upright, and the cup did not move."""
-    can_p, can_q = sim.object_poses()["can"]
-    upright = 2 * (can_q[0] ** 2 + can_q[3] ** 2) - 1 > 0.95  # z axis of the can vs world z
-    return bool(upright and abs(can_p[2]) < 0.01)
 
 
 def _poses_json(poses: dict) -> dict:
