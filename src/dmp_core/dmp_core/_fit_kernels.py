@@ -108,6 +108,13 @@ def angular_velocity(t, q, out, col):
         hp = h1
 
 
+# Samples are processed in blocks of BLOCK: their activations are stored
+# basis-major, so every loop over a block's samples runs along contiguous
+# memory and the sums over them have one accumulator per entry instead of a
+# read-modify-write of the Gram matrix for every sample.
+BLOCK = 64
+
+
 @jit(fastmath=True)
 def regression_sums(s, f, sw, centers, widths, normalized, gram, rhs, den):
     """Accumulate the normal equations for the forcing-term weights.
@@ -115,59 +122,173 @@ def regression_sums(s, f, sw, centers, widths, normalized, gram, rhs, den):
     The sums are *added* to ``gram`` (upper triangle), ``rhs`` and ``den``,
     so several sample sets can be accumulated. ``sw`` (n,) are per-sample
     weights (e.g. the time each sample covers).
-    normalized=True: ``gram = Phi^T W Phi``, ``rhs = Phi^T f`` with
+    normalized=True: ``gram = Phi^T W Phi``, ``rhs = Phi^T W f`` with
     ``Phi_ki = s_k psi_i(s_k) / sum_j psi_j(s_k)`` (ridge regression).
-    normalized=False: per-kernel LWR sums ``rhs_i = sum_k s_k psi_i f_k``,
-    ``den_i = sum_k s_k^2 psi_i`` (thesis appendix A).
+    normalized=False: per-kernel LWR sums ``rhs_i = sum_k s_k psi_i w_k f_k``,
+    ``den_i = sum_k s_k^2 psi_i w_k`` (thesis appendix A).
+
+    Parameters
+    ----------
+    s : array, shape (n,)
+        Phase of each sample (any order; sorted phases make blocks cheap).
+    f : array, shape (n, m)
+        Target forcing term of each sample.
+    sw : array, shape (n,)
+        Sample weights.
+    centers, widths : array, shape (n_basis,)
+    normalized : bool
+        Ridge (True) or LWR (False) sums.
+    gram : array, shape (n_basis, n_basis)
+    rhs : array, shape (n_basis, m)
+    den : array, shape (n_basis,)
     """
     n = s.shape[0]
     nb = centers.shape[0]
     m = f.shape[1]
-    phi = np.zeros(nb)
-    act = np.zeros(nb)
-    lim = -CUTOFF if normalized else -700.0
-    for k in range(n):
-        sk = s[k]
-        amax = -1e300
-        for i in range(nb):
-            dv = sk - centers[i]
-            a = -widths[i] * dv * dv
-            act[i] = a
-            if a > amax:
-                amax = a
-        if not normalized:
-            amax = 0.0
-        lo = nb
-        hi = -1
-        tot = 0.0
-        for i in range(nb):
-            a = act[i] - amax
-            if a > lim:
-                p = math.exp(a)
-                phi[i] = p
-                tot += p
-                if i < lo:
-                    lo = i
-                hi = i
+    phi = np.empty((nb, BLOCK))
+    pw = np.empty((nb, BLOCK))
+    fb = np.empty((m, BLOCK))
+    sb = np.empty(BLOCK)
+    scratch = np.empty(BLOCK)
+    for k0 in range(0, n, BLOCK):
+        nk = min(BLOCK, n - k0)
+        for kk in range(nk):
+            sb[kk] = s[k0 + kk]
+        lo, hi = _block_activations(sb, nk, centers, widths, normalized, phi,
+                                    scratch)
         if hi < 0:
             continue
-        wk = sw[k]
-        if normalized:
-            sc = sk / tot
-            for i in range(lo, hi + 1):
-                phi[i] = phi[i] * sc if phi[i] > 0.0 else 0.0
-            for i in range(lo, hi + 1):
-                pi = phi[i]
-                pw = pi * wk
-                for j in range(m):
-                    rhs[i, j] += pw * f[k, j]
-                for j in range(i, hi + 1):
-                    gram[i, j] += pw * phi[j]
-        else:
-            for i in range(lo, hi + 1):
-                pi = phi[i] * sk * wk
-                den[i] += pi * sk
-                for j in range(m):
-                    rhs[i, j] += pi * f[k, j]
+        for j in range(m):
+            for kk in range(nk):
+                fb[j, kk] = f[k0 + kk, j]
         for i in range(lo, hi + 1):
-            phi[i] = 0.0
+            for kk in range(nk):
+                pw[i, kk] = phi[i, kk] * sw[k0 + kk]
+        _accumulate_block(nk, lo, hi, phi, pw, fb, sb, normalized, gram, rhs,
+                          den)
+
+
+@jit   # no fastmath: the bounds must round like the exponents they bound
+def _candidate_rows(smin, smax, centers, widths, normalized):
+    """Basis functions that can be active for a phase in [smin, smax].
+
+    Each exponent ``a_j(s) = -h_j (s - c_j)^2`` is concave in ``s``, so
+    ``max_j min(a_j(smin), a_j(smax))`` bounds every sample's largest
+    exponent from below, and ``-h_i dist(c_i, [smin, smax])^2`` bounds
+    ``a_i`` from above. Rows outside the returned range ``r0..r1`` are below
+    the cutoff for every sample of the block, so skipping them changes
+    nothing.
+    """
+    nb = centers.shape[0]
+    low = 0.0   # LWR: the cutoff is absolute
+    if normalized:
+        low = -1e300
+        for j in range(nb):
+            d0 = smin - centers[j]
+            d1 = smax - centers[j]
+            low = max(low, min(-widths[j] * d0 * d0, -widths[j] * d1 * d1))
+    lim = -CUTOFF if normalized else -700.0
+    r0 = nb
+    r1 = -1
+    for i in range(nb):
+        c = centers[i]
+        d = smin - c if c < smin else (c - smax if c > smax else 0.0)
+        if -widths[i] * d * d - low > lim:
+            r0 = min(r0, i)
+            r1 = i
+    return r0, r1
+
+
+@jit(fastmath=True)
+def _block_activations(sb, nk, centers, widths, normalized, phi, scratch):
+    """phi[:, kk] = activations of the block's sample kk; returns lo, hi.
+
+    Ridge: ``s psi_i / sum_j psi_j``, activations below ``exp(-CUTOFF)`` of
+    the largest one set to zero (far below rounding; this also keeps
+    subnormal numbers out). LWR: ``s psi_i``, zero below ``exp(-700)``.
+    Only rows ``lo..hi`` hold activations (``hi = -1`` if none is active);
+    ``scratch`` (BLOCK,) is overwritten.
+    """
+    lo, hi = _block_exponents(sb, nk, centers, widths, normalized, phi,
+                              scratch)
+    lim = -CUTOFF if normalized else -700.0
+    tot = scratch
+    tot[:nk] = 0.0
+    for i in range(lo, hi + 1):
+        for kk in range(nk):
+            a = phi[i, kk]
+            p = math.exp(a) if a > lim else 0.0
+            phi[i, kk] = p
+            tot[kk] += p
+    for kk in range(nk):
+        tot[kk] = sb[kk] / tot[kk] if normalized else sb[kk]
+    for i in range(lo, hi + 1):
+        for kk in range(nk):
+            phi[i, kk] *= tot[kk]
+    return lo, hi
+
+
+@jit(fastmath=True)
+def _block_exponents(sb, nk, centers, widths, normalized, phi, amax):
+    """phi[i, kk] = exponent of psi_i at sample kk, minus the sample's largest.
+
+    (LWR: minus nothing.) Returns the range ``lo..hi`` of rows in which some
+    sample is above the cutoff; ``amax`` (BLOCK,) is scratch.
+    """
+    smin = sb[0]
+    smax = sb[0]
+    for kk in range(1, nk):
+        smin = min(smin, sb[kk])
+        smax = max(smax, sb[kk])
+    r0, r1 = _candidate_rows(smin, smax, centers, widths, normalized)
+    for i in range(r0, r1 + 1):
+        c = centers[i]
+        h = widths[i]
+        for kk in range(nk):
+            dv = sb[kk] - c
+            phi[i, kk] = -h * dv * dv
+    amax[:nk] = -1e300 if normalized else 0.0
+    if normalized:
+        for i in range(r0, r1 + 1):
+            for kk in range(nk):
+                amax[kk] = max(amax[kk], phi[i, kk])
+    lim = -CUTOFF if normalized else -700.0
+    lo = r1 + 1
+    hi = -1
+    for i in range(r0, r1 + 1):
+        top = -1e300
+        for kk in range(nk):
+            a = phi[i, kk] - amax[kk]
+            phi[i, kk] = a
+            top = max(top, a)
+        if top > lim:
+            lo = min(lo, i)
+            hi = i
+    return lo, hi
+
+
+@jit(fastmath=True)
+def _accumulate_block(nk, lo, hi, phi, pw, fb, sb, normalized, gram, rhs, den):
+    """Add one block's sums over its nk samples (see regression_sums).
+
+    ``phi`` (n_basis, BLOCK) holds the activations, ``pw`` the same times
+    the sample weights, ``fb`` (m, BLOCK) the targets, ``sb`` the phases;
+    only rows ``lo..hi`` are used.
+    """
+    for i in range(lo, hi + 1):
+        if normalized:
+            for j in range(i, hi + 1):
+                acc = 0.0
+                for kk in range(nk):
+                    acc += pw[i, kk] * phi[j, kk]
+                gram[i, j] += acc
+        else:
+            acc = 0.0
+            for kk in range(nk):
+                acc += pw[i, kk] * sb[kk]
+            den[i] += acc
+        for j in range(fb.shape[0]):
+            acc = 0.0
+            for kk in range(nk):
+                acc += pw[i, kk] * fb[j, kk]
+            rhs[i, j] += acc

@@ -341,6 +341,26 @@ def test_kernels_match_numpy_reference():
                                    rtol=1e-6, atol=1e-8)
 
 
+@pytest.mark.parametrize("n", [5, 64, 301])
+def test_regression_sums_independent_of_sample_order(n):
+    """Blocks of samples in any order, full or partial, give the same sums."""
+    rng = np.random.default_rng(n)
+    s = dc.phase(np.sort(rng.uniform(0, 2, n)), 6.9, 2.0)
+    f = rng.normal(size=(n, 4))
+    sw = rng.uniform(0.5, 1.5, n)
+    c = dc.basis_centers(20, 6.9)
+    h = dc.basis_widths(c)
+    perm = rng.permutation(n)
+    for normalized in (True, False):
+        sums = []
+        for k in (np.arange(n), perm):
+            out = (np.zeros((20, 20)), np.zeros((20, 4)), np.zeros(20))
+            fk.regression_sums(s[k], f[k], sw[k], c, h, normalized, *out)
+            sums.append(out)
+        for a, b in zip(*sums):
+            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-15)
+
+
 def test_phase_stopping_slows_the_phase(fitted):
     _, p, q, dmp = fitted
     dmp.reset()
