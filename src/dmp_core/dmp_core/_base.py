@@ -7,13 +7,30 @@ from . import _fit_kernels as fk
 from . import _kernels as kn
 from ._basis import basis_centers, basis_widths, WIDTH_HEURISTICS
 from ._canonical_system import canonical_system_alpha
-from ._transformation import (FORMULATIONS, critical_damping,
-                              forcing_target_modified, forcing_target_original)
+from ._transformation import FORMULATIONS, critical_damping
 from ._validation import check_scalar
 
 REGRESSIONS = ("ridge", "lwr")
 DEFAULT_K = 156.25          # = 25^2 / 4, critically damped with D = 25
 DEFAULT_ALPHA_S = canonical_system_alpha(1e-3)
+
+
+def sample_arrays(n, widths):
+    """C-contiguous (n, w) float arrays for each w in ``widths``, in one block.
+
+    Long demonstrations need several arrays of a few MB each. Allocated
+    separately, they are handed back to the operating system when freed
+    (glibc's trim threshold adapts to the largest single block) and page-faulted
+    in again by the next fit, which costs more than the arithmetic on them;
+    one block of the total size is reused instead.
+    """
+    buf = np.empty(n * sum(widths))
+    out = []
+    start = 0
+    for w in widths:
+        out.append(buf[start:start + n * w].reshape(n, w))
+        start += n * w
+    return out
 
 
 class DMPBase:
@@ -88,6 +105,10 @@ class DMPBase:
         ``(1, 1 + REST_EXTENSION]`` are added: they pin the last basis
         functions so that the forcing term fades out without pushing the
         system away from the goal after the end (no drift).
+
+        ``goal_error`` (n, n_dims) may be overwritten with the target forcing
+        term (both callers pass a temporary): one array fewer whose first
+        touch costs page faults on long demonstrations.
         """
         m = goal_error.shape[1]
         sig_e = 1.0 + self.REST_EXTENSION * np.arange(
@@ -97,19 +118,24 @@ class DMPBase:
         rhs = np.zeros((nb, m))
         den = np.zeros(nb)
         ridge = self.regression == "ridge"
-        target = forcing_target_modified if self.formulation == "modified" \
-            else forcing_target_original
-        zeros = np.zeros((self.REST_SAMPLES, m))
+        modified = self.formulation == "modified"
+        amplitude = np.ascontiguousarray(amplitude, dtype=float)
+        at_rest = np.zeros((self.REST_SAMPLES, m))
         for sig, ge, v, a in ((sigma, goal_error, yd, ydd),
-                              (sig_e, zeros, zeros, zeros)):
+                              (sig_e, np.zeros_like(at_rest), at_rest,
+                               at_rest)):
             s = np.exp(-self.alpha_s * sig)
-            f = target(ge, v, a, s, amplitude, tau, self.k, self.d)
+            # C-contiguous inputs keep to the kernels compiled at build time
+            f = np.ascontiguousarray(ge)
+            fk.forcing_targets(f, np.ascontiguousarray(v),
+                               np.ascontiguousarray(a), s, amplitude, tau,
+                               self.k, self.d, modified, f)
             sw = np.empty(sig.shape[0])
             sw[1:-1] = 0.5 * (sig[2:] - sig[:-2])
             sw[0] = 0.5 * (sig[1] - sig[0])
             sw[-1] = 0.5 * (sig[-1] - sig[-2])
-            fk.regression_sums(s, np.ascontiguousarray(f), sw, self.centers_,
-                               self.widths_, ridge, gram, rhs, den)
+            fk.regression_sums(s, f, sw, self.centers_, self.widths_, ridge,
+                               gram, rhs, den)
         return self._finish_weights(gram, rhs, den, ridge)
 
     def _solve_weights(self, s, f, sw=None):

@@ -15,7 +15,7 @@ import numpy as np
 
 from . import _fit_kernels as fk
 from . import _kernels as kn
-from ._base import DMPBase
+from ._base import DMPBase, sample_arrays
 from ._validation import (check_array, check_quaternion_array, check_scalar,
                           check_times)
 
@@ -92,10 +92,10 @@ regularization, goal_filter_gain :
         t = check_times(t)
         n = t.shape[0]
         p = check_array(positions, "positions", (n, 3))
-        q = check_quaternion_array(quaternions, "quaternions", (n, 4))
-        fk.make_continuous(q)
-        yd = np.empty((n, 6))
-        ydd = np.empty((n, 6))
+        q, yd, ydd, g_err = sample_arrays(n, (4, 6, 6, 6))
+        q_in = check_array(quaternions, "quaternions", (n, 4))
+        if not fk.unit_quaternions(np.ascontiguousarray(q_in), q):
+            raise ValueError("quaternions contains a quaternion with zero norm")
         if velocities is None:
             fk.gradient(t, p, yd, 0)
         else:
@@ -105,18 +105,19 @@ regularization, goal_filter_gain :
         else:
             yd[:, 3:] = check_array(angular_velocities, "angular_velocities",
                                     (n, 3))
-        if accelerations is None:
-            fk.gradient(t, yd[:, :3], ydd, 0)
-        else:
+        if accelerations is not None:
             ydd[:, :3] = check_array(accelerations, "accelerations", (n, 3))
-        if angular_accelerations is None:
-            fk.gradient(t, yd[:, 3:], ydd, 3)
-        else:
+        if angular_accelerations is not None:
             ydd[:, 3:] = check_array(angular_accelerations,
                                      "angular_accelerations", (n, 3))
+        if accelerations is None and angular_accelerations is None:
+            fk.gradient(t, yd, ydd, 0)   # all six columns in one pass
+        elif accelerations is None:
+            fk.gradient(t, yd[:, :3], ydd, 0)
+        elif angular_accelerations is None:
+            fk.gradient(t, yd[:, 3:], ydd, 3)
         tau = float(t[-1] - t[0])
         sigma = (t - t[0]) / tau
-        g_err = np.empty((n, 6))
         np.subtract(p[-1], p, out=g_err[:, :3])
         fk.goal_errors(q, q[-1].copy(), g_err, 3)
         amp = g_err[0].copy()

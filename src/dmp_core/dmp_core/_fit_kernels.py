@@ -2,7 +2,10 @@
 
 They compute the same quantities as the numpy reference functions
 (:func:`numpy.gradient` with ``edge_order=2``,
+:func:`dmp_core.check_quaternion_array` with
+:func:`dmp_core.quaternion_continuous`,
 :func:`dmp_core.angular_velocities_from_quaternions`,
+:func:`dmp_core.forcing_target_modified` / ``_original``,
 :func:`dmp_core.ridge_weights` / :func:`dmp_core.lwr_weights`) without
 temporaries; quaternions are wxyz.
 """
@@ -47,14 +50,59 @@ def gradient(t, y, out, col):
 
 
 @jit
-def make_continuous(q):
-    """Flip quaternion signs in place so neighbours share a hemisphere."""
-    for k in range(1, q.shape[0]):
-        dot = (q[k, 0] * q[k - 1, 0] + q[k, 1] * q[k - 1, 1]
-               + q[k, 2] * q[k - 1, 2] + q[k, 3] * q[k - 1, 3])
-        if dot < 0.0:
+def unit_quaternions(q, out):
+    """Normalise wxyz quaternions (n, 4) into ``out`` without sign jumps.
+
+    Each row is divided by its norm (as :func:`check_quaternion_array` does)
+    and flipped when it lies in the other hemisphere than its predecessor,
+    in one pass. Returns False if a norm is below 1e-12 (``out`` is then
+    incomplete).
+    """
+    for k in range(q.shape[0]):
+        nrm = math.sqrt(q[k, 0] * q[k, 0] + q[k, 1] * q[k, 1]
+                        + q[k, 2] * q[k, 2] + q[k, 3] * q[k, 3])
+        if not nrm >= 1e-12:
+            return False
+        for j in range(4):
+            out[k, j] = q[k, j] / nrm
+        if k > 0 and (out[k, 0] * out[k - 1, 0] + out[k, 1] * out[k - 1, 1]
+                      + out[k, 2] * out[k - 1, 2]
+                      + out[k, 3] * out[k - 1, 3]) < 0.0:
             for j in range(4):
-                q[k, j] = -q[k, j]
+                out[k, j] = -out[k, j]
+    return True
+
+
+@jit
+def forcing_targets(goal_error, yd, ydd, s, amplitude, tau, k, d, modified,
+                    out):
+    """Target forcing term (n, m) of every sample into ``out``.
+
+    modified (thesis eq. 2.6):
+    ``f = (tau^2 ydd + D tau yd) / K - (g - y) + (g - x0) s``;
+    original (eq. 2.4): ``f = (tau^2 ydd + D tau yd - K (g - y)) / (g - x0)``,
+    zero where ``|g - x0| < 1e-10``. The arithmetic is that of
+    :func:`forcing_target_modified` / :func:`forcing_target_original`, in the
+    same order, so the values are identical; one pass instead of five array
+    temporaries. ``out`` may be ``goal_error`` (each entry is read before it
+    is written).
+    """
+    tt = tau * tau
+    dt = d * tau
+    n, m = out.shape
+    if modified:
+        for i in range(n):
+            for j in range(m):
+                out[i, j] = ((tt * ydd[i, j] + dt * yd[i, j]) / k
+                             - goal_error[i, j] + amplitude[j] * s[i])
+        return
+    for i in range(n):
+        for j in range(m):
+            if abs(amplitude[j]) >= 1e-10:
+                out[i, j] = (tt * ydd[i, j] + dt * yd[i, j]
+                             - k * goal_error[i, j]) / amplitude[j]
+            else:
+                out[i, j] = 0.0
 
 
 @jit

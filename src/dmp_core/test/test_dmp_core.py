@@ -341,6 +341,28 @@ def test_kernels_match_numpy_reference():
                                    rtol=1e-6, atol=1e-8)
 
 
+def test_learning_kernels_match_numpy_reference():
+    t, p, q = pose_demo(n=301)
+    rng = np.random.default_rng(3)
+    q_in = q * rng.choice([-1.0, 1.0], (301, 1)) * rng.uniform(0.5, 2.0, (301, 1))
+    q_out = np.empty_like(q_in)
+    assert fk.unit_quaternions(q_in, q_out)
+    np.testing.assert_array_equal(q_out, dc.quaternion_continuous(
+        q_in / np.linalg.norm(q_in, axis=1, keepdims=True)))
+    q_in[7] = 0.0
+    assert not fk.unit_quaternions(q_in, q_out)
+    # forcing targets: the same arithmetic as the numpy functions, bit for bit
+    ge, yd, ydd = rng.normal(size=(3, 301, 3))
+    s = dc.phase(t, 6.9, 2.0)
+    amp = np.array([0.3, 0.0, -0.2])
+    out = np.empty((301, 3))
+    for modified, ref in ((True, dc.forcing_target_modified),
+                          (False, dc.forcing_target_original)):
+        fk.forcing_targets(ge, yd, ydd, s, amp, 2.0, 150.0, 24.0, modified, out)
+        np.testing.assert_array_equal(
+            out, ref(ge, yd, ydd, s, amp, 2.0, 150.0, 24.0))
+
+
 @pytest.mark.parametrize("n", [5, 64, 301])
 def test_regression_sums_independent_of_sample_order(n):
     """Blocks of samples in any order, full or partial, give the same sums."""
@@ -455,6 +477,11 @@ def test_bad_input_raises_value_error_naming_argument(fitted):
         CartesianDMP().fit(t[::-1], p, q)
     with pytest.raises(ValueError, match="velocities"):
         CartesianDMP().fit(t, p, q, velocities=p[:10])
+    zero = q.copy()
+    zero[3] = 0.0
+    with pytest.raises(ValueError, match="quaternions contains a quaternion "
+                                         "with zero norm"):
+        CartesianDMP().fit(t, p, zero)
     with pytest.raises(ValueError, match="quaternion"):
         dmp.set_goal(quaternion=[1.0, 0.0, 0.0])
     with pytest.raises(ValueError, match="position"):
