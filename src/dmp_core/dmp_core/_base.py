@@ -20,9 +20,9 @@ def sample_arrays(n, widths):
 
     Long demonstrations need several arrays of a few MB each. Allocated
     separately, they are handed back to the operating system when freed
-    (glibc's trim threshold adapts to the largest single block) and page-faulted
-    in again by the next fit, which costs more than the arithmetic on them;
-    one block of the total size is reused instead.
+    (glibc's trim threshold adapts to the largest single block) and
+    page-faulted in again by the next fit, which costs more than the
+    arithmetic on them; one block of the total size is reused instead.
     """
     buf = np.empty(n * sum(widths))
     out = []

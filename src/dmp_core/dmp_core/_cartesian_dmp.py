@@ -95,7 +95,8 @@ regularization, goal_filter_gain :
         q, yd, ydd, g_err = sample_arrays(n, (4, 6, 6, 6))
         q_in = check_array(quaternions, "quaternions", (n, 4))
         if not fk.unit_quaternions(np.ascontiguousarray(q_in), q):
-            raise ValueError("quaternions contains a quaternion with zero norm")
+            raise ValueError(
+                "quaternions contains a quaternion with zero norm")
         if velocities is None:
             fk.gradient(t, p, yd, 0)
         else:
