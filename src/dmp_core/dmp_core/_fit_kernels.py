@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from ._jit import jit
-from ._kernels import quat_error
+from ._kernels import quat_mul
 
 # activations below exp(-CUTOFF) of the largest one are treated as zero
 CUTOFF = 50.0
@@ -106,11 +106,37 @@ def forcing_targets(goal_error, yd, ydd, s, amplitude, tau, k, d, modified,
 
 
 @jit
+def quat_log_error(aw, ax, ay, az, bw, bx, by, bz):
+    """Rotation vector ``2 log(a * conj(b))`` of wxyz quaternions a, b.
+
+    Equal to :func:`dmp_core._kernels.quat_error` to rounding: with
+    ``w >= 0`` the angle ``2 atan2(|v|, w)`` is taken from ``atan`` of the
+    smaller ratio (half the cost of ``atan2``), and from its Taylor series
+    for the small rotations between neighbouring samples.
+    """
+    w, x, y, z = quat_mul(aw, ax, ay, az, bw, -bx, -by, -bz)
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    vn = math.sqrt(x * x + y * y + z * z)
+    if vn < 1e-12:
+        sc = 2.0 / w if w > 0.0 else 0.0
+    elif vn < 1e-3 * w:
+        # atan(r) / r = 1 - r^2/3 + r^4/5 - ...; the next term < 2e-19
+        r2 = (vn / w) ** 2
+        sc = 2.0 * (1.0 - r2 * (1.0 / 3.0 - r2 * 0.2)) / w
+    elif vn < w:
+        sc = 2.0 * math.atan(vn / w) / vn
+    else:
+        sc = 2.0 * (0.5 * math.pi - math.atan(w / vn)) / vn
+    return x * sc, y * sc, z * sc
+
+
+@jit
 def goal_errors(q, g, out, col):
     """out[k, col:col+3] = 2 log(g * conj(q[k]))."""
     for k in range(q.shape[0]):
-        rx, ry, rz = quat_error(g[0], g[1], g[2], g[3],
-                                q[k, 0], q[k, 1], q[k, 2], q[k, 3])
+        rx, ry, rz = quat_log_error(g[0], g[1], g[2], g[3],
+                                    q[k, 0], q[k, 1], q[k, 2], q[k, 3])
         out[k, col] = rx
         out[k, col + 1] = ry
         out[k, col + 2] = rz
@@ -121,26 +147,29 @@ def angular_velocity(t, q, out, col):
     """World-frame angular velocity (second order, non-uniform stamps)."""
     n = t.shape[0]
     # midpoint rates into out rows 0..n-2 first would alias; use a 2-row carry
-    r0x, r0y, r0z = quat_error(q[1, 0], q[1, 1], q[1, 2], q[1, 3],
-                               q[0, 0], q[0, 1], q[0, 2], q[0, 3])
+    r0x, r0y, r0z = quat_log_error(q[1, 0], q[1, 1], q[1, 2], q[1, 3],
+                                   q[0, 0], q[0, 1], q[0, 2], q[0, 3])
     h = t[1] - t[0]
-    r0x /= h
-    r0y /= h
-    r0z /= h
+    inv = 1.0 / h
+    r0x *= inv
+    r0y *= inv
+    r0z *= inv
     first = (r0x, r0y, r0z)
     hp = h
     for k in range(1, n - 1):
-        r1x, r1y, r1z = quat_error(q[k + 1, 0], q[k + 1, 1], q[k + 1, 2],
-                                   q[k + 1, 3], q[k, 0], q[k, 1], q[k, 2],
-                                   q[k, 3])
+        r1x, r1y, r1z = quat_log_error(q[k + 1, 0], q[k + 1, 1],
+                                       q[k + 1, 2], q[k + 1, 3], q[k, 0],
+                                       q[k, 1], q[k, 2], q[k, 3])
         h1 = t[k + 1] - t[k]
-        r1x /= h1
-        r1y /= h1
-        r1z /= h1
+        inv = 1.0 / h1   # one division instead of three
+        r1x *= inv
+        r1y *= inv
+        r1z *= inv
         wsum = hp + h1
-        out[k, col] = (h1 * r0x + hp * r1x) / wsum
-        out[k, col + 1] = (h1 * r0y + hp * r1y) / wsum
-        out[k, col + 2] = (h1 * r0z + hp * r1z) / wsum
+        inv = 1.0 / wsum
+        out[k, col] = (h1 * r0x + hp * r1x) * inv
+        out[k, col + 1] = (h1 * r0y + hp * r1y) * inv
+        out[k, col + 2] = (h1 * r0z + hp * r1z) * inv
         if k == 1:
             # start: linear extrapolation of the first two midpoint rates
             f = (t[1] - t[0]) / wsum

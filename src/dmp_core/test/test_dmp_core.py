@@ -361,6 +361,17 @@ def test_learning_kernels_match_numpy_reference():
         fk.forcing_targets(ge, yd, ydd, s, amp, 2.0, 150.0, 24.0, modified, out)
         np.testing.assert_array_equal(
             out, ref(ge, yd, ydd, s, amp, 2.0, 150.0, 24.0))
+    # rotation errors from small to half a turn, either sign of w
+    ang = np.concatenate([10.0 ** np.linspace(-13, 0, 60),
+                          np.linspace(1.0, np.pi, 60)])
+    axis = rng.normal(size=(120, 3))
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    b = dc.quaternion_from_rotvec(rng.normal(size=(120, 3)))
+    a = dc.quaternion_multiply(dc.quaternion_from_rotvec(axis * ang[:, None]), b)
+    a[::2] *= -1.0
+    r = np.array([fk.quat_log_error(*a[k], *b[k]) for k in range(120)])
+    np.testing.assert_allclose(r, dc.quaternion_error(a, b), rtol=1e-14,
+                               atol=0.0)
 
 
 @pytest.mark.parametrize("n", [5, 64, 301])
