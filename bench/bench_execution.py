@@ -9,8 +9,9 @@
    :class:`~dmp_lfd.execution.TaskExecution` (what the node's /tracked_objects callback does) and
    the next control tick's target already moves towards the new goal. Through ROS: sim_node and
    the pipeline run as processes, this script publishes ``/tracked_objects`` with the cup moved
-   and measures the wall time until ``/execute_dmp_lfd/goal`` (published in the tick whose target
-   first uses the new goal) arrives back (``--no-ros`` skips it).
+   and times ``/execute_dmp_lfd/goal`` (published in the tick whose target first uses the new
+   goal) against a relay peer (``bench/latency_echo.py``) that answers the same message from its
+   callback: the difference is what the node adds (``--no-ros`` skips it).
 3. ``make demo`` wall time: read from output/demo_<task>.json when a demo has been run.
 """
 import json
@@ -97,7 +98,17 @@ def main():
             print(f"make demo ({task}): {d['wall_time_s']:.0f} s wall time, success {d['success']}")
 
 
-def ros_latency(samples: int = 40):
+def ros_latency(samples: int = 100):
+    """Object pose -> target through ROS, against a relay peer measured in the same run.
+
+    The bench publishes ``/tracked_objects`` with the cup moved and records its system-clock
+    publish time. The execution node answers with ``/execute_dmp_lfd/goal`` from the tick whose
+    target first uses the new goal; ``bench/latency_echo.py`` (a process that republishes each
+    message from its callback) answers on ``/bench/echo``. The answers' DDS source timestamps
+    (rmw message info, same system clock) give: bench publish -> node publishes the new target,
+    bench publish -> echo publishes, and their difference, the time the node itself adds from
+    the pose arriving to the new target leaving.
+    """
     import subprocess
 
     from dmp_lfd.ros_isolation import isolate_ros_environment
@@ -121,6 +132,7 @@ def ros_latency(samples: int = 40):
     procs = [subprocess.Popen([sys.executable, "-m", "sim_bridge.sim_node",
                                *ros_args({"robot": "panda", "real_time_factor": 1.0})],
                               stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT),
+             subprocess.Popen([sys.executable, os.path.join(HERE, "latency_echo.py")]),
              *start_pipeline({"use_sim_time": True}, flags=["--no-learn"])]
     rclpy.init()
     node = rclpy.create_node("bench_latency", parameter_overrides=[
@@ -130,7 +142,7 @@ def ros_latency(samples: int = 40):
     client = LfdClient(node=node, executor=executor)
     types = RclpyTypes()
     cup = np.array([0.40, 0.15, 0.0])
-    state = {"cup": cup.copy(), "received": []}
+    state = {"cup": cup.copy(), "goal": [], "echo": [], "ticks": []}
     pub = node.create_publisher(TrackedObjects, "/tracked_objects", 10)
 
     def publish():
@@ -138,21 +150,31 @@ def ros_latency(samples: int = 40):
         msg.header.stamp = node.get_clock().now().to_msg()
         msg.header.frame_id = "world"
         msg.objects = [SceneObject(name="cup", pose=pose_to_msg(types, state["cup"], [1.0, 0, 0, 0]))]
+        t_pub = time.time_ns()
         pub.publish(msg)
+        return t_pub
+
+    def position(msg):
+        p = msg.pose.position
+        return np.array([p.x, p.y, p.z])
 
     node.create_timer(0.02, publish)
-    node.create_subscription(PoseStamped, "/execute_dmp_lfd/goal",
-                             lambda m: state["received"].append((time.perf_counter(), m)), 10)
+    node.create_subscription(PoseStamped, "/execute_dmp_lfd/goal", lambda m, info: state["goal"].append(
+        (info["source_timestamp"], time.time_ns(), position(m))), 10)
+    node.create_subscription(PoseStamped, "/bench/echo", lambda m, info: state["echo"].append(
+        (info["source_timestamp"], position(m))), 10)
+    node.create_subscription(PoseStamped, "/cartesian_controller/target",
+                             lambda m, info: state["ticks"].append(info["source_timestamp"]), 10)
     try:
         assert client.wait_for_servers(30.0, learn=False), "pipeline did not start"
         home = np.array([0.39983, 0.0, 0.34873])
         goal = cup + [0.0, 0.0, 0.25]
-        t = np.linspace(0, 30, 301)
-        path = home + np.outer(t / 30, goal - home)
+        t = np.linspace(0, 60, 301)
+        path = home + np.outer(t / 60, goal - home)
         seg = TaskSegment(dmp=CartesianDMP(n_basis=10).fit(t, path, np.tile(DOWN, (t.size, 1))),
                           reference_object="cup", offset_position=np.array([0, 0, 0.25]),
                           offset_quaternion=DOWN, gripper_action=GripperAction.NONE,
-                          event_kind=EventKind.END, held_object="", start_time=0.0, end_time=30.0)
+                          event_kind=EventKind.END, held_object="", start_time=0.0, end_time=60.0)
         task = Task(name="bench", source="bench", robot_description="panda", end_effector_frame="tcp",
                     frame_id="world", stamp=(0, 0), object_names=["cup"],
                     object_positions=cup[None], object_quaternions=np.array([[1.0, 0, 0, 0]]),
@@ -161,32 +183,48 @@ def ros_latency(samples: int = 40):
         end = time.monotonic() + 3.0
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.01)
-        latencies = []
+        state["ticks"].clear()
+        cpu0, wall0 = [_cpu_seconds(p.pid) for p in procs], time.monotonic()
+        node_ms, echo_ms, trip_ms = [], [], []
         for k in range(samples):
             state["cup"] = cup + [0.0, 0.02 * (1 + k % 2), 0.0]
             expect = state["cup"] + [0.0, 0.0, 0.25]
-            state["received"].clear()
-            t_pub = time.perf_counter()
-            publish()
-            deadline = t_pub + 1.0
-            got = None
-            while got is None and time.perf_counter() < deadline:
+            state["goal"].clear()
+            state["echo"].clear()
+            t_pub = publish()
+            deadline = time.monotonic() + 1.0
+            answer = echo = None
+            while (answer is None or echo is None) and time.monotonic() < deadline:
                 executor.spin_once(timeout_sec=0.001)
-                for t_recv, m in state["received"]:
-                    p = m.pose.position
-                    if np.allclose([p.x, p.y, p.z], expect, atol=1e-6):
-                        got = t_recv
-                        break
-            if got is not None:
-                latencies.append(got - t_pub)
+                answer = answer or next((g for g in state["goal"] if np.allclose(g[2], expect, atol=1e-6)), None)
+                echo = echo or next((e for e in state["echo"] if np.allclose(e[1], state["cup"], atol=1e-9)), None)
+            if answer is not None and echo is not None:
+                node_ms.append((answer[0] - t_pub) * 1e-6)
+                echo_ms.append((echo[0] - t_pub) * 1e-6)
+                trip_ms.append((answer[1] - t_pub) * 1e-6)
             end = time.monotonic() + 0.1
             while time.monotonic() < end:
                 executor.spin_once(timeout_sec=0.01)
-        client.cancel()
-        lat = np.array(latencies) * 1e3
-        print(f"through ROS (/tracked_objects -> node -> next tick -> /execute_dmp_lfd/goal back, "
-              f"500 Hz, {lat.size}/{samples} answered): median {np.median(lat):.2f} ms, "
-              f"p90 {np.percentile(lat, 90):.2f} ms, max {lat.max():.2f} ms")
+        ticks = np.diff(np.array(state["ticks"], dtype=np.int64)) * 1e-6
+        cpu = [(_cpu_seconds(p.pid) - c) / (time.monotonic() - wall0) for p, c in zip(procs, cpu0)]
+        if not client.is_task_complete(0.01):
+            client.cancel()
+        node_ms, echo_ms, trip_ms = (np.array(v) for v in (node_ms, echo_ms, trip_ms))
+        own = node_ms - echo_ms
+
+        def stats(v):
+            return f"median {np.median(v):6.2f} ms, p90 {np.percentile(v, 90):6.2f} ms, max {v.max():6.2f} ms"
+
+        print(f"through ROS at 500 Hz on simulated time ({node_ms.size}/{samples} answered; load "
+              f"{os.getloadavg()[0]:.1f}):")
+        print(f"  node's control ticks, wall-clock interval    {stats(ticks)}")
+        print(f"  bench publishes pose -> node publishes target {stats(node_ms)}")
+        print(f"  bench publishes pose -> relay peer publishes  {stats(echo_ms)}")
+        print(f"  added by the node (target - relay, per pose)  {stats(own)}  "
+              f"(target: one control period, 2 ms; {np.mean(own <= 2.0) * 100:.0f} % within)")
+        print(f"  round trip back to the bench                  {stats(trip_ms)}")
+        names = ["sim_node", "relay", *(p.args[2].rsplit(".", 1)[-1] for p in procs[2:])]
+        print("  CPU (fraction of a core): " + ", ".join(f"{n} {c:.2f}" for n, c in zip(names, cpu)))
     finally:
         client.close()
         node.destroy_node()
@@ -195,6 +233,13 @@ def ros_latency(samples: int = 40):
             p.terminate()
         for p in procs:
             p.wait(10)
+
+
+def _cpu_seconds(pid: int) -> float:
+    """User + system CPU time [s] a process has used so far (Linux /proc)."""
+    with open(f"/proc/{pid}/stat") as handle:
+        fields = handle.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 if __name__ == "__main__":

@@ -56,9 +56,9 @@ def system(tmp_path_factory):
                 *ros_args({"robot": "panda", "real_time_factor": 2.0})],
         "track": [sys.executable, "-m", "sim_bridge.track_object_node",
                   *ros_args({"use_sim_time": True})],
-        "controller": [sys.executable, "-m", "dmp_lfd.pipeline", "--no-learn", "--no-execute",
+        "controller": [sys.executable, "-m", "dmp_lfd.cartesian_controller_node",
                        *ros_args({"use_sim_time": True})],
-        "execute": [sys.executable, "-m", "dmp_lfd.pipeline", "--no-learn", "--no-controller",
+        "execute": [sys.executable, "-m", "dmp_lfd.execute_node",
                     *ros_args({"use_sim_time": True, "object_timeout": 0.5, "control_rate": 250.0})],
     }
     procs = {k: subprocess.Popen(v, env=dict(os.environ), stdout=open(logs / f"{k}.log", "w"),

@@ -27,6 +27,7 @@ from std_msgs.msg import Float64MultiArray, String
 from .conversions import wxyz_from_xyzw
 from .ik import CartesianIK, IKSettings
 from .ik_exceptions import IKError
+from .lean_topics import lean_publisher, lean_subscription
 
 __all__ = ["CartesianControllerNode", "main", "declare_float", "default_joint_names"]
 
@@ -113,11 +114,11 @@ class CartesianControllerNode(Node):
         self._measured = None
         self._last_target_time = None
         self._failed = False
-        self.pub_command = self.create_publisher(Float64MultiArray, f"/{controller}/commands", 10)
-        self.pub_status = self.create_publisher(String, "/cartesian_controller/status", 10)
+        self.pub_command = lean_publisher(self, Float64MultiArray, f"/{controller}/commands", 10)
+        self.pub_status = lean_publisher(self, String, "/cartesian_controller/status", 10)
         # Newest only (depth 1): a busy process skips stale messages instead of queueing them.
-        self.create_subscription(JointState, "/joint_states", self._on_joint_state, 1)
-        self.create_subscription(PoseStamped, target_topic, self._on_target, 1)
+        lean_subscription(self, JointState, "/joint_states", self._on_joint_state, 1)
+        lean_subscription(self, PoseStamped, target_topic, self._on_target, 1)
         self._command = Float64MultiArray()
         self.get_logger().info(
             f"cartesian controller for {description}:{frame}, joints {self.joint_names}, "

@@ -15,7 +15,10 @@ Publishes
     changes (segment start, moved reference object), stamped with the object observation.
 
 The node is a thin adapter around :class:`dmp_lfd.execution.TaskExecution`. A timer on the node's
-clock (simulated time with ``use_sim_time``) steps it at ``control_rate``.
+clock (simulated time with ``use_sim_time``) steps it at ``control_rate`` while a goal runs. The
+execute callback is a coroutine that waits for the timer to end the goal, so the node needs no
+threads: ``main`` spins it on a SingleThreadedExecutor, which costs less CPU a callback than a
+MultiThreadedExecutor and so keeps the ticks on time on a busy machine (``bench/bench_execution.py``).
 
 Goal policy (parameter ``goal_policy``): ``preempt`` (default) aborts a running goal when a new one
 is accepted (its result has ``PREEMPTED``), ``reject`` refuses new goals while one runs. Never two
@@ -43,8 +46,10 @@ from lfd_msgs.msg import TrackedObjects
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.task import Future
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
@@ -53,6 +58,7 @@ from .conversions import (RclpyTypes, pose_to_msg, poses_to_arrays, seconds_from
                           task_from_msg)
 from .execution import (ExecuteErrorCode, ExecutionError, ExecutionSettings, ExecutionState,
                         TaskExecution, segments_from_task)
+from .lean_topics import lean_publisher, lean_subscription
 
 __all__ = ["ExecuteNode", "main", "load_task"]
 
@@ -96,7 +102,7 @@ class _Run:
         self.goal_handle = goal_handle
         self.execution = execution
         self.segment_count = segment_count
-        self.done = threading.Event()
+        self.finished = Future()  # done when the control timer has ended the run
         self.code = ExecuteErrorCode.INTERNAL_ERROR
         self.message = ""
         self.last_tick = None
@@ -194,7 +200,7 @@ class ExecuteNode(Node):
         self._joint_names_seen = None
         self._q = None
         self._q_stamp = None       # node clock [s] when the last joint state arrived
-        self._first_joint_state = threading.Event()
+        self._first_joint_state = Future()
         self._width = None
         self._controller_error = None
         self._objects_seen: dict = {}
@@ -205,18 +211,18 @@ class ExecuteNode(Node):
         sensors = MutuallyExclusiveCallbackGroup()
         objects_group = MutuallyExclusiveCallbackGroup()
         self._timer_group = MutuallyExclusiveCallbackGroup()
-        self.create_subscription(JointState, "/joint_states", self._on_joint_state, 1,
-                                 callback_group=sensors)
-        self.create_subscription(JointState, "/gripper_width", self._on_width, 1,
-                                 callback_group=sensors)
-        self.create_subscription(TrackedObjects, "/tracked_objects", self._on_objects, 10,
-                                 callback_group=objects_group)
-        self.create_subscription(String, "/cartesian_controller/status", self._on_controller_status,
-                                 10, callback_group=sensors)
-        self.pub_target = self.create_publisher(PoseStamped, target_topic, 10)
-        self.pub_goal = self.create_publisher(PoseStamped, "/execute_dmp_lfd/goal", 10)
-        self.pub_gripper = self.create_publisher(Float64MultiArray,
-                                                 f"/{gripper_controller}/commands", 10)
+        lean_subscription(self, JointState, "/joint_states", self._on_joint_state, 1,
+                          callback_group=sensors)
+        lean_subscription(self, JointState, "/gripper_width", self._on_width, 1,
+                          callback_group=sensors)
+        lean_subscription(self, TrackedObjects, "/tracked_objects", self._on_objects, 10,
+                          callback_group=objects_group)
+        lean_subscription(self, String, "/cartesian_controller/status", self._on_controller_status,
+                          10, callback_group=sensors)
+        self.pub_target = lean_publisher(self, PoseStamped, target_topic, 10)
+        self.pub_goal = lean_publisher(self, PoseStamped, "/execute_dmp_lfd/goal", 10)
+        self.pub_gripper = lean_publisher(self, Float64MultiArray, f"/{gripper_controller}/commands",
+                                          10)
         self._action = ActionServer(
             self, ExecuteTask, "/execute_task",
             execute_callback=self._execute,
@@ -227,6 +233,8 @@ class ExecuteNode(Node):
         )
         self._timer = self.create_timer(1.0 / self.control_rate, self._tick,
                                         callback_group=self._timer_group)
+        self._timer.cancel()  # runs only while a goal does
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._target_msg = PoseStamped()
         self._target_msg.header.frame_id = self.frame_id
         self._gripper_sent = None
@@ -248,7 +256,8 @@ class ExecuteNode(Node):
             self._joint_index = np.array([names.index(n) for n in self.joint_names])
         self._q = np.asarray(msg.position, dtype=float)[self._joint_index]
         self._q_stamp = self._now()
-        self._first_joint_state.set()
+        if not self._first_joint_state.done():
+            self._first_joint_state.set_result(True)
 
     def _on_width(self, msg: JointState) -> None:
         if msg.position:
@@ -302,15 +311,28 @@ class ExecuteNode(Node):
             r.segments_completed = summary.segments_completed
         return r
 
-    def _execute(self, goal_handle):
+    async def _wait_for(self, future: Future, timeout: float) -> None:
+        """Wait (without blocking the executor) until ``future`` is done or ``timeout`` [s] passes."""
+        if future.done():
+            return
+        waker = Future()
+        future.add_done_callback(lambda _f: waker.done() or waker.set_result(True))
+        timer = self.create_timer(timeout, lambda: waker.done() or waker.set_result(False),
+                                  clock=self._steady)
+        try:
+            await waker
+        finally:
+            self.destroy_timer(timer)
+
+    async def _execute(self, goal_handle):
         """Validate the goal, hand it to the control timer, and wait until the timer ends it."""
-        # Never two at once: wait until a preempted run has stopped.
+        # Never two at once: wait until a preempted run has stopped (the timer ends it next tick).
         previous = self._run
         if previous is not None:
-            previous.done.wait(timeout=5.0)
+            await self._wait_for(previous.finished, 5.0)
         goal = goal_handle.request
         # Right after start-up the first joint state may still be on its way.
-        self._first_joint_state.wait(timeout=2.0)
+        await self._wait_for(self._first_joint_state, 2.0)
         try:
             scale = 1.0 if goal.time_scale == 0.0 else float(goal.time_scale)
             settings = ExecutionSettings(**{**self.settings_template.__dict__, "time_scale": scale})
@@ -337,9 +359,8 @@ class ExecuteNode(Node):
         except ExecutionError:
             pass  # reported by the first tick
         self._run = run
-        while not run.done.wait(timeout=0.5):
-            if not rclpy.ok(context=self.context):
-                break
+        self._timer.reset()
+        await run.finished
         if self._run is run:
             self._run = None
         code, message = run.code, run.message
@@ -358,11 +379,13 @@ class ExecuteNode(Node):
         run.code, run.message = code, message
         if self._run is run:
             self._run = None
-        run.done.set()
+            self._timer.cancel()  # before the waiting goal (or a preempting one) resumes
+        if not run.finished.done():
+            run.finished.set_result(code)
 
     def _tick(self) -> None:
         run = self._run
-        if run is None or run.done.is_set():
+        if run is None or run.finished.done():
             return
         gh = run.goal_handle
         now = self._now()
@@ -462,7 +485,7 @@ def main(args=None) -> None:
     node = None
     try:
         node = ExecuteNode()
-        executor = MultiThreadedExecutor(num_threads=4)  # a preempting goal waits while the timer ends the old one
+        executor = SingleThreadedExecutor()
         executor.add_node(node)
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -7,8 +7,9 @@ Parameters go the usual way, per node or for all::
     python -m dmp_lfd.pipeline --ros-args -p use_sim_time:=true \\
         -p execute_dmp_lfd:robot_description:=panda -p cartesian_controller:robot_description:=panda
 
-:func:`start_pipeline` starts the same nodes as subprocesses (the controller in a process of its
-own) for scripts and tests, with the environment of the caller (keep it DDS-isolated: :func:`dmp_lfd.ros_isolation.isolate_ros_environment`).
+:func:`start_pipeline` starts the same nodes as subprocesses, one a node, for scripts and tests,
+with the environment of the caller (keep it DDS-isolated:
+:func:`dmp_lfd.ros_isolation.isolate_ros_environment`).
 """
 
 from __future__ import annotations
@@ -94,28 +95,30 @@ def ros_args(parameters: dict, node: str | None = None) -> list[str]:
     return out
 
 
+_NODE_MODULES = (("--no-learn", "dmp_lfd.learn_node", ".learn"),
+                 ("--no-controller", "dmp_lfd.cartesian_controller_node", ".controller"),
+                 ("--no-execute", "dmp_lfd.execute_node", ".execute"))
+
+
 def start_pipeline(parameters: dict | None = None, flags=(), log_path: str | None = None,
-                   separate_controller: bool = True, **popen_kwargs) -> list[subprocess.Popen]:
-    """Start the pipeline as subprocesses with ``parameters`` (for every node); returns them.
+                   **popen_kwargs) -> list[subprocess.Popen]:
+    """Start the pipeline's nodes as subprocesses, one process a node; returns them.
 
-    With ``separate_controller`` (default) the Cartesian controller runs in a process of its own
-    and learning + execution in another: in one Python process the two 500 Hz loops share one
-    interpreter lock, which on a two-core machine put the object-to-target latency at about
-    200 ms instead of about 10 ms (``bench/bench_execution.py``).
+    ``parameters`` go to every node (``"node:name"`` keys to one), ``flags`` as for
+    :func:`main` leave nodes out, and each node logs to ``log_path`` + ``.learn``,
+    ``.controller`` or ``.execute``. One process a node, because in one Python process the
+    500 Hz control timer, the controller's IK and a learning request share one interpreter lock:
+    on a two-core machine that put the object-to-target latency at tens of milliseconds
+    (``bench/bench_execution.py``).
     """
-    def spawn(cmd, suffix):
-        out = open(log_path + suffix, "w") if log_path else subprocess.DEVNULL
-        return subprocess.Popen(cmd + (ros_args(parameters) if parameters else []),
-                                env=dict(os.environ), stdout=out, stderr=subprocess.STDOUT,
-                                **popen_kwargs)
-
-    flags = list(flags)
     procs = []
-    if separate_controller and "--no-controller" not in flags:
-        procs.append(spawn([sys.executable, "-m", "dmp_lfd.pipeline", "--no-learn", "--no-execute"],
-                           ".controller"))
-        flags.append("--no-controller")
-    procs.append(spawn([sys.executable, "-m", "dmp_lfd.pipeline", *flags], ""))
+    for flag, module, suffix in _NODE_MODULES:
+        if flag in flags or (module == "dmp_lfd.learn_node" and _learn_node_class() is None):
+            continue
+        out = open(log_path + suffix, "w") if log_path else subprocess.DEVNULL
+        procs.append(subprocess.Popen(
+            [sys.executable, "-m", module] + (ros_args(parameters) if parameters else []),
+            env=dict(os.environ), stdout=out, stderr=subprocess.STDOUT, **popen_kwargs))
     return procs
 
 

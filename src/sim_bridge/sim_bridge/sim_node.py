@@ -110,6 +110,11 @@ class SimNode(Node):
             self, "real_time_factor", 1.0, "Simulated seconds per wall-clock second; 0 = as fast as possible", 0.0, 100.0
         )
         timestep = _float_param(self, "timestep", 0.001, "Physics timestep [s]", 0.0002, 0.005)
+        pacing_period = _float_param(
+            self, "pacing_period", 0.0,
+            "Wall-clock period of the pacing timer [s]; 0 = one /joint_states period at the real-time "
+            "factor (at least 1 ms), so /clock arrives sample by sample, not in bursts", 0.0, 0.05
+        )
         seed = self.declare_parameter(
             "seed",
             0,
@@ -143,7 +148,12 @@ class SimNode(Node):
 
         # Pace against a steady wall clock (independent of use_sim_time: this node makes the time).
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
-        self._tick_period = 0.005
+        # Nodes on simulated time tick when /clock arrives: publishing each sample when it is due
+        # (not several per burst) keeps their timers, and the object-to-target latency, regular.
+        if pacing_period == 0.0:
+            rate = self.joint_state_rate * max(self.real_time_factor, 1e-9)
+            pacing_period = min(max(1.0 / rate, 0.001), 0.05)
+        self._tick_period = pacing_period
         self._wall_origin = None
         self._sim_origin = 0.0
         self.create_timer(self._tick_period, self._on_tick, clock=self._wall)
