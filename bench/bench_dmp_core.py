@@ -260,7 +260,9 @@ def main():
                     help="fewer repeats, skip the 60k-sample peer fit")
     args = ap.parse_args()
     print(f"numba: {dc.HAVE_NUMBA}; movement_primitives: {mp_dmp is not None}; "
-          f"pydmps: {pydmps is not None}")
+          f"pydmps: {pydmps is not None}; load average (1, 5, 15 min): "
+          + ", ".join(f"{x:.2f}" for x in os.getloadavg())
+          + f" on {os.cpu_count()} CPUs")
     bench_learning(args.quick)
     bench_step(args.quick)
     bench_rollout(args.quick)
