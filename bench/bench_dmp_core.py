@@ -1,6 +1,6 @@
 """Benchmarks of dmp_core against movement_primitives and pydmps (run by hand).
 
-    python bench/bench_dmp_core.py [--quick]
+    python bench/bench_dmp_core.py [--quick] [--learning-only]
 
 Peers are optional (bench/requirements-peers.txt); a missing peer is skipped.
 Every figure is a median over repeats measured in this run, and every ratio
@@ -258,12 +258,16 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true",
                     help="fewer repeats, skip the 60k-sample peer fit")
+    ap.add_argument("--learning-only", action="store_true",
+                    help="only the learning table")
     args = ap.parse_args()
     print(f"numba: {dc.HAVE_NUMBA}; movement_primitives: {mp_dmp is not None}; "
           f"pydmps: {pydmps is not None}; load average (1, 5, 15 min): "
           + ", ".join(f"{x:.2f}" for x in os.getloadavg())
           + f" on {os.cpu_count()} CPUs")
     bench_learning(args.quick)
+    if args.learning_only:
+        return
     bench_step(args.quick)
     bench_rollout(args.quick)
     bench_accuracy()
