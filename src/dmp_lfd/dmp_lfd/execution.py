@@ -11,14 +11,24 @@ machine that the caller ticks at the control rate (the ROS node from a timer, th
    ``goal = object2world (x) goal_offset`` (offset in the object's frame). Whenever a new object
    pose moves the goal by more than a threshold, the DMP gets the new goal; its goal filter makes
    the change smooth. A later segment uses the newest pose when it starts. Segments without a
-   reference object keep the learned goal (task frame).
-   The adaptation waits for the departure: until the demonstrated motion has left its start by
-   ``departure_distance``, the DMP's goal is the start plus the demonstrated displacement, so
-   the segment begins exactly as demonstrated (translated); over that distance the goal blends
-   into the adapted one. Without this, the modified DMP (eq. 2.5) applies most of a
-   start-to-goal change in the first tenth of the segment (its attractor moves with ``1 - s``):
-   sideways while a grasped can still stands on the table, or while the open fingers are still
-   around a released one, which drags or knocks it over.
+   reference object keep the learned goal (task frame). A segment whose reference object is the
+   object it holds puts that object back: its goal refers to where the object was when it was
+   grasped (recorded when the grasp closed; see ``put_back_reference`` in
+   :mod:`dmp_lfd.parameters`), so it does not follow the tracked object in the hand.
+   A segment that starts right after a grasp or a release waits for its departure before it
+   adapts: until the demonstrated motion has left its start by ``departure_distance``, the DMP's
+   goal is the start plus the demonstrated displacement, so the segment begins exactly as
+   demonstrated (translated); over that distance the goal blends into the adapted one. Without
+   this, the modified DMP (eq. 2.5) applies most of a start-to-goal change in the first tenth of
+   the segment (its attractor moves with ``1 - s``): sideways while a grasped can still stands
+   on the table, or while the open fingers are still around a released one, which drags or
+   knocks it over. A segment that starts free (the first one, or after a segment without a
+   gripper action) adapts at once, so the correction is done early, far from any object.
+   A grasp approach keeps its demonstrated final vertical descent: from the moment the
+   demonstration descended, the goal is raised while the DMP is not yet above the object
+   (``descent_slope``), so an object moved late is caught up above it, not with the fingers on
+   its rim. The phase slows while the measured end effector lags the command (phase stopping,
+   ``phase_stop_gain``), so an arm slowed down near a singularity is waited for.
 3. When the DMP has run its duration and its pose has converged to the goal, and the measured end
    effector has arrived, the segment's gripper action is commanded; the next segment starts when
    the gripper has finished (its opening stopped changing).
@@ -123,6 +133,31 @@ def departure_profile(dmp, distance: float, dt: float = 0.01):
     return t / t[-1], m
 
 
+def descent_profile(dmp, tolerance: float, dt: float = 0.01):
+    """Final vertical descent of a learned approach: ``(u, clearance)`` or None.
+
+    Rolled out from its own start to its own goal, ``u = t / tau`` is the last moment the learned
+    motion is more than ``tolerance`` [m] from its goal horizontally (from then on it descends
+    vertically) and ``clearance`` [m] the lowest it was above its goal until then. None for
+    ``tolerance <= 0`` or a motion that is never higher than its goal before its final approach
+    (a clearance below 1 cm).
+    """
+    if tolerance <= 0.0:
+        return None
+    dmp.reset()
+    t, positions, _, _, _, _ = dmp.rollout(dt)
+    dmp.reset()
+    goal = positions[-1]
+    away = np.flatnonzero(np.linalg.norm(positions[:, :2] - goal[:2], axis=1) > tolerance)
+    if away.size == 0:
+        return None
+    last = int(away[-1])
+    clearance = float(np.min(positions[:last + 1, 2] - goal[2]))
+    if clearance < 0.01:
+        return None
+    return float(t[last] / t[-1]), clearance
+
+
 @dataclass
 class ExecutionSettings:
     """Tunable numbers of an execution (the ROS node declares the main ones as parameters).
@@ -161,9 +196,22 @@ class ExecutionSettings:
         ignored and the orientation they had in the demonstration is used with their tracked
         position, so that yaw noise or a can spun by a push does not turn the gripper.
     departure_distance : float
-        [m] how far the demonstrated motion must have left a segment's start (position, plus
-        :data:`DEPARTURE_LEVER` times the rotation angle) before the goal adapts to the scene;
-        0 adapts from the first tick (the plain DMP).
+        [m] how far the demonstrated motion of a segment that starts right after a gripper action
+        must have left its start (position, plus :data:`DEPARTURE_LEVER` times the rotation
+        angle) before the goal adapts to the scene; 0 adapts from the first tick (the plain DMP).
+        Other segments always adapt from the first tick.
+    descent_tolerance : float
+        [m] horizontal distance from its goal within which a grasp approach is descending
+        vertically (:func:`descent_profile`); 0 disables the descent guard.
+    descent_slope : float
+        During the final descent of a grasp approach, the goal is raised by this times the
+        horizontal distance of the DMP from its goal beyond ``descent_tolerance`` (at most the
+        demonstrated clearance): an approach whose object moved late first gets above it, then
+        goes down, instead of landing its fingers on the object's rim.
+    phase_stop_gain : float
+        Phase-stopping gain ``alpha_e`` [1 / (m^2 + rad^2)] set on DMPs learned without one: the
+        phase slows by ``1 + alpha_e * error^2`` while the measured end effector lags the command
+        (an arm slowed down near a singularity); 0 disables it.
     """
 
     time_scale: float = 1.0
@@ -183,6 +231,9 @@ class ExecutionSettings:
     grasp_min_width: float = 0.01
     symmetric_objects: tuple = ()
     departure_distance: float = 0.05
+    descent_tolerance: float = 0.003
+    descent_slope: float = 8.0
+    phase_stop_gain: float = 200.0
 
     def validate(self) -> None:
         """Raise :class:`ExecutionError` (``INVALID_TIME_SCALE``) on a time scale that is not > 0."""
@@ -200,7 +251,8 @@ class ExecutionSegment:
     dmp : dmp_core.CartesianDMP
         The learned DMP (its learned goal is used when there is no reference object).
     reference_object : str
-        Object whose pose moves the goal; empty = none.
+        Object whose pose moves the goal; empty = none. The held object means the place it was
+        grasped from (a put-back).
     goal_offset_position : ndarray, shape (3,)
         Goal position [m] in the reference object's frame.
     goal_offset_quaternion : ndarray, shape (4,)
@@ -302,6 +354,11 @@ def _compose(p1, q1, p2, q2) -> tuple[np.ndarray, np.ndarray]:
     return p, q / math.sqrt(float(q @ q))
 
 
+def _puts_back(seg: ExecutionSegment) -> bool:
+    """Whether ``seg`` puts its held object back where it was grasped (reference = held)."""
+    return bool(seg.reference_object) and seg.reference_object == seg.held_object
+
+
 def rotation_angle(q1: np.ndarray, q2: np.ndarray) -> float:
     """Angle [rad] of the rotation between two unit quaternions (wxyz); q and -q are the same."""
     d = abs(float(np.dot(q1, q2)))
@@ -343,20 +400,33 @@ class TaskExecution:
             self._durations.append(tau)
             if seg.dmp.goal_filter_gain == 0.0 and self.settings.goal_filter_gain > 0.0:
                 seg.dmp.goal_filter_gain = self.settings.goal_filter_gain
-        # Demonstrated displacement (goal - start) and departure blend of every segment.
+            if seg.dmp.phase_stop_gain == 0.0 and self.settings.phase_stop_gain > 0.0:
+                seg.dmp.phase_stop_gain = self.settings.phase_stop_gain
+        # Demonstrated displacement (goal - start) and departure blend of every segment; only a
+        # segment that starts in contact (after a grasp or a release) departs as demonstrated.
         self._displacements = [np.asarray(seg.dmp.goal_position, dtype=float)
                                - np.asarray(seg.dmp.start_position_, dtype=float)
                                for seg in self.segments]
-        self._departures = [departure_profile(seg.dmp, self.settings.departure_distance)
-                            for seg in self.segments]
+        self._departures = [
+            departure_profile(seg.dmp, self.settings.departure_distance)
+            if i > 0 and self.segments[i - 1].gripper_action != GripperAction.NONE else None
+            for i, seg in enumerate(self.segments)]
         self._blend_start = np.zeros(3)  # start + demonstrated displacement of the running segment
         self._blending = False
+        # Final vertical descent of every grasp approach, and the current raise of its goal [m].
+        self._descents = [
+            descent_profile(seg.dmp, self.settings.descent_tolerance)
+            if seg.gripper_action == GripperAction.GRASP and self.settings.descent_slope > 0.0
+            else None for seg in self.segments]
+        self._lift = 0.0
         self.state = ExecutionState.IDLE
         self.index = 0
         self.goal_updates = 0
         self.error: ExecutionError | None = None
         # name -> (position, quaternion wxyz, stamp [s])
         self.objects: dict[str, tuple[np.ndarray, np.ndarray, float]] = {}
+        # name -> pose (as in ``objects``) where the object was when a grasp of it closed
+        self.grasp_places: dict[str, tuple[np.ndarray, np.ndarray, float]] = {}
         self._goal = (np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
         self._goal_stamp = -math.inf
         self._target = None
@@ -395,9 +465,14 @@ class TaskExecution:
         return self._goal[0].copy(), self._goal[1].copy()
 
     def reference_pose(self) -> tuple[np.ndarray, np.ndarray, float] | None:
-        """Newest (position, quaternion, stamp) of the running segment's reference object."""
-        name = self.current_segment.reference_object
-        return self.objects.get(name) if name else None
+        """Newest (position, quaternion, stamp) of the running segment's reference object (for a
+        put-back, the place it was grasped from)."""
+        seg = self.current_segment
+        if not seg.reference_object:
+            return None
+        if _puts_back(seg):
+            return self.grasp_places.get(seg.reference_object)
+        return self.objects.get(seg.reference_object)
 
     def _segment_goal(self, seg: ExecutionSegment, now: float):
         """(position, quaternion, stamp) of the goal from the newest object pose.
@@ -407,6 +482,8 @@ class TaskExecution:
         """
         if not seg.reference_object:
             return seg.dmp.goal_position, seg.dmp.goal_quaternion, math.inf
+        if _puts_back(seg):
+            return self._put_back_goal(seg)
         seen = self.objects.get(seg.reference_object)
         age = now - self._segment_start if seen is None else now - seen[2]
         if age > self.settings.object_timeout:
@@ -418,12 +495,26 @@ class TaskExecution:
                 f"(timeout {self.settings.object_timeout:.2f} s)")
         if seen is None:
             return None  # not seen yet, still within the timeout
-        q_obj = seen[1]
+        p, q = _compose(seen[0], self._object_orientation(seg, seen[1]), seg.goal_offset_position,
+                        seg.goal_offset_quaternion)
+        return p, q, seen[2]
+
+    def _put_back_goal(self, seg: ExecutionSegment):
+        """Goal (position, quaternion, inf) of a put-back: the grasp place composed with the
+        offset; the learned goal when the object was not grasped in this execution."""
+        place = self.grasp_places.get(seg.reference_object)
+        if place is None:
+            return seg.dmp.goal_position, seg.dmp.goal_quaternion, math.inf
+        p, q = _compose(place[0], self._object_orientation(seg, place[1]),
+                        seg.goal_offset_position, seg.goal_offset_quaternion)
+        return p, q, math.inf
+
+    def _object_orientation(self, seg: ExecutionSegment, tracked_quaternion):
+        """The tracked orientation, or the demonstration's for a symmetric object."""
         if seg.reference_object in self.settings.symmetric_objects and \
                 seg.reference_demo_quaternion is not None:
-            q_obj = seg.reference_demo_quaternion
-        p, q = _compose(seen[0], q_obj, seg.goal_offset_position, seg.goal_offset_quaternion)
-        return p, q, seen[2]
+            return seg.reference_demo_quaternion
+        return tracked_quaternion
 
     def _fail(self, error: ExecutionError) -> ExecutionError:
         self.state = ExecutionState.FAILED
@@ -444,6 +535,7 @@ class TaskExecution:
         self.index = 0
         self.goal_updates = 0
         self.segments_completed = 0
+        self.grasp_places = {}
         v = np.zeros(3) if velocity is None else np.asarray(velocity, dtype=float)
         w = np.zeros(3) if angular_velocity is None else np.asarray(angular_velocity, dtype=float)
         self._begin_segment(now, np.asarray(position, dtype=float),
@@ -473,6 +565,7 @@ class TaskExecution:
         self._goal = (gp, gq)
         self._blend_start = p + self._displacements[self.index]
         self._blending = self._departures[self.index] is not None
+        self._lift = 0.0
         self._apply_goal()
         self._goal_stamp = stamp
         self._segment_start = now
@@ -481,7 +574,7 @@ class TaskExecution:
 
     def _maybe_update_goal(self, now: float) -> None:
         seg = self.segments[self.index]
-        if not seg.reference_object:
+        if not seg.reference_object or _puts_back(seg):
             return
         seen = self.objects.get(seg.reference_object)
         if seen is not None and seen[2] <= self._goal_stamp:
@@ -511,7 +604,23 @@ class TaskExecution:
             if m >= 1.0:
                 self._blending = False
             gp = self._blend_start + m * (gp - self._blend_start)
+        if self._lift > 0.0:
+            gp = gp + (0.0, 0.0, self._lift)
         seg.dmp.set_goal(position=gp, quaternion=gq)
+
+    def _guard_descent(self) -> None:
+        """Raise the goal of a grasp approach in its final descent while the DMP is not yet above
+        it (:attr:`ExecutionSettings.descent_slope`); the goal filter makes the change smooth."""
+        u_descent, clearance = self._descents[self.index]
+        s = self.segments[self.index].dmp.phase
+        if s > 0.0 and math.log(s) / -self.segments[self.index].dmp.alpha_s < u_descent:
+            return  # not yet descending in the demonstration
+        off = float(np.linalg.norm(self._target[0][:2] - self._goal[0][:2]))
+        lift = min(clearance, self.settings.descent_slope
+                   * max(off - self.settings.descent_tolerance, 0.0))
+        if abs(lift - self._lift) > 1e-4:
+            self._lift = lift
+            self._apply_goal()
 
     def step(self, now: float, dt: float, position, quaternion,
              gripper_width: float | None = None) -> ExecutionCommand:
@@ -554,9 +663,11 @@ class TaskExecution:
             raise self._fail(exc)
         if self._blending:
             self._apply_goal()
+        if self._descents[self.index] is not None and self.state == ExecutionState.MOVING:
+            self._guard_descent()
         p_meas = np.asarray(position, dtype=float)
         q_meas = np.asarray(quaternion, dtype=float)
-        tp, tv, _, tq, tw = dmp.step(dt)
+        tp, tv, _, tq, tw = dmp.step(dt, p_meas, q_meas)
         self._target = (tp.copy(), tq.copy(), tv.copy(), tw.copy())
         elapsed = now - self._segment_start
         duration = dmp.tau
@@ -584,6 +695,9 @@ class TaskExecution:
         if seg.gripper_action == GripperAction.NONE:
             self._next_segment(now)
             return
+        if seg.gripper_action == GripperAction.GRASP and seg.reference_object in self.objects:
+            # Where the grasped object stands now is where a put-back returns it.
+            self.grasp_places[seg.reference_object] = self.objects[seg.reference_object]
         self._gripper_command = (self.gripper_closed_width if seg.gripper_action == GripperAction.GRASP
                                  else self.gripper_open_width)
         self.state = ExecutionState.GRIPPER

@@ -1,9 +1,11 @@
-"""A segment departs as demonstrated before its goal adapts to a moved reference object."""
+"""A segment that starts after a grasp departs as demonstrated before its goal adapts to a moved
+reference object; a segment that starts free adapts at once."""
 import numpy as np
 from dmp_core import CartesianDMP
 
 from dmp_lfd.execution import (ExecutionSegment, ExecutionSettings, ExecutionState,
                                TaskExecution, departure_profile)
+from dmp_lfd.segmentation import GripperAction
 
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z down (wxyz)
 START = np.array([0.4, -0.1, 0.1])
@@ -25,10 +27,18 @@ def _lift_then_carry_dmp():
     return CartesianDMP(n_basis=40).fit(t, p, np.tile(DOWN, (len(t), 1)))
 
 
-def _run(departure_distance, moved_by):
+def _grasp_segment():
+    """Stand still at START for 0.5 s, then grasp (no reference object)."""
+    t = np.linspace(0.0, 0.5, 51)
+    dmp = CartesianDMP(n_basis=10).fit(t, np.tile(START, (t.size, 1)), np.tile(DOWN, (t.size, 1)))
+    return ExecutionSegment(dmp, gripper_action=GripperAction.GRASP)
+
+
+def _run(departure_distance, moved_by, after_grasp=True):
     seg = ExecutionSegment(_lift_then_carry_dmp(), reference_object="cup",
                            goal_offset_position=OFFSET, goal_offset_quaternion=DOWN)
-    ex = TaskExecution([seg], 0.08, settings=ExecutionSettings(
+    segments = [_grasp_segment(), seg] if after_grasp else [seg]
+    ex = TaskExecution(segments, 0.08, settings=ExecutionSettings(
         departure_distance=departure_distance))
     ex.update_object("cup", OBJECT + moved_by, [1.0, 0.0, 0.0, 0.0], 0.0)
     p, q = START.copy(), DOWN.copy()
@@ -58,6 +68,12 @@ def test_the_lift_stays_vertical_and_the_goal_still_adapts():
 
 def test_without_departure_the_plain_dmp_moves_sideways_at_once():
     ex, path = _run(0.0, np.array([0.15, 0.10, 0.0]))
+    assert ex.state == ExecutionState.SUCCEEDED
+    assert _sideways_while_low(path) > 0.05
+
+
+def test_a_segment_that_starts_free_adapts_at_once():
+    ex, path = _run(0.05, np.array([0.15, 0.10, 0.0]), after_grasp=False)
     assert ex.state == ExecutionState.SUCCEEDED
     assert _sideways_while_low(path) > 0.05
 
