@@ -19,6 +19,10 @@ Defaults, and where they differ from Table 4.1
   ``gripper_change_distance_duration`` 1.5 s, ``roll_angle_change_distance_duration`` 1.0 s,
   ``roll_angle_change_threshold`` 2e-4 rad/ms = 0.2 rad/s, ``object_distance_threshold`` 0.13 m.
 - ``smoothing_sigma`` 0.05 s: the thesis does not give its Gaussian's width.
+- ``put_back_reference`` True (not in the thesis, whose rule is ``False``): a release may refer to
+  the place the released object was grasped from (see
+  :func:`dmp_lfd.segmentation.assign_reference_objects`). Putting a can back where it stood then
+  does not follow the cup it was poured into when someone moves the cup.
 """
 
 from __future__ import annotations
@@ -74,6 +78,9 @@ class SegmentationParameters:
 
     ``roll_axis`` (0, 1 or 2: x, y or z of the end-effector frame) is the axis whose rotation is the
     roll; z is the approach axis of the usual tool frames (Franka hand, UR tool0).
+
+    ``put_back_reference``: at a release, the place the released object was grasped from is a
+    reference candidate too (nearest wins); False is the thesis rule (held object excluded).
     """
 
     min_segment_duration: float = 1.0
@@ -86,6 +93,7 @@ class SegmentationParameters:
     object_distance_threshold: float = 0.13
     smoothing_sigma: float = 0.05
     roll_axis: int = 2
+    put_back_reference: bool = True
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first parameter outside its range."""

@@ -18,7 +18,9 @@ Steps, in the order of thesis section 3.3.4, each a function here:
    another event (or the demonstration's start or end) is nearer than ``min_segment_duration``.
 5. :func:`assign_reference_objects`: for every event the nearest object, the held one excluded, and
    the end-effector pose in that object's frame (the goal offset; thesis section 3.3.3), using the
-   object's pose at that moment.
+   object's pose at that moment. At a release, the place the released object was grasped from
+   also counts (``put_back_reference``, an extension of the thesis): putting a can back where it
+   stood refers to that place, not to the cup it was poured into.
 
 The roll velocity is the body-frame angular velocity about the roll axis of the end-effector frame.
 It equals the derivative of the Euler roll angle (the last intrinsic rotation) for rotations about
@@ -452,6 +454,14 @@ def detect_proximity_events(
     return candidates
 
 
+def _grasp_place(index: int, name: str, tracks: dict, manipulations: list):
+    """Pose of held object ``name`` where it was grasped, for its release at ``index``."""
+    for m in manipulations:
+        if m.object == name and m.start_index < index <= m.end_index:
+            return tracks[name].pose_at(m.start_index)
+    return None
+
+
 def assign_reference_objects(
     events: list,
     positions: np.ndarray,
@@ -459,26 +469,37 @@ def assign_reference_objects(
     tracks: dict,
     object_names: list,
     manipulations: list,
+    put_back_reference: bool = False,
 ) -> None:
     """Reference object and goal offset of every event, in place (thesis section 3.3.3).
 
     The reference is the object nearest to the end effector at the event, the held object excluded,
     with every object at its pose at that moment (a moved object at its updated pose). The offset is
     the end-effector pose in the object's frame, so ``goal = object_pose * offset``.
+
+    With ``put_back_reference``, a release also considers the place the released object was
+    grasped from. When that place is the nearest, the event's reference object is the held object
+    itself, its offset taken in the object's frame at the grasp: the execution reads a held
+    reference object as "where this object was when it was grasped" (a held object's current pose
+    moves with the hand and cannot serve as a goal).
     """
     for ev in events:
         ev.held_object = held_object_at(ev.index, manipulations)
         p, q = positions[ev.index], quaternions[ev.index]
+        candidates = {name: tracks[name].pose_at(ev.index) for name in object_names
+                      if name != ev.held_object}
+        if put_back_reference and ev.gripper_action == GripperAction.RELEASE and ev.held_object:
+            place = _grasp_place(ev.index, ev.held_object, tracks, manipulations)
+            if place is not None:
+                candidates[ev.held_object] = place
         best, best_d = "", np.inf
-        for name in object_names:
-            if name == ev.held_object:
-                continue
-            d = float(np.linalg.norm(tracks[name].pose_at(ev.index)[0] - p))
+        for name, (op, _) in candidates.items():
+            d = float(np.linalg.norm(op - p))
             if d < best_d:
                 best, best_d = name, d
         ev.reference_object = best
         if best:
-            op, oq = tracks[best].pose_at(ev.index)
+            op, oq = candidates[best]
             ip, iq = pose_inverse(op, oq)
             off_p, off_q = pose_compose(ip, iq, p, q)
         else:  # no reference: identity (the DMP's own goal in the task frame)
@@ -556,7 +577,8 @@ def segment_demonstration(
         for c in candidates if c.status == CandidateStatus.ACCEPTED
     ]
     events.sort(key=lambda e: (e.index, int(e.kind)))
-    assign_reference_objects(events, positions, quaternions, tracks, object_names, manipulations)
+    assign_reference_objects(events, positions, quaternions, tracks, object_names, manipulations,
+                             params.put_back_reference)
     return Segmentation(
         t=t, parameters=params, object_names=list(object_names),
         gripper_velocity=gv, gripper_velocity_smooth=gvs,

@@ -22,7 +22,7 @@ def test_segments_follow_the_events(pouring):
         (EventKind.GRIPPER, GripperAction.GRASP, "can", ""),
         (EventKind.ROTATION, GripperAction.NONE, "cup", "can"),
         (EventKind.ROTATION, GripperAction.NONE, "cup", "can"),
-        (EventKind.GRIPPER, GripperAction.RELEASE, "cup", "can"),
+        (EventKind.GRIPPER, GripperAction.RELEASE, "can", "can"),  # back where it was grasped
         (EventKind.END, GripperAction.NONE, "", ""),
     ]
     for a, b in zip(task.segments[:-1], task.segments[1:]):
@@ -45,7 +45,10 @@ def test_dmps_reproduce_their_segments(pouring):
 def test_goal_is_reference_pose_times_offset(pouring):
     seg = pouring.segmentation
     for s, ev in zip(pouring.task.segments, seg.events):
-        op, oq = seg.tracks[s.reference_object].pose_at(ev.index)
+        at = ev.index
+        if s.reference_object == s.held_object:  # a put-back: the place of the grasp
+            at = next(m.start_index for m in seg.manipulations if m.end_index == ev.index)
+        op, oq = seg.tracks[s.reference_object].pose_at(at)
         gp, gq = pose_compose(op, oq, s.offset_position, s.offset_quaternion)
         d = s.dmp.to_dict()
         np.testing.assert_allclose(gp, d["goal_position"], atol=1e-9)
@@ -73,7 +76,7 @@ def test_joint_demonstration_goes_through_forward_kinematics():
     grasp = next(e for e in events if e.gripper_action == GripperAction.GRASP)
     release = next(e for e in events if e.gripper_action == GripperAction.RELEASE)
     assert abs(grasp.time - truth.events[0].time) < 0.1 and grasp.reference_object == "can"
-    assert release.reference_object == "cup"
+    assert release.reference_object == "can"  # put back at the grasp configuration: its place
 
 
 def test_core_does_not_import_rclpy():

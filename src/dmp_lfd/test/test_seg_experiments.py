@@ -11,9 +11,11 @@ TOLERANCE = 0.05  # [s]
 
 
 def _segment(demo, params=None):
+    """Segment with the thesis's rules (a release never refers to the released object's place)."""
     return segment_demonstration(
         demo.t, demo.positions, demo.quaternions, demo.gripper_width, demo.object_names,
-        demo.object_positions, demo.object_quaternions, params or SegmentationParameters(),
+        demo.object_positions, demo.object_quaternions,
+        params or SegmentationParameters(put_back_reference=False),
     )
 
 
@@ -99,3 +101,21 @@ def test_rotation_only_while_holding():
     demo = sd._noisy_demo(b, 1000.0, True, 0, [("can", sd.CAN)])
     seg = _segment(demo)
     assert [e.kind for e in seg.events] == [EventKind.GRIPPER]
+
+
+def test_put_back_refers_to_the_place_the_can_was_grasped_from():
+    """With ``put_back_reference`` (the default) the pouring put-back refers to the can's grasp
+    place, 1.5 cm from where it is put down, instead of the cup 20 cm away; other events keep
+    the thesis's references."""
+    truth = sd.pouring(noise=True, seed=3)
+    demo = truth.demonstration
+    seg = segment_demonstration(
+        demo.t, demo.positions, demo.quaternions, demo.gripper_width, demo.object_names,
+        demo.object_positions, demo.object_quaternions, SegmentationParameters())
+    grasp, release = seg.events[0], seg.events[-1]
+    assert (release.reference_object, release.held_object) == ("can", "can")
+    np.testing.assert_allclose(release.offset_position[:2] - grasp.offset_position[:2],
+                               [0.015, 0.0], atol=0.005)
+    thesis = _segment(demo)
+    assert [e.reference_object for e in seg.events[:-1]] == \
+        [e.reference_object for e in thesis.events[:-1]]
