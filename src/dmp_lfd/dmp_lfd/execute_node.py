@@ -62,6 +62,8 @@ from .lean_topics import lean_publisher, lean_subscription
 
 __all__ = ["ExecuteNode", "main", "load_task"]
 
+MAX_TICK_GAP = 0.1  # longest time [s] one control tick integrates
+
 
 def load_task(goal) -> object:
     """The :class:`~dmp_lfd.task_learning.Task` of an ExecuteTask goal.
@@ -110,6 +112,7 @@ class _Run:
         self.q_stamp_seen = None
         self.stale_time = 0.0
         self.goal_key = None
+        self.started = False
 
 
 class ExecuteNode(Node):
@@ -324,6 +327,31 @@ class ExecuteNode(Node):
         finally:
             self.destroy_timer(timer)
 
+    async def _in_thread(self, function, *args):
+        """Run ``function(*args)`` in a worker thread and wait for it without blocking the executor."""
+        done = Future()
+
+        def work():
+            try:
+                done.set_result((True, function(*args)))
+            except BaseException as exc:  # re-raised in the waiting coroutine
+                done.set_result((False, exc))
+            if self.executor is not None:
+                self.executor.wake()
+
+        threading.Thread(target=work, daemon=True).start()
+        ok, value = await done
+        if not ok:
+            raise value
+        return value
+
+    def _load_execution(self, goal) -> tuple[TaskExecution, int]:
+        """The execution core for a goal, and its segment count (see :func:`load_task`)."""
+        scale = 1.0 if goal.time_scale == 0.0 else float(goal.time_scale)
+        settings = ExecutionSettings(**{**self.settings_template.__dict__, "time_scale": scale})
+        segments = segments_from_task(load_task(goal))
+        return TaskExecution(segments, self.gripper_open, self.gripper_closed, settings), len(segments)
+
     async def _execute(self, goal_handle):
         """Validate the goal, hand it to the control timer, and wait until the timer ends it."""
         # Never two at once: wait until a preempted run has stopped (the timer ends it next tick).
@@ -334,11 +362,9 @@ class ExecuteNode(Node):
         # Right after start-up the first joint state may still be on its way.
         await self._wait_for(self._first_joint_state, 2.0)
         try:
-            scale = 1.0 if goal.time_scale == 0.0 else float(goal.time_scale)
-            settings = ExecutionSettings(**{**self.settings_template.__dict__, "time_scale": scale})
-            task = load_task(goal)
-            segments = segments_from_task(task)
-            execution = TaskExecution(segments, self.gripper_open, self.gripper_closed, settings)
+            # Reading a bag takes a second or more: in a worker thread, so that the executor keeps
+            # taking /clock, joint states and object poses meanwhile.
+            execution, segment_count = await self._in_thread(self._load_execution, goal)
             if self._q is None or self._now() - self._q_stamp > self.joint_state_timeout:
                 raise ExecutionError(ExecuteErrorCode.JOINT_STATES_STALE,
                                      "no recent /joint_states with the arm joints "
@@ -352,12 +378,7 @@ class ExecuteNode(Node):
         for name, (p, q, stamp) in self._objects_seen.items():
             execution.update_object(name, p, q, stamp)
         self._controller_error = None
-        p, q = self.kinematics.forward_kinematics(self._q)
-        run = _Run(goal_handle, execution, len(segments))
-        try:
-            execution.start(self._now(), p, q)
-        except ExecutionError:
-            pass  # reported by the first tick
+        run = _Run(goal_handle, execution, segment_count)  # the first tick starts it
         self._run = run
         self._timer.reset()
         await run.finished
@@ -406,7 +427,10 @@ class ExecuteNode(Node):
         nominal = 1.0 / self.control_rate
         if run.last_tick is not None and now <= run.last_tick:
             return  # the (simulated) clock has not moved
-        dt = nominal if run.last_tick is None else min(now - run.last_tick, 10 * nominal)
+        # The DMP integrates the time that passed, late ticks included (a busy machine): segment
+        # ends are judged on the clock, so a DMP stepped by less would fall behind it. Only a stall
+        # beyond MAX_TICK_GAP is cut short, so that the target does not leap.
+        dt = nominal if run.last_tick is None else min(now - run.last_tick, MAX_TICK_GAP)
         run.last_tick = now
         # Staleness counts only time in which this node ticked: when the process itself was held
         # up (a busy machine), the clock jumps but the joint states are waiting in the queue.
@@ -421,6 +445,15 @@ class ExecuteNode(Node):
                       f"(timeout {self.joint_state_timeout:g} s)")
             return
         p, q = self.kinematics.forward_kinematics(self._q)
+        if not run.started:
+            # Started here, not when the goal arrived: the segment's clock and the start pose are
+            # those of the first tick however long the goal took to load.
+            run.started = True
+            try:
+                execution.start(now, p, q)
+            except ExecutionError as exc:
+                self._end(run, exc.code, str(exc))
+                return
         try:
             cmd = execution.step(now, dt, p, q, self._width)
         except ExecutionError as exc:
