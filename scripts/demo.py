@@ -116,8 +116,10 @@ def main(argv=None) -> int:
                 f"gripper {s.gripper_action.name:7s} held {s.held_object or '-'}")
 
         # 3. Execution on the Panda, the cup pushed on the way.
-        push_segment = max((i for i, s in enumerate(task.segments) if s.reference_object == "cup"),
-                           default=None)
+        # The last segment that refers to the cup or holds the can (a pouring put-back refers to
+        # the can's place while the cup may still be moved).
+        push_segment = max((i for i, s in enumerate(task.segments)
+                            if s.reference_object == "cup" or s.held_object == "can"), default=None)
         say("executing on the Panda through /execute_task ...")
         client.execute(task=task_msg) if not task_bag else client.execute(task_bag_path=task_bag)
         pushed = False

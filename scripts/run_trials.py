@@ -7,9 +7,13 @@ from a single demonstration); then N trials per (task, executing arm), each with
 * the can and the cup placed up to +-10 cm (x and y) from the nominal scene,
 * the arm's start configuration varied by up to +-0.15 rad a joint around home,
 * one object pushed 5-15 cm (over 1 s) in a random horizontal direction at a random moment of a
-  randomly chosen segment: the cup during a segment that refers to it, or the can while it is
-  approached for its first grasp; only while the tool is more than 15 cm away from the object
-  (a person does not pull it out of the gripper) and along a path clear of the other object,
+  randomly chosen segment: the cup during a segment that refers to it or holds the can (a
+  pouring put-back refers to the can's place, and the cup may still be moved meanwhile), or the
+  can while it is approached for its first grasp; only while the tool is more than 15 cm away
+  from the object (a person does not pull it out of the gripper) and along a path that keeps
+  12 cm from the other object and, for the cup in pouring, from the place the can is put back to
+  (a person moves the cup to a free spot, not onto the spot the robot is about to set the can
+  down on; that collision would not test the method),
 * tracking with 1 mm noise, 30 ms latency and 5 % dropouts.
 
 Success (from the simulator state, ``sim_bridge.judge``): coke_in_cup - the can ends inside the
@@ -95,25 +99,36 @@ def run_trial(args):
     sim.reset(object_poses={"can": (np.r_[can, 0.0], unit), "cup": (np.r_[cup, 0.0], unit)},
               arm_configuration=start_q, seed=seed)
     segments = segments_from_task(task)
-    # The cup while a segment refers to it, or the can while it is approached for its first grasp.
+    # The cup while a segment refers to it or holds the can, or the can while it is approached for
+    # its first grasp.
     first_grasp = next((i for i, s in enumerate(task.segments)
                         if s.reference_object == "can" and s.gripper_action == GripperAction.GRASP),
                        None)
-    candidates = [i for i, s in enumerate(task.segments) if s.reference_object == "cup"]
+    candidates = [i for i, s in enumerate(task.segments)
+                  if s.reference_object == "cup" or s.held_object == "can"]
     if first_grasp is not None:
         candidates.append(first_grasp)
     k = int(rng.choice(candidates))
-    moved = task.segments[k].reference_object
+    moved = "can" if k == first_grasp else "cup"
     distance = float(rng.uniform(0.05, 0.15))
     at_phase = float(rng.uniform(0.2, 0.95))
     push = {"done": False, "segment": k, "object": moved, "distance": distance}
     tilted = {"over_cup": False}
+    # A task that puts the can back where it was grasped (pouring) will occupy that spot again;
+    # only one object is pushed per trial, so when it is the cup, that spot is the can's start.
+    puts_back = any(s.reference_object and s.reference_object == s.held_object
+                    for s in task.segments)
+    reserved = [can] if puts_back and moved == "cup" else []
 
-    def clear_path(a, b, other):
-        """The pushed object's straight path keeps 12 cm from the other object's centre."""
+    def clear_path(a, b, others):
+        """The pushed object's straight path keeps 12 cm from the centre of every other object
+        and reserved place."""
         d = b - a
-        u = np.clip(np.dot(other - a, d) / max(np.dot(d, d), 1e-12), 0.0, 1.0)
-        return np.linalg.norm(a + u * d - other) > 0.12
+        for other in others:
+            u = np.clip(np.dot(other - a, d) / max(np.dot(d, d), 1e-12), 0.0, 1.0)
+            if np.linalg.norm(a + u * d - other) <= 0.12:
+                return False
+        return True
 
     def on_tick(s, execution, cmd):
         # A person moves the object while the arm is on its way, never out of the gripper's hands:
@@ -127,7 +142,7 @@ def run_trial(args):
                 for _ in range(50):
                     angle = rng.uniform(0, 2 * math.pi)
                     target = p[:2] + distance * np.array([math.cos(angle), math.sin(angle)])
-                    if _in_workspace(target) and clear_path(p[:2], target, other):
+                    if _in_workspace(target) and clear_path(p[:2], target, [other] + reserved):
                         s.move_object(moved, np.r_[target, p[2]], q, duration=1.0)
                         push.update(done=True, time=s.time, direction=float(angle))
                         break
