@@ -64,6 +64,38 @@ __all__ = ["ExecuteNode", "main", "load_task"]
 
 MAX_TICK_GAP = 0.1  # longest time [s] one control tick integrates
 
+# Every number of ExecutionSettings (but the per-goal time_scale) as a read-only parameter:
+# name -> (description, lowest, highest).
+SETTING_PARAMETERS = {
+    "object_timeout": ("A reference object unseen this long aborts (the goal is held meanwhile) [s]",
+                       0.01, 60.0),
+    "goal_update_position": ("Goal change passed to the DMP [m]", 0.0, 0.1),
+    "goal_update_angle": ("Goal change passed to the DMP [rad]", 0.0, 1.0),
+    "goal_filter_gain": ("Goal filter gain for DMPs learned without one", 0.0, 100.0),
+    "goal_position_tolerance": ("The DMP must be this close to its goal to end a segment [m]",
+                                0.0001, 0.1),
+    "goal_angle_tolerance": ("The DMP must be this close to its goal to end a segment [rad]",
+                             0.001, 1.0),
+    "arrival_position_tolerance": ("The arm must be this close to the target before the gripper "
+                                   "acts [m]", 0.0001, 0.1),
+    "arrival_angle_tolerance": ("The arm must be this close to the target before the gripper acts "
+                                "[rad]", 0.001, 1.0),
+    "settle_timeout": ("Longest wait for arrival at a segment's end [s]", 0.0, 30.0),
+    "gripper_timeout": ("Longest wait for a gripper action [s]", 0.1, 60.0),
+    "gripper_min_time": ("A gripper action lasts at least this long [s]", 0.0, 10.0),
+    "gripper_still_speed": ("Below this opening speed the gripper is still [m/s]", 0.0, 1.0),
+    "gripper_still_time": ("The gripper must be still this long to have finished [s]", 0.0, 10.0),
+    "grasp_min_width": ("A grasp closing below this held nothing [m]; 0 = off", 0.0, 0.2),
+    "departure_distance": ("How far a segment after a gripper action departs as demonstrated "
+                           "before its goal adapts [m]; 0 = at once", 0.0, 1.0),
+    "descent_tolerance": ("Horizontal distance from the goal within which a grasp approach "
+                          "descends vertically [m]; 0 = no descent guard", 0.0, 0.1),
+    "descent_slope": ("Goal raised by this times the horizontal miss during a grasp's final "
+                      "descent", 0.0, 100.0),
+    "phase_stop_gain": ("Phase-stopping gain for DMPs learned without one [1/(m^2 + rad^2)]; "
+                        "0 = off", 0.0, 1e6),
+}
+
 
 def load_task(goal) -> object:
     """The :class:`~dmp_lfd.task_learning.Task` of an ExecuteTask goal.
@@ -172,24 +204,8 @@ class ExecuteNode(Node):
                read_only=True)).value
         self.settings_template = ExecutionSettings(
             symmetric_objects=tuple(n for n in symmetric if n),
-            object_timeout=declare_float(self, "object_timeout", d.object_timeout,
-                                         "A reference object unseen this long aborts [s]", 0.01, 60.0),
-            goal_update_position=declare_float(self, "goal_update_position", d.goal_update_position,
-                                               "Goal change passed to the DMP [m]", 0.0, 0.1),
-            goal_filter_gain=declare_float(self, "goal_filter_gain", d.goal_filter_gain,
-                                           "Goal filter gain for DMPs learned without one", 0.0, 100.0),
-            settle_timeout=declare_float(self, "settle_timeout", d.settle_timeout,
-                                         "Longest wait for arrival at a segment's end [s]", 0.0, 30.0),
-            gripper_timeout=declare_float(self, "gripper_timeout", d.gripper_timeout,
-                                          "Longest wait for a gripper action [s]", 0.1, 60.0),
-            grasp_min_width=declare_float(self, "grasp_min_width", d.grasp_min_width,
-                                          "A grasp closing below this held nothing [m]; 0 = off",
-                                          0.0, 0.2),
-            departure_distance=declare_float(
-                self, "departure_distance", d.departure_distance,
-                "How far a segment departs as demonstrated before its goal adapts [m]; 0 = at once",
-                0.0, 1.0),
-        )
+            **{name: declare_float(self, name, getattr(d, name), text, lo, hi)
+               for name, (text, lo, hi) in SETTING_PARAMETERS.items()})
 
         from .ik import CartesianIK
         self.kinematics = CartesianIK.from_description(description, frame,

@@ -47,6 +47,9 @@ def _parser(figures_only: bool) -> argparse.ArgumentParser:
                        metavar=spec.unit.upper().replace("/", "_"),
                        help=f"{spec.description} Default {spec.default} {spec.unit}.")
     p.add_argument("--roll-axis", type=int, default=2, choices=(0, 1, 2))
+    p.add_argument("--no-put-back-reference", dest="put_back_reference", action="store_false",
+                   help="a release refers to the nearest other object only (the thesis's rule), "
+                        "not also to the place the released object was grasped from")
     p.add_argument("--n-basis", type=int, default=DmpSettings.n_basis)
     p.add_argument("--formulation", default=DmpSettings.formulation, choices=("modified", "original"))
     return p
@@ -56,7 +59,8 @@ def run(argv=None, figures_only: bool = False) -> int:
     args = _parser(figures_only).parse_args(argv)
     name = "" if figures_only else (args.name or os.path.basename(os.path.normpath(args.bag)))
     params = SegmentationParameters(
-        **{s.name: getattr(args, s.name) for s in PARAMETER_SPECS}, roll_axis=args.roll_axis)
+        **{s.name: getattr(args, s.name) for s in PARAMETER_SPECS}, roll_axis=args.roll_axis,
+        put_back_reference=args.put_back_reference)
     try:
         t0 = time.perf_counter()
         known = None

@@ -7,8 +7,8 @@ the task goes back in the response and, when asked, into a rosbag2 bag (MCAP) in
 naming the problem; the node keeps serving.
 
 Parameters: every entry of thesis Table 4.1 (see :mod:`dmp_lfd.parameters`, read at each request,
-so ``ros2 param set`` applies to the next one), ``roll_axis``, ``n_basis``, ``formulation``,
-``output_directory`` and ``max_samples``.
+so ``ros2 param set`` applies to the next one), ``roll_axis``, ``put_back_reference``,
+``n_basis``, ``formulation``, ``output_directory`` and ``max_samples``.
 """
 
 from __future__ import annotations
@@ -50,6 +50,11 @@ class LearnNode(Node):
             description="End-effector axis whose rotation is the roll: 0 = x, 1 = y, 2 = z "
                         "(the approach axis of the usual tool frames)",
             integer_range=[IntegerRange(from_value=0, to_value=2, step=1)]))
+        self.declare_parameter("put_back_reference", SegmentationParameters.put_back_reference,
+                               ParameterDescriptor(
+                                   description="A release may also refer to the place the released "
+                                               "object was grasped from (false: the thesis's "
+                                               "rule, the nearest other object)"))
         self.declare_parameter("n_basis", DmpSettings.n_basis, ParameterDescriptor(
             description="Basis functions per DMP dimension",
             integer_range=[IntegerRange(from_value=2, to_value=1000, step=1)]))
@@ -74,6 +79,7 @@ class LearnNode(Node):
         params = SegmentationParameters(
             **{spec.name: float(self._parameter(spec.name)) for spec in PARAMETER_SPECS},
             roll_axis=int(self._parameter("roll_axis")),
+            put_back_reference=bool(self._parameter("put_back_reference")),
         )
         formulation = str(self._parameter("formulation"))
         if formulation not in ("modified", "original"):
