@@ -142,7 +142,7 @@ def ros_latency(samples: int = 100):
     client = LfdClient(node=node, executor=executor)
     types = RclpyTypes()
     cup = np.array([0.40, 0.15, 0.0])
-    state = {"cup": cup.copy(), "goal": [], "echo": [], "ticks": []}
+    state = {"cup": cup.copy(), "goal": [], "echo": []}
     pub = node.create_publisher(TrackedObjects, "/tracked_objects", 10)
 
     def publish():
@@ -163,8 +163,6 @@ def ros_latency(samples: int = 100):
         (info["source_timestamp"], time.time_ns(), position(m))), 10)
     node.create_subscription(PoseStamped, "/bench/echo", lambda m, info: state["echo"].append(
         (info["source_timestamp"], position(m))), 10)
-    node.create_subscription(PoseStamped, "/cartesian_controller/target",
-                             lambda m, info: state["ticks"].append(info["source_timestamp"]), 10)
     try:
         assert client.wait_for_servers(30.0, learn=False), "pipeline did not start"
         home = np.array([0.39983, 0.0, 0.34873])
@@ -183,7 +181,6 @@ def ros_latency(samples: int = 100):
         end = time.monotonic() + 3.0
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.01)
-        state["ticks"].clear()
         cpu0, wall0 = [_cpu_seconds(p.pid) for p in procs], time.monotonic()
         node_ms, echo_ms, trip_ms = [], [], []
         for k in range(samples):
@@ -205,7 +202,6 @@ def ros_latency(samples: int = 100):
             end = time.monotonic() + 0.1
             while time.monotonic() < end:
                 executor.spin_once(timeout_sec=0.01)
-        ticks = np.diff(np.array(state["ticks"], dtype=np.int64)) * 1e-6
         cpu = [(_cpu_seconds(p.pid) - c) / (time.monotonic() - wall0) for p, c in zip(procs, cpu0)]
         if not client.is_task_complete(0.01):
             client.cancel()
@@ -217,7 +213,6 @@ def ros_latency(samples: int = 100):
 
         print(f"through ROS at 500 Hz on simulated time ({node_ms.size}/{samples} answered; load "
               f"{os.getloadavg()[0]:.1f}):")
-        print(f"  node's control ticks, wall-clock interval    {stats(ticks)}")
         print(f"  bench publishes pose -> node publishes target {stats(node_ms)}")
         print(f"  bench publishes pose -> relay peer publishes  {stats(echo_ms)}")
         print(f"  added by the node (target - relay, per pose)  {stats(own)}  "

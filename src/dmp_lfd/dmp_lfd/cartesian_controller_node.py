@@ -11,6 +11,11 @@ Publishes
 One IK step (:class:`dmp_lfd.ik.CartesianIK`) runs per target message, warm-started from the last
 solution; after a pause of ``reseed_after`` without targets the solver restarts from the measured
 joint positions. Without targets the last command stays, so the arm holds still.
+
+The step's time comes from the targets' header stamps (the execution node stamps each with its
+own, possibly simulated, clock), or from the node's clock for unstamped targets. So the node needs
+no simulated time: :func:`dmp_lfd.pipeline.start_pipeline` runs it without ``use_sim_time``,
+which spares it a /clock callback every 2 ms.
 """
 
 from __future__ import annotations
@@ -114,6 +119,7 @@ class CartesianControllerNode(Node):
         self._measured = None
         self._last_target_time = None
         self._failed = False
+        self._unmeasured_since = None
         self.pub_command = lean_publisher(self, Float64MultiArray, f"/{controller}/commands", 10)
         self.pub_status = lean_publisher(self, String, "/cartesian_controller/status", 10)
         # Newest only (depth 1): a busy process skips stale messages instead of queueing them.
@@ -134,10 +140,18 @@ class CartesianControllerNode(Node):
         self._measured = np.asarray(msg.position, dtype=float)[self._index]
 
     def _on_target(self, msg: PoseStamped) -> None:
+        stamp = msg.header.stamp
+        if stamp.sec or stamp.nanosec:
+            now = stamp.sec + stamp.nanosec * 1e-9
+        else:
+            now = self.get_clock().now().nanoseconds * 1e-9
         if self._measured is None:
-            self._report("no /joint_states with the arm joints yet: target ignored")
+            # Right after start-up the joint states may still be on their way: a fault only when
+            # targets have come for a second without any.
+            self._unmeasured_since = self._unmeasured_since or now
+            if now - self._unmeasured_since > 1.0:
+                self._report("no /joint_states with the arm joints: targets ignored")
             return
-        now = self.get_clock().now().nanoseconds * 1e-9
         last = self._last_target_time
         self._last_target_time = now
         if last is None or now - last > self.reseed_after or self._failed:

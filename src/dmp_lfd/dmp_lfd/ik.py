@@ -478,11 +478,19 @@ class CartesianIK:
 
     def forward_kinematics(self, q) -> tuple[np.ndarray, np.ndarray]:
         """Pose of the frame at ``q`` (n,) [rad]: position (3,) [m], quaternion (4,) wxyz, w >= 0."""
-        from .transforms import quaternion_from_matrix
-
         q = self._check_q(q)
         placement = self._placement(q)
-        return placement.translation.copy(), quaternion_from_matrix(placement.rotation)
+        return placement.translation.copy(), self._quaternion_wxyz(placement.rotation)
+
+    def _quaternion_wxyz(self, rotation) -> np.ndarray:
+        """Unit quaternion (4,) wxyz, w >= 0, of one rotation matrix (3, 3).
+
+        Eigen's conversion through Pinocchio: about 15 us, against 170 us for the batched numpy
+        :func:`dmp_lfd.transforms.quaternion_from_matrix` (the control tick calls this at 500 Hz).
+        """
+        x, y, z, w = self._pin.Quaternion(rotation).coeffs()
+        norm = math.copysign(math.sqrt(w * w + x * x + y * y + z * z), w)
+        return np.array((w / norm, x / norm, y / norm, z / norm))
 
     def _placement(self, q):
         pin = self._pin

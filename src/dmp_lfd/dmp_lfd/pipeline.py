@@ -115,9 +115,12 @@ def start_pipeline(parameters: dict | None = None, flags=(), log_path: str | Non
     for flag, module, suffix in _NODE_MODULES:
         if flag in flags or (module == "dmp_lfd.learn_node" and _learn_node_class() is None):
             continue
+        node_parameters = dict(parameters or {})
+        if module == "dmp_lfd.cartesian_controller_node":
+            node_parameters.pop("use_sim_time", None)  # it steps by the targets' stamps
         out = open(log_path + suffix, "w") if log_path else subprocess.DEVNULL
         procs.append(subprocess.Popen(
-            [sys.executable, "-m", module] + (ros_args(parameters) if parameters else []),
+            [sys.executable, "-m", module] + (ros_args(node_parameters) if node_parameters else []),
             env=dict(os.environ), stdout=out, stderr=subprocess.STDOUT, **popen_kwargs))
     return procs
 
