@@ -68,4 +68,3 @@ def test_preempt_policy_aborts_the_running_goal(context):
 def test_unknown_policy_is_refused(context):
     with pytest.raises(ValueError):
         _node(context, "queue")
-
