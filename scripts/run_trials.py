@@ -7,7 +7,8 @@ from a single demonstration); then N trials per (task, executing arm), each with
 * the can and the cup placed up to +-10 cm (x and y) from the nominal scene,
 * the arm's start configuration varied by up to +-0.15 rad a joint around home,
 * one object pushed 5-15 cm (over 1 s) in a random horizontal direction at a random moment of a
-  randomly chosen segment: the cup during a segment that refers to it or holds the can (a
+  randomly chosen segment (a cup push the hand is too close for all through that segment waits
+  for the next segment it may happen in): the cup during a segment that refers to it or holds the can (a
   pouring put-back refers to the can's place, and the cup may still be moved meanwhile), or the
   can while it is approached for its first grasp; only while the tool is more than 15 cm away
   from the object (a person does not pull it out of the gripper) and along a path that keeps
@@ -110,6 +111,9 @@ def run_trial(args):
         candidates.append(first_grasp)
     k = int(rng.choice(candidates))
     moved = "can" if k == first_grasp else "cup"
+    # A cup push that finds the hand too close all through segment k (the pour keeps the can over
+    # the cup) waits for the next segment the cup may be moved in.
+    later = [i for i in candidates if i > k and moved == "cup"]
     distance = float(rng.uniform(0.05, 0.15))
     at_phase = float(rng.uniform(0.2, 0.95))
     push = {"done": False, "segment": k, "object": moved, "distance": distance}
@@ -133,18 +137,21 @@ def run_trial(args):
     def on_tick(s, execution, cmd):
         # A person moves the object while the arm is on its way, never out of the gripper's hands:
         # only while the tool is more than 15 cm away from it (horizontally).
-        if not push["done"] and execution.index == k and cmd.phase < at_phase:
+        if not push["done"] and (execution.index == k or execution.index in later):
             poses = s.object_poses()
             p, q = poses[moved]
             tool = s.end_effector_pose()[0]
-            if np.linalg.norm(tool[:2] - p[:2]) > 0.15:
+            reach = np.linalg.norm(tool[:2] - p[:2])
+            due = execution.index != k or cmd.phase < at_phase
+            if due and reach > 0.15:
                 other = poses["cup" if moved == "can" else "can"][0][:2]
                 for _ in range(50):
                     angle = rng.uniform(0, 2 * math.pi)
                     target = p[:2] + distance * np.array([math.cos(angle), math.sin(angle)])
                     if _in_workspace(target) and clear_path(p[:2], target, [other] + reserved):
                         s.move_object(moved, np.r_[target, p[2]], q, duration=1.0)
-                        push.update(done=True, time=s.time, direction=float(angle))
+                        push.update(done=True, time=s.time, direction=float(angle),
+                                    segment=execution.index)
                         break
                 else:
                     push["done"] = True
@@ -178,7 +185,7 @@ def run_trial(args):
                 can_start=can.round(3).tolist(), cup_start=cup.round(3).tolist(),
                 start_offset_max=float(np.abs(start_q - home).max()),
                 pushed=push["object"] if push.get("time") else "", push_distance=round(distance, 3),
-                push_segment=k, push_time=round(push.get("time", -1.0), 2), **judged)
+                push_segment=push["segment"], push_time=round(push.get("time", -1.0), 2), **judged)
 
 
 def _init_worker(tasks):
