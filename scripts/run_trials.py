@@ -7,8 +7,9 @@ from a single demonstration); then N trials per (task, executing arm), each with
 * the can and the cup placed up to +-10 cm (x and y) from the nominal scene,
 * the arm's start configuration varied by up to +-0.15 rad a joint around home,
 * one object pushed 5-15 cm (over 1 s) in a random horizontal direction at a random moment of a
-  randomly chosen segment (a cup push the hand is too close for all through that segment waits
-  for the next segment it may happen in): the cup during a segment that refers to it or holds the can (a
+  randomly chosen segment (for the cup, one whose demonstrated hand path leaves the 15 cm around
+  it somewhere; a cup push the hand is too close for all through that segment waits for the next
+  segment it may happen in): the cup during a segment that refers to it or holds the can (a
   pouring put-back refers to the can's place, and the cup may still be moved meanwhile), or the
   can while it is approached for its first grasp; only while the tool is more than 15 cm away
   from the object (a person does not pull it out of the gripper) and along a path that keeps
@@ -72,6 +73,14 @@ def _sample_scene(rng, task):
             return can, cup
 
 
+def _push_possible(task, index: int, name: str) -> bool:
+    """Whether the demonstrated hand path of segment ``index`` gets more than 15 cm (horizontally)
+    from where object ``name`` stood in the demonstration: a push needs that (``on_tick``)."""
+    place = np.asarray(task.object_positions)[task.object_names.index(name), :2]
+    positions = task.segments[index].dmp.rollout(0.02)[1]
+    return bool(np.any(np.linalg.norm(positions[:, :2] - place, axis=1) > 0.15))
+
+
 def _in_workspace(xy):
     return 0.30 <= xy[0] <= 0.62 and abs(xy[1]) <= 0.32
 
@@ -105,8 +114,12 @@ def run_trial(args):
     first_grasp = next((i for i, s in enumerate(task.segments)
                         if s.reference_object == "can" and s.gripper_action == GripperAction.GRASP),
                        None)
+    # Cup pushes only in segments whose demonstrated hand path leaves the 15 cm around the cup
+    # somewhere: in the others (the pour, a carry that starts next to the cup) it never could.
+    # (Whether the hand starts more than 15 cm from the can depends on the trial's placement.)
     candidates = [i for i, s in enumerate(task.segments)
-                  if s.reference_object == "cup" or s.held_object == "can"]
+                  if (s.reference_object == "cup" or s.held_object == "can")
+                  and _push_possible(task, i, "cup")]
     if first_grasp is not None:
         candidates.append(first_grasp)
     k = int(rng.choice(candidates))
