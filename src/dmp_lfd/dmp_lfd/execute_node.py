@@ -16,9 +16,10 @@ Publishes
 
 The node is a thin adapter around :class:`dmp_lfd.execution.TaskExecution`. A timer on the node's
 clock (simulated time with ``use_sim_time``) steps it at ``control_rate`` while a goal runs. The
-execute callback is a coroutine that waits for the timer to end the goal, so the node needs no
-threads: ``main`` spins it on a SingleThreadedExecutor, which costs less CPU a callback than a
-MultiThreadedExecutor and so keeps the ticks on time on a busy machine (``bench/bench_execution.py``).
+execute callback is a coroutine that reads the task in a worker thread and waits for the timer to
+end the goal, so the node needs no executor threads: ``main`` spins it on a
+SingleThreadedExecutor, which costs less CPU a callback than a MultiThreadedExecutor and so keeps
+the ticks on time on a busy machine (``bench/bench_execution.py``).
 
 Goal policy (parameter ``goal_policy``): ``preempt`` (default) aborts a running goal when a new one
 is accepted (its result has ``PREEMPTED``), ``reject`` refuses new goals while one runs. Never two
