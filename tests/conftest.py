@@ -9,6 +9,15 @@ from rclpy.executors import SingleThreadedExecutor
 
 
 @pytest.fixture
+def context():
+    """A private rclpy context for nodes built in the test process; shut down after the test."""
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    yield ctx
+    rclpy.try_shutdown(context=ctx)
+
+
+@pytest.fixture
 def ros_node():
     """An rclpy node on a context of its own, with an executor; torn down after the test."""
     context = rclpy.Context()

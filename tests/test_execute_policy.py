@@ -29,14 +29,6 @@ class _New:
         self.executed = True
 
 
-@pytest.fixture
-def context():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.try_shutdown(context=ctx)
-
-
 def _node(context, policy):
     return ExecuteNode(context=context, parameter_overrides=[
         Parameter("goal_policy", Parameter.Type.STRING, policy)])

@@ -13,14 +13,6 @@ from dmp_lfd.execution import ExecutionSettings  # noqa: E402
 from dmp_lfd.learn_node import LearnNode  # noqa: E402
 
 
-@pytest.fixture
-def context():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.try_shutdown(context=ctx)
-
-
 def test_every_execution_setting_is_a_declared_parameter(context):
     """Every number of ExecutionSettings (but the per-goal time scale) can be set by name."""
     node = ExecuteNode(context=context, parameter_overrides=[

@@ -29,7 +29,7 @@ from .segmentation import EventKind, GripperAction
 from .transforms import quaternion_multiply
 
 __all__ = ["TrueEvent", "SyntheticDemo", "coke_in_cup", "pouring", "touch", "joint_space_demo",
-           "CAN", "CUP", "GRASP_OFFSET", "OPEN", "CLOSED"]
+           "minimum_jerk", "minimum_jerk_path", "CAN", "CUP", "GRASP_OFFSET", "OPEN", "CLOSED"]
 
 CAN = np.array([0.55, -0.10, 0.80])
 CUP = np.array([0.55, 0.15, 0.78])
@@ -62,6 +62,33 @@ def minimum_jerk(u: np.ndarray) -> np.ndarray:
     """Minimum-jerk profile 10u^3 - 15u^4 + 6u^5 on u in [0, 1] (clipped)."""
     u = np.clip(u, 0.0, 1.0)
     return u ** 3 * (10.0 + u * (-15.0 + 6.0 * u))
+
+
+def minimum_jerk_path(start, pieces, rate: float = 100.0) -> tuple[np.ndarray, np.ndarray]:
+    """A position path of minimum-jerk pieces, sampled at ``rate`` [Hz].
+
+    Parameters
+    ----------
+    start : array_like, shape (3,)
+        First position [m].
+    pieces : sequence of (array_like (3,), float)
+        Each piece's end position [m] and duration [s], in order (the end may equal the start: a
+        hold).
+
+    Returns
+    -------
+    t : ndarray, shape (n,)
+        Time stamps [s] from 0.
+    positions : ndarray, shape (n, 3)
+        [m].
+    """
+    t, positions = [0.0], [np.asarray(start, dtype=float)]
+    for end, duration in pieces:
+        a, b = positions[-1], np.asarray(end, dtype=float)
+        for k in range(1, int(duration * rate) + 1):
+            t.append(t[-1] + 1.0 / rate)
+            positions.append(a + (b - a) * minimum_jerk(k / rate / duration))
+    return np.array(t), np.array(positions)
 
 
 class _Builder:

@@ -6,6 +6,7 @@ from dmp_core import CartesianDMP
 from dmp_lfd.execution import (ExecutionSegment, ExecutionSettings, ExecutionState,
                                TaskExecution, departure_profile)
 from dmp_lfd.segmentation import GripperAction
+from dmp_lfd.synthetic_demos import minimum_jerk_path
 
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z down (wxyz)
 START = np.array([0.4, -0.1, 0.1])
@@ -15,15 +16,8 @@ OFFSET = np.array([0.0, -0.05, 0.25])   # goal in the object's frame
 
 def _lift_then_carry_dmp():
     """Hold 0.5 s (the gripper closes), lift 10 cm in 1 s, then carry to the goal in 1.5 s."""
-    rate, t, p = 100.0, [0.0], [START]
     lift = START + [0.0, 0.0, 0.10]
-    goal = OBJECT + OFFSET
-    for a, b, d in ((START, START, 0.5), (START, lift, 1.0), (lift, goal, 1.5)):
-        for x in np.arange(1, int(d * rate) + 1) / rate:
-            u = x / d
-            t.append(t[-1] + 1.0 / rate)
-            p.append(a + (b - a) * (10 * u**3 - 15 * u**4 + 6 * u**5))
-    t, p = np.array(t), np.array(p)
+    t, p = minimum_jerk_path(START, [(START, 0.5), (lift, 1.0), (OBJECT + OFFSET, 1.5)])
     return CartesianDMP(n_basis=40).fit(t, p, np.tile(DOWN, (len(t), 1)))
 
 

@@ -5,6 +5,7 @@ from dmp_core import CartesianDMP
 from dmp_lfd.execution import (ExecutionSegment, ExecutionSettings, ExecutionState,
                                TaskExecution, descent_profile)
 from dmp_lfd.segmentation import GripperAction
+from dmp_lfd.synthetic_demos import minimum_jerk_path
 
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z down (wxyz)
 UNIT = np.array([1.0, 0.0, 0.0, 0.0])
@@ -17,13 +18,7 @@ ABOVE = 0.12                            # the demonstrated descent starts this h
 def _approach_dmp(rate=100.0):
     """Home to 12 cm above the can in 2 s, then straight down in 1.2 s (the teacher's approach)."""
     goal = CAN + GRASP
-    t, p = [0.0], [HOME]
-    for a, b, d in ((HOME, goal + [0, 0, ABOVE], 2.0), (goal + [0, 0, ABOVE], goal, 1.2)):
-        for x in np.arange(1, int(d * rate) + 1) / rate:
-            u = x / d
-            t.append(t[-1] + 1.0 / rate)
-            p.append(a + (b - a) * (10 * u**3 - 15 * u**4 + 6 * u**5))
-    t, p = np.array(t), np.array(p)
+    t, p = minimum_jerk_path(HOME, [(goal + [0, 0, ABOVE], 2.0), (goal, 1.2)], rate)
     return CartesianDMP(n_basis=40).fit(t, p, np.tile(DOWN, (len(t), 1)))
 
 
