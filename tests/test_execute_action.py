@@ -105,14 +105,17 @@ def test_cancel_stops_the_arm(client, ros_node):
 
     states = []
     sub = ros_node.create_subscription(JointState, "/joint_states", states.append, 50)
-    assert client.execute(task=_task(HOME + [0.0, 0.15, -0.05], 6.0))
+    # 15 s of simulated time (7.5 s here): still running when the cancel comes, however busy the
+    # machine (6 s was over before it on a loaded CI run).
+    assert client.execute(task=_task(HOME + [0.0, 0.15, -0.05], 15.0))
     _wait_for_feedback(client)
     end = time.monotonic() + 5.0
     moving = 0.0
     while time.monotonic() < end and moving < 0.02:  # let it get going
         client.executor.spin_once(timeout_sec=0.05)
         moving = max((np.abs(m.velocity[:7]).max() for m in states[-20:]), default=0.0)
-    assert client.cancel()
+    assert client.cancel(), (f"cancel refused; goal over: {client.is_task_complete(0.1)} "
+                             f"{client.result_code} {client.result_message}")
     assert client.wait(20) == TaskResult.CANCELED
     assert client.result_code == ExecuteErrorCode.CANCELED
     states.clear()
