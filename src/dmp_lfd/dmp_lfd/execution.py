@@ -160,7 +160,7 @@ def descent_profile(dmp, tolerance: float, dt: float = 0.01):
 
 @dataclass
 class ExecutionSettings:
-    """Tunable numbers of an execution (the ROS node declares the main ones as parameters).
+    """Tunable numbers of an execution (the ROS node declares each, but ``time_scale``, as a parameter).
 
     Attributes
     ----------
@@ -352,6 +352,13 @@ def _compose(p1, q1, p2, q2) -> tuple[np.ndarray, np.ndarray]:
                   w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
                   w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2))
     return p, q / math.sqrt(float(q @ q))
+
+
+def _normalised_time(dmp) -> float:
+    """How far the DMP is through its movement, ``t / tau`` from its phase ``s = exp(-alpha_s t /
+    tau)`` (thesis eq. 2.2), so phase stopping slows it too; 1 once the phase reaches 0."""
+    s = dmp.phase
+    return math.log(s) / -dmp.alpha_s if s > 0.0 else 1.0
 
 
 def _puts_back(seg: ExecutionSegment) -> bool:
@@ -598,9 +605,7 @@ class TaskExecution:
         gp, gq = self._goal
         if self._blending:
             u_grid, m_grid = self._departures[self.index]
-            s = seg.dmp.phase
-            u = math.log(s) / -seg.dmp.alpha_s if s > 0.0 else 1.0
-            m = float(np.interp(u, u_grid, m_grid))
+            m = float(np.interp(_normalised_time(seg.dmp), u_grid, m_grid))
             if m >= 1.0:
                 self._blending = False
             gp = self._blend_start + m * (gp - self._blend_start)
@@ -612,8 +617,7 @@ class TaskExecution:
         """Raise the goal of a grasp approach in its final descent while the DMP is not yet above
         it (:attr:`ExecutionSettings.descent_slope`); the goal filter makes the change smooth."""
         u_descent, clearance = self._descents[self.index]
-        s = self.segments[self.index].dmp.phase
-        if s > 0.0 and math.log(s) / -self.segments[self.index].dmp.alpha_s < u_descent:
+        if _normalised_time(self.segments[self.index].dmp) < u_descent:
             return  # not yet descending in the demonstration
         off = float(np.linalg.norm(self._target[0][:2] - self._goal[0][:2]))
         lift = min(clearance, self.settings.descent_slope
