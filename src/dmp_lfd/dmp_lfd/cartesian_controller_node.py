@@ -16,6 +16,10 @@ The step's time comes from the targets' header stamps (the execution node stamps
 own, possibly simulated, clock), or from the node's clock for unstamped targets. So the node needs
 no simulated time: :func:`dmp_lfd.pipeline.start_pipeline` runs it without ``use_sim_time``,
 which spares it a /clock callback every 2 ms.
+
+The two subscriptions belong to a companion node ``<name>_loop`` served by a
+:class:`~dmp_lfd.wait_loop.WaitLoop` in a thread of its own (a fifth of rclpy's executor cost a
+message); the parameters stay on this node.
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ from .conversions import wxyz_from_xyzw
 from .ik import CartesianIK, IKSettings
 from .ik_exceptions import IKError
 from .lean_topics import lean_publisher, lean_subscription
+from .wait_loop import WaitLoop, loop_node
 
 __all__ = ["CartesianControllerNode", "main", "declare_float", "default_joint_names"]
 
@@ -123,9 +128,12 @@ class CartesianControllerNode(Node):
         self.pub_command = lean_publisher(self, Float64MultiArray, f"/{controller}/commands", 10)
         self.pub_status = lean_publisher(self, String, "/cartesian_controller/status", 10)
         # Newest only (depth 1): a busy process skips stale messages instead of queueing them.
-        lean_subscription(self, JointState, "/joint_states", self._on_joint_state, 1)
-        lean_subscription(self, PoseStamped, target_topic, self._on_target, 1)
+        self._loop_node = loop_node(self)
+        self._clock = self._loop_node.get_clock()
+        lean_subscription(self._loop_node, JointState, "/joint_states", self._on_joint_state, 1)
+        lean_subscription(self._loop_node, PoseStamped, target_topic, self._on_target, 1)
         self._command = Float64MultiArray()
+        self._wait_loop = WaitLoop(self._loop_node).start()
         self.get_logger().info(
             f"cartesian controller for {description}:{frame}, joints {self.joint_names}, "
             f"targets on {target_topic}, commands on /{controller}/commands")
@@ -144,7 +152,7 @@ class CartesianControllerNode(Node):
         if stamp.sec or stamp.nanosec:
             now = stamp.sec + stamp.nanosec * 1e-9
         else:
-            now = self.get_clock().now().nanoseconds * 1e-9
+            now = self._clock.now().nanoseconds * 1e-9
         if self._measured is None:
             # Right after start-up the joint states may still be on their way: a fault only when
             # targets have come for a second without any.
@@ -176,6 +184,11 @@ class CartesianControllerNode(Node):
             return
         self._command.data = q.tolist()
         self.pub_command.publish(self._command)
+
+    def destroy_node(self):
+        self._wait_loop.stop()
+        self._loop_node.destroy_node()
+        super().destroy_node()
 
     def _report(self, text: str) -> None:
         self.get_logger().warn(text, throttle_duration_sec=1.0)

@@ -15,11 +15,14 @@ Publishes
     changes (segment start, moved reference object), stamped with the object observation.
 
 The node is a thin adapter around :class:`dmp_lfd.execution.TaskExecution`. A timer on the node's
-clock (simulated time with ``use_sim_time``) steps it at ``control_rate`` while a goal runs. The
-execute callback is a coroutine that reads the task in a worker thread and waits for the timer to
-end the goal, so the node needs no executor threads: ``main`` spins it on a
-SingleThreadedExecutor, which costs less CPU a callback than a MultiThreadedExecutor and so keeps
-the ticks on time on a busy machine (``bench/bench_execution.py``).
+clock (simulated time with ``use_sim_time``) steps it at ``control_rate`` while a goal runs, and a
+tracked-object message for the running segment's reference object steps it at once, so a moved
+object reaches the target without waiting for the next tick. The subscriptions and the control
+timer belong to a companion node ``<name>_loop`` (no parameter services) that a
+:class:`~dmp_lfd.wait_loop.WaitLoop` serves in a thread of its own: rclpy's executors cost about
+five times as much CPU a message (``bench/bench_execution.py``). The action server and the
+parameters stay on this node, spun by an rclpy executor; its execute callback is a coroutine that
+reads the task in a worker thread and waits for the control loop to end the goal.
 
 Goal policy (parameter ``goal_policy``): ``preempt`` (default) aborts a running goal when a new one
 is accepted (its result has ``PREEMPTED``), ``reject`` refuses new goals while one runs. Never two
@@ -46,7 +49,7 @@ from lfd_msgs.action import ExecuteTask
 from lfd_msgs.msg import TrackedObjects
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -60,6 +63,7 @@ from .conversions import (RclpyTypes, pose_to_msg, poses_to_arrays, seconds_from
 from .execution import (ExecuteErrorCode, ExecutionError, ExecutionSettings, ExecutionState,
                         TaskExecution, segments_from_task)
 from .lean_topics import lean_publisher, lean_subscription
+from .wait_loop import WaitLoop, loop_node
 
 __all__ = ["ExecuteNode", "main", "load_task"]
 
@@ -137,7 +141,8 @@ class _Run:
         self.goal_handle = goal_handle
         self.execution = execution
         self.segment_count = segment_count
-        self.finished = Future()  # done when the control timer has ended the run
+        self.finished = Future()  # done when the control loop has ended the run
+        self.summary = None  # ExecutionResult, taken by the control loop when the run ends
         self.code = ExecuteErrorCode.INTERNAL_ERROR
         self.message = ""
         self.last_tick = None
@@ -225,20 +230,16 @@ class ExecuteNode(Node):
         self._controller_error = None
         self._objects_seen: dict = {}
 
-        # Only the newest joint state matters: depth 1, so a busy process skips old ones instead
-        # of working through a backlog. Object poses get a group of their own so that they never
-        # queue behind joint states (the latency from a moved object to a new target).
-        sensors = MutuallyExclusiveCallbackGroup()
-        objects_group = MutuallyExclusiveCallbackGroup()
-        self._timer_group = MutuallyExclusiveCallbackGroup()
-        lean_subscription(self, JointState, "/joint_states", self._on_joint_state, 1,
-                          callback_group=sensors)
-        lean_subscription(self, JointState, "/gripper_width", self._on_width, 1,
-                          callback_group=sensors)
-        lean_subscription(self, TrackedObjects, "/tracked_objects", self._on_objects, 10,
-                          callback_group=objects_group)
-        lean_subscription(self, String, "/cartesian_controller/status", self._on_controller_status,
-                          10, callback_group=sensors)
+        # Sensors and the control timer live on the loop node (see the module docstring). Only the
+        # newest joint state matters: depth 1, so a busy process skips old ones instead of working
+        # through a backlog.
+        self._loop_node = loop_node(self)
+        self._clock = self._loop_node.get_clock()
+        lean_subscription(self._loop_node, JointState, "/joint_states", self._on_joint_state, 1)
+        lean_subscription(self._loop_node, JointState, "/gripper_width", self._on_width, 1)
+        lean_subscription(self._loop_node, TrackedObjects, "/tracked_objects", self._on_objects, 10)
+        lean_subscription(self._loop_node, String, "/cartesian_controller/status",
+                          self._on_controller_status, 10)
         self.pub_target = lean_publisher(self, PoseStamped, target_topic, 10)
         self.pub_goal = lean_publisher(self, PoseStamped, "/execute_dmp_lfd/goal", 10)
         self.pub_gripper = lean_publisher(self, Float64MultiArray, f"/{gripper_controller}/commands",
@@ -251,13 +252,13 @@ class ExecuteNode(Node):
             cancel_callback=lambda _goal: CancelResponse.ACCEPT,
             callback_group=ReentrantCallbackGroup(),
         )
-        self._timer = self.create_timer(1.0 / self.control_rate, self._tick,
-                                        callback_group=self._timer_group)
+        self._timer = self._loop_node.create_timer(1.0 / self.control_rate, self._tick)
         self._timer.cancel()  # runs only while a goal does
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._target_msg = PoseStamped()
         self._target_msg.header.frame_id = self.frame_id
         self._gripper_sent = None
+        self._wait_loop = WaitLoop(self._loop_node).start()
         self.get_logger().info(
             f"/execute_task ready: {description}:{frame} at {self.control_rate:g} Hz, "
             f"goal policy {self.goal_policy}, targets on {target_topic}")
@@ -265,7 +266,7 @@ class ExecuteNode(Node):
     # -- clocks and sensors -----------------------------------------------------------------------
 
     def _now(self) -> float:
-        return self.get_clock().now().nanoseconds * 1e-9
+        return self._clock.now().nanoseconds * 1e-9
 
     def _on_joint_state(self, msg: JointState) -> None:
         names = list(msg.name)
@@ -277,7 +278,7 @@ class ExecuteNode(Node):
         self._q = np.asarray(msg.position, dtype=float)[self._joint_index]
         self._q_stamp = self._now()
         if not self._first_joint_state.done():
-            self._first_joint_state.set_result(True)
+            self._resolve(self._first_joint_state, True)
 
     def _on_width(self, msg: JointState) -> None:
         if msg.position:
@@ -291,9 +292,16 @@ class ExecuteNode(Node):
         for i, o in enumerate(msg.objects):
             self._objects_seen[o.name] = (p[i], q[i], stamp)
         run = self._run
-        if run is not None:
-            for i, o in enumerate(msg.objects):
-                run.execution.update_object(o.name, p[i], q[i], stamp)
+        if run is None:
+            return
+        for i, o in enumerate(msg.objects):
+            run.execution.update_object(o.name, p[i], q[i], stamp)
+        # React at once rather than at the next tick: a moved reference object reaches the
+        # target within this callback. On simulated time the clock may not have moved since the
+        # last tick; then the tick returns at once and the next one takes the new pose.
+        reference = run.execution.current_segment.reference_object
+        if run.started and any(o.name == reference for o in msg.objects):
+            self._tick()
 
     def _on_controller_status(self, msg: String) -> None:
         if msg.data:
@@ -318,14 +326,13 @@ class ExecuteNode(Node):
             self._goal_handle = goal_handle
         goal_handle.execute()
 
-    def _result(self, code: ExecuteErrorCode, message: str, execution: TaskExecution | None = None):
+    @staticmethod
+    def _result(code: ExecuteErrorCode, message: str, summary=None):
         r = ExecuteTask.Result()
         r.success = code == ExecuteErrorCode.SUCCESS
         r.error_code = int(code)
         r.error_msg = message
-        if execution is not None and execution._target is not None and self._q is not None:
-            p, q = self.kinematics.forward_kinematics(self._q)
-            summary = execution.result(self._now(), p, q)
+        if summary is not None:
             r.final_position_error = summary.final_position_error
             r.final_orientation_error = summary.final_orientation_error
             r.segments_completed = summary.segments_completed
@@ -398,6 +405,7 @@ class ExecuteNode(Node):
         run = _Run(goal_handle, execution, segment_count)  # the first tick starts it
         self._run = run
         self._timer.reset()
+        self._wait_loop.wake()  # it may be waiting with no timer running
         await run.finished
         if self._run is run:
             self._run = None
@@ -409,7 +417,7 @@ class ExecuteNode(Node):
         elif goal_handle.is_active:
             goal_handle.abort()
         self.get_logger().info(f"goal ended: {code.name} {message}")
-        return self._result(code, message, execution)
+        return self._result(code, message, run.summary)
 
     # -- control tick -----------------------------------------------------------------------------
 
@@ -418,8 +426,17 @@ class ExecuteNode(Node):
         if self._run is run:
             self._run = None
             self._timer.cancel()  # before the waiting goal (or a preempting one) resumes
+        if run.started and self._q is not None:
+            p, q = self.kinematics.forward_kinematics(self._q)
+            run.summary = run.execution.result(self._now(), p, q)
         if not run.finished.done():
-            run.finished.set_result(code)
+            self._resolve(run.finished, code)
+
+    def _resolve(self, future: Future, value) -> None:
+        """Complete a future the action coroutine waits for, from the control loop's thread."""
+        future.set_result(value)
+        if self.executor is not None:
+            self.executor.wake()  # the executor polls the waiting coroutine only when it wakes
 
     def _tick(self) -> None:
         run = self._run
@@ -495,7 +512,7 @@ class ExecuteNode(Node):
 
     def _publish_target(self, cmd, now: float) -> None:
         msg = self._target_msg
-        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.stamp = self._clock.now().to_msg()
         msg.pose = pose_to_msg(self._types, cmd.position, cmd.quaternion)
         self.pub_target.publish(msg)
 
@@ -508,7 +525,7 @@ class ExecuteNode(Node):
             ns = int(round(ref[2] * 1e9))
             msg.header.stamp.sec, msg.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
         else:
-            msg.header.stamp = self.get_clock().now().to_msg()
+            msg.header.stamp = self._clock.now().to_msg()
         msg.pose = pose_to_msg(self._types, gp, gq)
         self.pub_goal.publish(msg)
 
@@ -526,7 +543,9 @@ class ExecuteNode(Node):
         run.goal_handle.publish_feedback(fb)
 
     def destroy_node(self):
+        self._wait_loop.stop()
         self._action.destroy()
+        self._loop_node.destroy_node()
         super().destroy_node()
 
 
