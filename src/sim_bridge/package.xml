@@ -14,6 +14,7 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>lfd_msgs</exec_depend>
+  <exec_depend>dmp_lfd</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -14,11 +14,15 @@ The node is a thin adapter: :class:`~sim_bridge.simulation.Simulation` does the 
 simulation is paced against a steady wall clock at ``real_time_factor`` (0 = as fast as possible)
 and publishes ``/clock``, so every node with ``use_sim_time`` follows it. The published messages
 are kept serialized and patched per sample (:mod:`sim_bridge.serialized`): at 500 Hz, building
-and serializing message objects would cost more than the physics.
+and serializing message objects would cost more than the physics. The pacing timer and the
+command subscriptions run on a companion node ``sim_node_loop`` served by
+:class:`dmp_lfd.wait_loop.WaitLoop` in a thread of its own; the services take the same lock.
 """
 
 from __future__ import annotations
 
+import functools
+import threading
 import time
 
 import numpy as np
@@ -34,6 +38,8 @@ from lfd_msgs.srv import MoveObject, ResetScene
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+
+from dmp_lfd.wait_loop import WaitLoop, loop_node
 
 from .conversions import pose_from_pose_msg, quaternion_xyzw_from_wxyz, stamp_fields_from_seconds
 from .robots import ROBOTS
@@ -71,6 +77,17 @@ class _Samples:
 
     def full(self) -> bool:
         return self.count == self.capacity
+
+
+def _holding_sim_lock(method):
+    """Run a callback holding the node's simulation lock (services and the wait loop share it)."""
+
+    @functools.wraps(method)
+    def locked(self, *args):
+        with self._sim_lock:
+            return method(self, *args)
+
+    return locked
 
 
 class SimNode(Node):
@@ -139,8 +156,15 @@ class SimNode(Node):
         self.pub_width = self.create_publisher(JointState, "/gripper_width", reliable)
         self.pub_clock = self.create_publisher(ClockMsg, "/clock", reliable)
         self.pub_objects = self.create_publisher(TrackedObjects, "/sim/object_poses", reliable)
-        self.create_subscription(Float64MultiArray, f"/{controller}/commands", self._on_arm_command, 10)
-        self.create_subscription(Float64MultiArray, "/gripper_controller/commands", self._on_gripper_command, 10)
+        # The pacing timer and the command subscriptions (500 Hz each) run on a companion node
+        # served by a WaitLoop in a thread of its own (dmp_lfd.wait_loop: a fifth of rclpy's
+        # executor cost a callback); the services stay here and share the simulation under a lock.
+        self._loop_node = loop_node(self)
+        self._sim_lock = threading.Lock()
+        self._loop_node.create_subscription(Float64MultiArray, f"/{controller}/commands", self._on_arm_command, 10)
+        self._loop_node.create_subscription(
+            Float64MultiArray, "/gripper_controller/commands", self._on_gripper_command, 10
+        )
         self.create_service(ResetScene, "/reset_scene", self._on_reset)
         self.create_service(MoveObject, "/move_object", self._on_move)
 
@@ -156,14 +180,21 @@ class SimNode(Node):
         self._tick_period = pacing_period
         self._wall_origin = None
         self._sim_origin = 0.0
-        self.create_timer(self._tick_period, self._on_tick, clock=self._wall)
+        self._loop_node.create_timer(self._tick_period, self._on_tick, clock=self._wall)
         self._publish_state()
+        self._wait_loop = WaitLoop(self._loop_node).start()
         self.get_logger().info(
             f"simulating {robot} at {self.joint_state_rate:g} Hz state rate, real-time factor "
             f"{self.real_time_factor:g}, arm commands on /{controller}/commands"
         )
 
+    def destroy_node(self):
+        self._wait_loop.stop()
+        self._loop_node.destroy_node()
+        super().destroy_node()
+
     # ------------------------------------------------------------ callbacks
+    @_holding_sim_lock
     def _on_arm_command(self, msg: Float64MultiArray) -> None:
         if len(msg.data) != self.n_arm:
             self.get_logger().warn(
@@ -176,12 +207,14 @@ class SimNode(Node):
         except ValueError as err:
             self.get_logger().warn(f"arm command rejected: {err}", throttle_duration_sec=1.0)
 
+    @_holding_sim_lock
     def _on_gripper_command(self, msg: Float64MultiArray) -> None:
         if len(msg.data) != 1 or not np.isfinite(msg.data[0]):
             self.get_logger().warn("gripper command needs one finite value (opening [m])", throttle_duration_sec=1.0)
             return
         self.sim.set_gripper_command(float(msg.data[0]))
 
+    @_holding_sim_lock
     def _on_reset(self, request, response):
         try:
             poses = {o.name: pose_from_pose_msg(o.pose) for o in request.objects}
@@ -197,6 +230,7 @@ class SimNode(Node):
         response.success, response.message = True, "scene reset"
         return response
 
+    @_holding_sim_lock
     def _on_move(self, request, response):
         try:
             p, q = pose_from_pose_msg(request.pose)
@@ -208,6 +242,7 @@ class SimNode(Node):
         response.message = f"moving {request.name} over {request.duration:g} s" if request.duration > 0 else "teleported"
         return response
 
+    @_holding_sim_lock
     def _on_tick(self) -> None:
         """Advance the simulation to where the wall clock says it should be, publishing on the way."""
         now = time.monotonic()
