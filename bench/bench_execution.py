@@ -89,7 +89,8 @@ def main():
           f"median {np.median(lat):.1f} us, p99 {np.percentile(lat, 99):.1f} us; "
           f"worst-case latency = one control period ({DT * 1e3:.0f} ms at 500 Hz) + compute")
     if "--no-ros" not in sys.argv:
-        ros_latency()
+        ros_latency(sim_time=False)
+        ros_latency(sim_time=True)
     for task in ("coke_in_cup", "pouring"):
         path = os.path.join(ROOT, "output", f"demo_{task}.json")
         if os.path.exists(path):
@@ -98,8 +99,12 @@ def main():
             print(f"make demo ({task}): {d['wall_time_s']:.0f} s wall time, success {d['success']}")
 
 
-def ros_latency(samples: int = 100):
+def ros_latency(sim_time: bool, samples: int = 100):
     """Object pose -> target through ROS, against a relay peer measured in the same run.
+
+    ``sim_time`` False runs the nodes on the system clock, as on a real arm (sim_node plays the
+    arm at real time); True runs them on sim_node's /clock, where a tick waits for the next
+    clock message, so the /clock hop adds to the latency.
 
     The bench publishes ``/tracked_objects`` with the cup moved and records its system-clock
     publish time. The execution node answers with ``/execute_dmp_lfd/goal`` from the tick whose
@@ -133,10 +138,10 @@ def ros_latency(samples: int = 100):
                                *ros_args({"robot": "panda", "real_time_factor": 1.0})],
                               stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT),
              subprocess.Popen([sys.executable, os.path.join(HERE, "latency_echo.py")]),
-             *start_pipeline({"use_sim_time": True}, flags=["--no-learn"])]
+             *start_pipeline({"use_sim_time": sim_time}, flags=["--no-learn"])]
     rclpy.init()
     node = rclpy.create_node("bench_latency", parameter_overrides=[
-        Parameter("use_sim_time", Parameter.Type.BOOL, True)])
+        Parameter("use_sim_time", Parameter.Type.BOOL, sim_time)])
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     client = LfdClient(node=node, executor=executor)
@@ -211,7 +216,8 @@ def ros_latency(samples: int = 100):
         def stats(v):
             return f"median {np.median(v):6.2f} ms, p90 {np.percentile(v, 90):6.2f} ms, max {v.max():6.2f} ms"
 
-        print(f"through ROS at 500 Hz on simulated time ({node_ms.size}/{samples} answered; load "
+        clock = "simulated time (/clock)" if sim_time else "the system clock"
+        print(f"through ROS at 500 Hz on {clock} ({node_ms.size}/{samples} answered; load "
               f"{os.getloadavg()[0]:.1f}):")
         print(f"  bench publishes pose -> node publishes target {stats(node_ms)}")
         print(f"  bench publishes pose -> relay peer publishes  {stats(echo_ms)}")
@@ -227,7 +233,11 @@ def ros_latency(samples: int = 100):
         for p in procs:
             p.terminate()
         for p in procs:
-            p.wait(10)
+            try:
+                p.wait(10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
 
 
 def _cpu_seconds(pid: int) -> float:
