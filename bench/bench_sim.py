@@ -33,7 +33,6 @@ def bench_headless(robot: str, seconds: float) -> float:
 
 def bench_node(robot: str, seconds: float) -> float:
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
 
     from sim_bridge.sim_node import SimNode
@@ -48,16 +47,13 @@ def bench_node(robot: str, seconds: float) -> float:
             Parameter("joint_state_rate", value=500.0),
         ],
     )
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    try:
-        executor.spin_once(timeout_sec=0.1)
+    try:  # the node steps itself in its wait-loop thread
+        time.sleep(0.1)
         t_sim0, t0 = node.sim.time, time.perf_counter()
         while node.sim.time - t_sim0 < seconds:
-            executor.spin_once(timeout_sec=0.1)
+            time.sleep(0.01)
         return (node.sim.time - t_sim0) / (time.perf_counter() - t0)
     finally:
-        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
 

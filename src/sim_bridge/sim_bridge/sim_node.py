@@ -93,7 +93,8 @@ def _holding_sim_lock(method):
 class SimNode(Node):
     """The simulation node (see the module docstring)."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, *, run_loop: bool = True, **kwargs):
+        """``run_loop`` False leaves stepping and publishing to the caller (in-process tests)."""
         super().__init__("sim_node", **kwargs)
         robot = self.declare_parameter(
             "robot",
@@ -182,7 +183,9 @@ class SimNode(Node):
         self._sim_origin = 0.0
         self._loop_node.create_timer(self._tick_period, self._on_tick, clock=self._wall)
         self._publish_state()
-        self._wait_loop = WaitLoop(self._loop_node).start()
+        self._wait_loop = WaitLoop(self._loop_node)
+        if run_loop:
+            self._wait_loop.start()
         self.get_logger().info(
             f"simulating {robot} at {self.joint_state_rate:g} Hz state rate, real-time factor "
             f"{self.real_time_factor:g}, arm commands on /{controller}/commands"

@@ -49,6 +49,7 @@ def _sim_node(context, robot):
     from sim_bridge.sim_node import SimNode
 
     return SimNode(
+        run_loop=False,  # the test steps and publishes itself
         context=context,
         parameter_overrides=[Parameter("robot", value=robot), Parameter("real_time_factor", value=0.0)],
     )
