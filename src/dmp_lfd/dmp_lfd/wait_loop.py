@@ -30,15 +30,18 @@ __all__ = ["WaitLoop", "loop_node"]
 def loop_node(owner: Node, suffix: str = "loop") -> Node:
     """A node for ``owner``'s high-rate subscriptions and timers, served by a :class:`WaitLoop`.
 
-    It is named ``<owner>_<suffix>`` in the owner's namespace and context, offers no parameter
-    services and follows the owner's ``use_sim_time``. On simulated time the owner's clock is
+    It is named ``<owner>_<suffix>`` in the owner's namespace and context, offers no services
+    (no executor serves it) and follows the owner's ``use_sim_time``. On simulated time the owner's clock is
     set from the loop node's /clock messages, and the owner's own /clock subscription is
     removed: it would wake the owner's executor at the simulator's publish rate.
     """
     sim_time = owner.get_parameter("use_sim_time").value
     node = Node(f"{owner.get_name()}_{suffix}", namespace=owner.get_namespace(),
                 context=owner.context, start_parameter_services=False,
-                parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, sim_time)])
+                parameter_overrides=[
+                    Parameter("use_sim_time", Parameter.Type.BOOL, sim_time),
+                    # No executor serves this node: a service on it would leave callers waiting.
+                    Parameter("start_type_description_service", Parameter.Type.BOOL, False)])
     if sim_time:
         for sub in list(owner.subscriptions):
             if sub.topic_name == "/clock":
