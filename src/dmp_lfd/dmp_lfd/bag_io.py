@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .conversions import RosbagsTypes, pose_to_msg, task_from_msg, task_to_msg
+from .conversions import RclpyTypes, RosbagsTypes, pose_to_msg, task_from_msg, task_to_msg
 from .demonstration import Demonstration
 from .errors import ErrorCode, LearningError
 from .task_learning import Task
@@ -121,7 +121,12 @@ def write_task(task: Task, path: str | os.PathLike, overwrite: bool = True) -> s
     return str(path)
 
 
-def _task_raw(path):
+def read_task(path: str | os.PathLike) -> Task:
+    """The task of a bag written by :func:`write_task` (or recorded by rosbag2), as a :class:`Task`.
+
+    The message is decoded with the definitions the bag carries, so bags written before a field
+    was added to the task messages still read (the new fields take their defaults).
+    """
     from rosbags.highlevel import AnyReader
 
     with AnyReader([Path(path)], default_typestore=lfd_typestore()) as reader:
@@ -129,25 +134,13 @@ def _task_raw(path):
         if not conns:
             raise ValueError(f"{path}: no {TASK_TYPE} message in the bag")
         for conn, _, raw in reader.messages(connections=conns[:1]):
-            return reader, conn, bytes(raw)
+            return task_from_msg(reader.deserialize(raw, conn.msgtype))
     raise ValueError(f"{path}: the {TASK_TYPE} topic has no message")
-
-
-def read_task(path: str | os.PathLike) -> Task:
-    """The task of a bag written by :func:`write_task` (or recorded by rosbag2), as a :class:`Task`."""
-    store = lfd_typestore()
-    _, _, raw = _task_raw(path)
-    return task_from_msg(store.deserialize_cdr(raw, TASK_TYPE))
 
 
 def read_task_msg(path: str | os.PathLike):
     """The task of a bag as an rclpy ``lfd_msgs.msg.DMPLfDTask`` (needs the built interfaces)."""
-    from rclpy.serialization import deserialize_message
-
-    from lfd_msgs.msg import DMPLfDTask
-
-    _, _, raw = _task_raw(path)
-    return deserialize_message(raw, DMPLfDTask)
+    return task_to_msg(read_task(path), RclpyTypes())
 
 
 # -- demonstrations -----------------------------------------------------------------------------------

@@ -9,6 +9,7 @@ import yaml
 from dmp_lfd import bag_io
 from dmp_lfd import synthetic_demos as sd
 from dmp_lfd.learn_cli import run as learn_cli
+from dmp_lfd.parameters import SegmentationParameters
 from dmp_lfd.robot_model import RobotModel
 from dmp_lfd.task_learning import learn_task
 
@@ -105,3 +106,20 @@ def test_learn_cli_bag_to_task_and_figures(tmp_path, robot, joint_demo):
         "demo_distance.png", "demo_gripper.png", "demo_roll.png", "demo_trajectory.png"]
     assert learn_cli([demo_bag, "--robot", robot.description_path, "--ee-frame", "nope",
                       "--out", str(tmp_path / "tasks")]) == 2
+
+
+def test_task_bag_records_roll_axis_and_put_back_reference(tmp_path):
+    params = SegmentationParameters(roll_axis=0, put_back_reference=False)
+    result = learn_task(sd.coke_in_cup(rate=100.0).demonstration, "coke", params)
+    task = bag_io.read_task(bag_io.write_task(result.task, tmp_path / "coke"))
+    assert (task.parameters.roll_axis, task.parameters.put_back_reference) == (0, False)
+
+
+def test_a_task_bag_written_before_those_fields_still_reads():
+    """``data/task_bag_without_roll_axis`` was written by the version before ``roll_axis`` and
+    ``put_back_reference`` were in SegmentationParameters: read with the bag's own definitions."""
+    task = bag_io.read_task(os.path.join(os.path.dirname(__file__), "data",
+                                         "task_bag_without_roll_axis"))
+    assert [s.reference_object for s in task.segments] == ["can", "cup", "can", "cup", ""]
+    assert task.parameters.roll_axis == SegmentationParameters.roll_axis
+    assert task.parameters.min_segment_duration == SegmentationParameters.min_segment_duration

@@ -10,3 +10,5 @@ float64 roll_angle_change_min_duration       # [s] minimum duration of a rotatio
 float64 roll_angle_change_distance_duration  # [s] minimum time between two rotation events (thesis 1.0)
 float64 object_distance_threshold            # [m] max end-effector/object distance of a proximity candidate (0.13)
 float64 smoothing_sigma                      # [s] standard deviation of the Gaussian smoothing
+uint8 roll_axis                              # end-effector axis whose rotation is the roll: 0 = x, 1 = y, 2 = z
+bool put_back_reference                      # a release may refer to the place the released object was grasped from (false: thesis rule)
