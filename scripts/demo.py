@@ -59,6 +59,7 @@ def main(argv=None) -> int:
     from lfd_msgs.msg import TrackedObjects
     from lfd_msgs.srv import MoveObject
     from sensor_msgs.msg import JointState
+    from sim_bridge.judge import TaskJudge
     from sim_bridge.scene import SceneConfig
     from sim_bridge.teacher import ROLL_AXIS, record_demonstration
 
@@ -93,11 +94,11 @@ def main(argv=None) -> int:
         client = LfdClient()
         node = client.node
         latest = {}
-        tilted = {"over_cup": False}  # judged on every /sim/object_poses message (100 Hz)
+        judge = TaskJudge(args.task)  # the simulator's ground truth, every message (100 Hz)
 
         def on_objects(msg):
             latest["objects"] = msg
-            tilted["over_cup"] = tilted["over_cup"] or _tilted_over_cup(_object_poses(msg))
+            judge.observe(_object_poses(msg))
 
         node.create_subscription(JointState, "/joint_states", lambda m: latest.__setitem__("q", m), 10)
         node.create_subscription(TrackedObjects, "/sim/object_poses", on_objects, 10)
@@ -160,7 +161,8 @@ def main(argv=None) -> int:
         _stop(procs)  # free the cores for judging and rendering
 
         # 4. Judge from the simulator state, replay into a GIF.
-        success, detail = _judge(args.task, states, tilted["over_cup"])
+        success, facts = judge.verdict(_object_poses(states[-1][1]))
+        detail = ", ".join(f"{name.replace('_', ' ')}: {value}" for name, value in facts.items())
         say(f"simulator says: {detail} -> {'SUCCESS' if success else 'FAILURE'}")
         if not args.no_gif:
             gif = _replay_gif(states, scene, os.path.join(args.output, f"{args.task}_panda.gif"))
@@ -220,31 +222,10 @@ def _object_poses(msg):
     return {o.name: (p[i], q[i]) for i, o in enumerate(msg.objects)}
 
 
-def _tilted_over_cup(poses) -> bool:
-    """The can pours into the cup (ground-truth poses; ``sim_bridge.judge``)."""
-    from sim_bridge.judge import can_pours_into_cup
-
-    return can_pours_into_cup(poses["can"], poses["cup"])
-
-
-def _judge(task, states, tilted_over):
-    """Success from the simulator's ground truth (/sim/object_poses, ``sim_bridge.judge``): for
-    pouring, whether the can ever poured into the cup (checked on every message) and its final pose."""
-    from sim_bridge.judge import can_in_cup, can_upright_on_table
-
-    final = _object_poses(states[-1][1])
-    if task == "coke_in_cup":
-        inside = can_in_cup(final["can"], final["cup"])
-        return inside, "can inside the cup" if inside else "can not inside the cup"
-    # pouring: poured into the cup at some point, then upright on the table
-    upright = can_upright_on_table(final["can"])
-    ok = tilted_over and upright
-    return ok, f"can poured into the cup: {tilted_over}, back upright on the table: {upright}"
 
 
 def _replay_gif(states, scene, path, every=3):
     """Render the recorded joint and object states (a kinematic replay of the run)."""
-    import mujoco
     from sim_bridge.render import save_gif
     from sim_bridge.simulation import Simulation
 
@@ -255,13 +236,7 @@ def _replay_gif(states, scene, path, every=3):
         index = {n: i for i, n in enumerate(msg.name)}
         if not all(n in index for n in names):
             continue
-        q = np.array([msg.position[index[n]] for n in names])
-        n_arm = len(sim.info.arm_joint_names)
-        sim.data.qpos[sim._arm_qadr] = q[:n_arm]
-        sim.data.qpos[sim._grip_qadr] = q[n_arm:]
-        for name, (p, qq) in _object_poses(objects).items():
-            sim._set_object(name, p, qq, np.zeros(6))
-        mujoco.mj_forward(sim.model, sim.data)
+        sim.show_state([msg.position[index[n]] for n in names], _object_poses(objects))
         frames.append(sim.render(400, 300))
     return save_gif(frames, path, fps=5.0)
 

@@ -7,12 +7,14 @@ from a single demonstration); then N trials per (task, executing arm), each with
 * the can and the cup placed up to +-10 cm (x and y) from the nominal scene,
 * the arm's start configuration varied by up to +-0.15 rad a joint around home,
 * one object pushed 5-15 cm (over 1 s) in a random horizontal direction at a random moment of a
-  randomly chosen segment (for the cup, one whose demonstrated hand path leaves the 15 cm around
-  it somewhere; a cup push the hand is too close for all through that segment waits for the next
-  segment it may happen in): the cup during a segment that refers to it or holds the can (a
+  randomly chosen segment (for the cup, one whose demonstrated hand path gets more than 15 cm
+  from it somewhere; a cup push the hand is too close for all through that segment waits for the
+  next segment it may happen in): the cup during a segment that refers to it or holds the can (a
   pouring put-back refers to the can's place, and the cup may still be moved meanwhile), or the
-  can while it is approached for its first grasp; only while the tool is more than 15 cm away
-  from the object (a person does not pull it out of the gripper) and along a path that keeps
+  can while it is approached for its first grasp; only while the tool is more than 15 cm from the
+  object's axis, base to rim (a person does not reach into the gripper), at the latest when the
+  tool comes within 18 cm of it (tried again every 0.1 s while no free path exists), and along a
+  path that keeps
   12 cm from the other object and, for the cup in pouring, from the place the can is put back to
   (a person moves the cup to a free spot, not onto the spot the robot is about to set the can
   down on; that collision would not test the method),
@@ -73,12 +75,26 @@ def _sample_scene(rng, task):
             return can, cup
 
 
+PUSH_CLEARANCE = 0.15  # a person moves an object only while the tool is this far from it [m]
+
+
+def tool_distance(tool, base, name: str):
+    """Distance [m] from tool position(s) ``tool`` (..., 3) to object ``name`` standing at ``base``:
+    to the nearest point of its axis, from the base to the rim (``sim_bridge.scene`` sizes)."""
+    from sim_bridge.scene import CAN, CUP
+
+    height = {"can": CAN.height, "cup": CUP.height}[name]
+    rel = np.asarray(tool, dtype=float) - np.asarray(base, dtype=float)
+    along = np.clip(rel[..., 2], 0.0, height)
+    return np.sqrt(rel[..., 0] ** 2 + rel[..., 1] ** 2 + (rel[..., 2] - along) ** 2)
+
+
 def _push_possible(task, index: int, name: str) -> bool:
-    """Whether the demonstrated hand path of segment ``index`` gets more than 15 cm (horizontally)
-    from where object ``name`` stood in the demonstration: a push needs that (``on_tick``)."""
-    place = np.asarray(task.object_positions)[task.object_names.index(name), :2]
+    """Whether the demonstrated hand path of segment ``index`` gets more than PUSH_CLEARANCE from
+    where object ``name`` stood in the demonstration: a push needs that (``on_tick``)."""
+    place = np.asarray(task.object_positions)[task.object_names.index(name)]
     positions = task.segments[index].dmp.rollout(0.02)[1]
-    return bool(np.any(np.linalg.norm(positions[:, :2] - place, axis=1) > 0.15))
+    return bool(np.any(tool_distance(positions, place, name) > PUSH_CLEARANCE))
 
 
 def _in_workspace(xy):
@@ -90,7 +106,7 @@ def run_trial(args):
     task_name, robot, index, seed = args
     from sim_bridge.robots import ROBOTS
     from sim_bridge.simulation import Simulation
-    from sim_bridge.judge import can_upright_on_table
+    from sim_bridge.judge import TaskJudge
 
     from dmp_lfd.segmentation import GripperAction
     from dmp_lfd.execution import (ExecutionSettings, SimulatedTracker, run_in_simulation,
@@ -114,9 +130,9 @@ def run_trial(args):
     first_grasp = next((i for i, s in enumerate(task.segments)
                         if s.reference_object == "can" and s.gripper_action == GripperAction.GRASP),
                        None)
-    # Cup pushes only in segments whose demonstrated hand path leaves the 15 cm around the cup
-    # somewhere: in the others (the pour, a carry that starts next to the cup) it never could.
-    # (Whether the hand starts more than 15 cm from the can depends on the trial's placement.)
+    # Cup pushes only in segments whose demonstrated hand path gets more than PUSH_CLEARANCE from
+    # the cup somewhere: in the others (the pour, a carry that starts next to the cup) it never
+    # could. The can's approach starts high above it.
     candidates = [i for i, s in enumerate(task.segments)
                   if (s.reference_object == "cup" or s.held_object == "can")
                   and _push_possible(task, i, "cup")]
@@ -130,7 +146,7 @@ def run_trial(args):
     distance = float(rng.uniform(0.05, 0.15))
     at_phase = float(rng.uniform(0.2, 0.95))
     push = {"done": False, "segment": k, "object": moved, "distance": distance}
-    tilted = {"over_cup": False}
+    judge = TaskJudge(task_name)
     # A task that puts the can back where it was grasped (pouring) will occupy that spot again;
     # only one object is pushed per trial, so when it is the cup, that spot is the can's start.
     puts_back = any(s.reference_object and s.reference_object == s.held_object
@@ -149,14 +165,14 @@ def run_trial(args):
 
     def on_tick(s, execution, cmd):
         # A person moves the object while the arm is on its way, never out of the gripper's hands:
-        # only while the tool is more than 15 cm away from it (horizontally).
+        # only while the tool is more than PUSH_CLEARANCE from it.
         if not push["done"] and (execution.index == k or execution.index in later):
             poses = s.object_poses()
             p, q = poses[moved]
-            tool = s.end_effector_pose()[0]
-            reach = np.linalg.norm(tool[:2] - p[:2])
-            due = execution.index != k or cmd.phase < at_phase
-            if due and reach > 0.15:
+            reach = tool_distance(s.end_effector_pose()[0], p, moved)
+            # Due at the drawn moment, or before it when the tool is about to come too close.
+            due = execution.index != k or cmd.phase < at_phase or reach < PUSH_CLEARANCE + 0.03
+            if due and reach > PUSH_CLEARANCE and s.time >= push.get("retry_at", 0.0):
                 other = poses["cup" if moved == "can" else "can"][0][:2]
                 for _ in range(50):
                     angle = rng.uniform(0, 2 * math.pi)
@@ -166,10 +182,9 @@ def run_trial(args):
                         push.update(done=True, time=s.time, direction=float(angle),
                                     segment=execution.index)
                         break
-                else:
-                    push["done"] = True
-        if task_name == "pouring" and not tilted["over_cup"]:
-            tilted["over_cup"] = s.can_pours_into_cup()
+                else:  # try again in 0.1 s: the objects and the tool move meanwhile
+                    push.update(retry_at=s.time + 0.1, missed="no free path for the push")
+        judge.observe(s.object_poses())
 
     tracker = SimulatedTracker(rate=30.0, noise=0.001, latency=0.03, dropout=0.05, seed=seed)
     t0 = time.perf_counter()
@@ -181,15 +196,9 @@ def run_trial(args):
     if frames is not None:
         frames.extend(run.frames)
     wall = time.perf_counter() - t0
-    judged = {}
-    if task_name == "coke_in_cup":
-        success = bool(sim.can_in_cup())
-    else:
-        cp, cq = sim.object_poses()["can"]
-        upright = can_upright_on_table((cp, cq))
-        success = bool(tilted["over_cup"] and upright)
-        judged = dict(tilted_over_cup=tilted["over_cup"], upright_at_end=upright,
-                      can_end=cp.round(3).tolist())
+    final = sim.object_poses()
+    success, judged = judge.verdict(final)
+    judged["can_end"] = final["can"][0].round(3).tolist()
     r = run.result
     return dict(task=task_name, robot=robot, trial=index, seed=seed, success=success,
                 execution_success=bool(r.success), error_code=r.error_code.name,
@@ -198,6 +207,8 @@ def run_trial(args):
                 can_start=can.round(3).tolist(), cup_start=cup.round(3).tolist(),
                 start_offset_max=float(np.abs(start_q - home).max()),
                 pushed=push["object"] if push.get("time") else "", push_distance=round(distance, 3),
+                push_missed="" if push.get("time") else push.get(
+                    "missed", f"the tool stayed within {PUSH_CLEARANCE * 100:.0f} cm"),
                 push_segment=push["segment"], push_time=round(push.get("time", -1.0), 2), **judged)
 
 

@@ -10,7 +10,7 @@ import numpy as np
 
 from .scene import CAN, CUP, ObjectSpec
 
-__all__ = ["can_in_cup", "can_pours_into_cup", "can_upright_on_table", "up_axis"]
+__all__ = ["TaskJudge", "can_in_cup", "can_pours_into_cup", "can_upright_on_table", "up_axis"]
 
 #: A can counts as pouring when its axis is tilted more than this from vertical [deg].
 POUR_TILT_DEG = 60.0
@@ -58,3 +58,32 @@ def can_upright_on_table(can_pose) -> bool:
     """Whether the can stands on the table (base within 1 cm of z = 0), tilted less than ~18 deg."""
     can_p, can_q = can_pose
     return bool(up_axis(can_q)[2] > 0.95 and abs(can_p[2]) < 0.01)
+
+
+class TaskJudge:
+    """The simulator's verdict on one run of ``task`` (``coke_in_cup`` or ``pouring``).
+
+    Feed it the ground-truth poses (name -> (position, quaternion wxyz)) while the run goes
+    (:meth:`observe`), then ask with the final poses (:meth:`verdict`). coke_in_cup: the can ends
+    inside the cup. pouring: the can poured into the cup at some moment and ends upright on the
+    table.
+    """
+
+    def __init__(self, task: str):
+        if task not in ("coke_in_cup", "pouring"):
+            raise ValueError(f"no verdict for task {task!r}")
+        self.task = task
+        self.poured = False
+
+    def observe(self, poses: dict) -> None:
+        if self.task == "pouring" and not self.poured:
+            self.poured = can_pours_into_cup(poses["can"], poses["cup"])
+
+    def verdict(self, final_poses: dict) -> tuple[bool, dict]:
+        """(success, the judged facts by name)."""
+        if self.task == "coke_in_cup":
+            inside = can_in_cup(final_poses["can"], final_poses["cup"])
+            return inside, {"can_in_cup": inside}
+        upright = can_upright_on_table(final_poses["can"])
+        return self.poured and upright, {"tilted_over_cup": self.poured, "upright_at_end": upright}
+

@@ -339,6 +339,22 @@ class Simulation:
         """Names of objects being pushed right now."""
         return list(self._moves)
 
+    def show_state(self, joint_positions, object_poses: dict) -> None:
+        """Pose the scene without simulating (kinematic replay of a recorded run, for rendering).
+
+        ``joint_positions`` in :attr:`joint_names` order (arm then gripper); ``object_poses``:
+        name -> (position (3,) [m], quaternion wxyz (4,)). Velocities become zero.
+        """
+        q = np.asarray(joint_positions, dtype=float)
+        if q.shape != (len(self.joint_names),):
+            raise ValueError(f"joint_positions needs {len(self.joint_names)} values, got {q.shape}")
+        self.data.qpos[self._arm_qadr] = q[: self._n_arm]
+        self.data.qpos[self._grip_qadr] = q[self._n_arm :]
+        self.data.qvel[:] = 0.0
+        for name, (p, quat) in object_poses.items():
+            self._set_object(name, p, quat, np.zeros(6))
+        self._mj.mj_forward(self.model, self.data)
+
     def _set_object(self, name, p, q, v):
         adr, vadr = self._obj_qadr[name], self._obj_vadr[name]
         self.data.qpos[adr : adr + 3] = p

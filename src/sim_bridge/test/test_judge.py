@@ -35,3 +35,28 @@ def test_upright_on_the_table():
     assert can_upright_on_table((np.array([0.45, -0.12, 0.0]), UPRIGHT))
     assert not can_upright_on_table((np.array([0.45, -0.12, 0.0]), tilted_about_x(90.0)))
     assert not can_upright_on_table((np.array([0.45, -0.12, 0.05]), UPRIGHT))
+
+
+def test_task_judge_remembers_a_pour_and_needs_the_can_back_upright():
+    import pytest
+
+    from sim_bridge.judge import TaskJudge
+
+    q = tilted_about_x(100.0)
+    mouth_offset = -CAN.height * np.array([0.0, -np.sin(np.radians(100)), np.cos(np.radians(100))])
+    pouring = (np.array([0.4, 0.15, CUP.height + 0.04]) + mouth_offset, q)
+    back_on_table = (np.array([0.45, -0.12, 0.0]), UPRIGHT)
+    judge = TaskJudge("pouring")
+    judge.observe({"can": back_on_table, "cup": CUP_POSE})
+    assert judge.verdict({"can": back_on_table, "cup": CUP_POSE})[0] is False  # never poured
+    judge.observe({"can": pouring, "cup": CUP_POSE})
+    judge.observe({"can": back_on_table, "cup": CUP_POSE})  # the pour is remembered
+    assert judge.verdict({"can": back_on_table, "cup": CUP_POSE}) == (
+        True, {"tilted_over_cup": True, "upright_at_end": True})
+    fallen = (back_on_table[0], tilted_about_x(90.0))
+    assert judge.verdict({"can": fallen, "cup": CUP_POSE})[0] is False
+    coke = TaskJudge("coke_in_cup")
+    assert coke.verdict({"can": (np.array([0.4, 0.15, 0.01]), UPRIGHT), "cup": CUP_POSE}) == (
+        True, {"can_in_cup": True})
+    with pytest.raises(ValueError, match="no verdict"):
+        TaskJudge("stacking")

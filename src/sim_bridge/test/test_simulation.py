@@ -101,3 +101,17 @@ def test_reset_restores_the_initial_state():
     sim.reset()
     assert sim.time == 0.0
     np.testing.assert_allclose(sim.joint_positions(), start)
+
+
+def test_show_state_poses_the_scene_for_a_replay_without_simulating():
+    sim = Simulation("panda")
+    q = sim.joint_positions() + 0.1
+    can = (np.array([0.5, -0.1, 0.0]), np.array([1.0, 0.0, 0.0, 0.0]))
+    tool_before = sim.end_effector_pose()[0]
+    sim.show_state(q, {"can": can})
+    assert sim.time == 0.0
+    np.testing.assert_allclose(sim.joint_positions(), q)
+    np.testing.assert_allclose(sim.object_poses()["can"][0], can[0], atol=1e-12)
+    assert np.linalg.norm(sim.end_effector_pose()[0] - tool_before) > 0.01  # kinematics updated
+    with pytest.raises(ValueError, match="joint_positions needs"):
+        sim.show_state(q[:3], {})
