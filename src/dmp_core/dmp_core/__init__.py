@@ -52,7 +52,7 @@ from ._basis import basis_centers, basis_widths, normalized_basis, forcing_term
 from ._canonical_system import canonical_system_alpha, phase, phase_step
 from ._cartesian_dmp import CartesianDMP
 from ._dmp import DMP
-from ._jit import HAVE_NUMBA
+from ._jit import HAVE_NUMBA, jit
 from ._lwr import lwr_weights, ridge_weights
 from ._quaternion import (angular_velocities_from_quaternions,
                           quaternion_conjugate, quaternion_continuous,
@@ -77,5 +77,5 @@ __all__ = [
     "quaternion_error", "quaternion_continuous",
     "quaternion_xyzw_from_wxyz", "quaternion_wxyz_from_xyzw",
     "angular_velocities_from_quaternions",
-    "HAVE_NUMBA",
+    "HAVE_NUMBA", "jit",
 ]

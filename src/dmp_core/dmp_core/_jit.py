@@ -7,6 +7,7 @@ on-disk cache cannot be used (for example, the package is installed read-only
 and no user cache directory is writable) they are compiled without a cache.
 Without numba (or with the environment variable ``DMP_CORE_DISABLE_JIT=1``) the
 same functions run as plain Python: results are identical, only slower.
+:func:`jit` is public: dmp_lfd compiles its kinematics kernels with it too.
 """
 import os
 

@@ -36,6 +36,7 @@ from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
+from dmp_core import jit
 
 from .ik_exceptions import (
     FrameNotFound,
@@ -45,14 +46,6 @@ from .ik_exceptions import (
     TargetUnreachable,
 )
 
-try:  # pragma: no cover - depends on the environment
-    from numba import njit as _njit
-
-    def _jit(func):
-        return _njit(cache=True, nogil=True)(func)
-except ImportError:  # pragma: no cover
-    def _jit(func):
-        return func
 
 __all__ = ["CartesianIK", "IKStatus", "IKSettings", "PANDA_VELOCITY_LIMITS", "UR5E_VELOCITY_LIMITS"]
 
@@ -66,7 +59,7 @@ _STATUS_BAD_QUATERNION = 1
 _STATUS_NON_FINITE = 2
 
 
-@_jit
+@jit
 def _rotation_from_quaternion(w, x, y, z, out):
     out[0, 0] = 1.0 - 2.0 * (y * y + z * z)
     out[0, 1] = 2.0 * (x * y - w * z)
@@ -79,7 +72,7 @@ def _rotation_from_quaternion(w, x, y, z, out):
     out[2, 2] = 1.0 - 2.0 * (x * x + y * y)
 
 
-@_jit
+@jit
 def _rotation_log(r, out):
     """Rotation vector (3,) of a rotation matrix r (3, 3) [rad], robust near 0 and pi."""
     cos_angle = 0.5 * (r[0, 0] + r[1, 1] + r[2, 2] - 1.0)
@@ -127,7 +120,7 @@ def _rotation_log(r, out):
     out[2] = angle * az / norm
 
 
-@_jit
+@jit
 def _cholesky_solve_6(a, b, n_rhs):
     """Solve a x = b in place for symmetric positive definite a (6, 6), b (6, n_rhs)."""
     l = np.zeros((6, 6))
@@ -153,7 +146,7 @@ def _cholesky_solve_6(a, b, n_rhs):
             b[i, c] = s / l[i, i]
 
 
-@_jit
+@jit
 def _dls_step(jac, pose, p_tgt, q_tgt, q, q_posture, lower, upper, dq_max, damping,
               posture_gain_dt, q_out, info):
     """One clamped damped-least-squares step. Fills q_out (n,) and info (5,).

@@ -18,6 +18,7 @@ import os
 from typing import Sequence
 
 import numpy as np
+from dmp_core import HAVE_NUMBA, jit
 
 from .errors import FrameNotFound, InvalidRobotDescription, UnknownJoint
 from .transforms import quaternion_from_matrix
@@ -395,20 +396,8 @@ def _chain_fk_python(full, idx_q, r_pl, p_pl, prismatic, axes, r_frame, p_frame)
     return pos_out, quat_out
 
 
-def _compile_kernel():
-    if os.environ.get("DMP_LFD_DISABLE_JIT", "0") not in ("", "0"):
-        return None
-    try:
-        import numba
-    except ImportError:
-        return None
-    try:
-        return numba.njit(cache=True, nogil=True)(_chain_fk_python)
-    except RuntimeError:  # no writable cache location
-        return numba.njit(cache=False, nogil=True)(_chain_fk_python)
-
-
-_chain_fk_kernel = _compile_kernel()
+# Without numba (or with DMP_CORE_DISABLE_JIT=1) the batched numpy path below runs instead.
+_chain_fk_kernel = jit(_chain_fk_python) if HAVE_NUMBA else None
 
 
 def warm_up() -> None:
