@@ -138,19 +138,6 @@ class DMPBase:
                                gram, rhs, den)
         return self._finish_weights(gram, rhs, den, ridge)
 
-    def _solve_weights(self, s, f, sw=None):
-        """Single-pass version of :func:`ridge_weights` / :func:`lwr_weights`."""
-        if sw is None:
-            sw = np.ones(s.shape[0])
-        nb = self.n_basis
-        gram = np.zeros((nb, nb))
-        rhs = np.zeros((nb, f.shape[1]))
-        den = np.zeros(nb)
-        ridge = self.regression == "ridge"
-        fk.regression_sums(np.ascontiguousarray(s), np.ascontiguousarray(f), sw,
-                           self.centers_, self.widths_, ridge, gram, rhs, den)
-        return self._finish_weights(gram, rhs, den, ridge)
-
     def _finish_weights(self, gram, rhs, den, ridge):
         if not ridge:
             return (rhs / np.maximum(den, 1e-300)[:, None]).T

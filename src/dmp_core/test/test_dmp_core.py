@@ -337,8 +337,11 @@ def test_kernels_match_numpy_reference():
     h = dc.basis_widths(c)
     for reg, ref in (("ridge", dc.ridge_weights), ("lwr", dc.lwr_weights)):
         dmp = DMP(n_basis=20, regression=reg, alpha_s=6.9)
-        np.testing.assert_allclose(dmp._solve_weights(s, f), ref(s, f, c, h),
-                                   rtol=1e-6, atol=1e-8)
+        gram, rhs, den = np.zeros((20, 20)), np.zeros((20, 4)), np.zeros(20)
+        fk.regression_sums(s, np.ascontiguousarray(f), np.ones(s.size), c, h, reg == "ridge",
+                           gram, rhs, den)
+        np.testing.assert_allclose(dmp._finish_weights(gram, rhs, den, reg == "ridge"),
+                                   ref(s, f, c, h), rtol=1e-6, atol=1e-8)
 
 
 def test_learning_kernels_match_numpy_reference():
