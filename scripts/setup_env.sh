@@ -20,6 +20,11 @@ if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
   exit 0
 fi
 
+if [ -f "$venv/ros_mode" ] && [ "$(cat "$venv/ros_mode")" != "$ros_mode" ]; then
+  # A venv of the other ROS source would shadow this one's packages: start afresh.
+  echo "[setup] $venv was made for ROS from $(cat "$venv/ros_mode"): removing it"
+  rm -rf "$venv"
+fi
 echo "[setup] creating $venv (ROS from: $ros_mode)"
 start=$(date +%s)
 if [ "$ros_mode" = system ]; then
