@@ -99,6 +99,8 @@ SETTING_PARAMETERS = {
                       "descent", 0.0, 100.0),
     "phase_stop_gain": ("Phase-stopping gain for DMPs learned without one [1/(m^2 + rad^2)]; "
                         "0 = off", 0.0, 1e6),
+    "carried_height": ("A reference object risen this far off the table next to the gripper "
+                       "moves with the arm: REFERENCE_CARRIED [m]; 0 = off", 0.0, 1.0),
 }
 
 

@@ -66,6 +66,11 @@ __all__ = [
 ]
 
 
+#: [m] a lifted reference object this close to the target moves with the arm
+#: (:attr:`ExecutionSettings.carried_height`).
+CARRY_RADIUS = 0.2
+
+
 class ExecuteErrorCode(IntEnum):
     """Result codes of an execution, the same numbers as ``lfd_msgs/action/ExecuteTask`` Result."""
 
@@ -80,6 +85,7 @@ class ExecuteErrorCode(IntEnum):
     CANCELED = 8
     PREEMPTED = 9
     INVALID_TIME_SCALE = 10
+    REFERENCE_CARRIED = 11
     INTERNAL_ERROR = 99
 
 
@@ -212,6 +218,11 @@ class ExecutionSettings:
         Phase-stopping gain ``alpha_e`` [1 / (m^2 + rad^2)] set on DMPs learned without one: the
         phase slows by ``1 + alpha_e * error^2`` while the measured end effector lags the command
         (an arm slowed down near a singularity); 0 disables it.
+    carried_height : float
+        [m] a reference object (other than the held one) that has risen this far above the
+        height it was first seen at, within :data:`CARRY_RADIUS` of the target, moves with the
+        arm: grasped or dragged along with the held object. Its goal would chase it (into a
+        joint limit or singularity), so the execution stops with ``REFERENCE_CARRIED``; 0 = off.
     """
 
     time_scale: float = 1.0
@@ -234,6 +245,7 @@ class ExecutionSettings:
     descent_tolerance: float = 0.003
     descent_slope: float = 8.0
     phase_stop_gain: float = 200.0
+    carried_height: float = 0.03
 
     def validate(self) -> None:
         """Raise :class:`ExecutionError` (``INVALID_TIME_SCALE``) on a time scale that is not > 0."""
@@ -432,6 +444,7 @@ class TaskExecution:
         self.error: ExecutionError | None = None
         # name -> (position, quaternion wxyz, stamp [s])
         self.objects: dict[str, tuple[np.ndarray, np.ndarray, float]] = {}
+        self._first_heights: dict[str, float] = {}  # name -> z [m] when first seen
         # name -> pose (as in ``objects``) where the object was when a grasp of it closed
         self.grasp_places: dict[str, tuple[np.ndarray, np.ndarray, float]] = {}
         self._goal = (np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
@@ -454,6 +467,7 @@ class TaskExecution:
             return
         self.objects[name] = (np.array(position, dtype=float), np.array(quaternion, dtype=float),
                               float(stamp))
+        self._first_heights.setdefault(name, float(self.objects[name][0][2]))
 
     def update_objects(self, poses: Mapping[str, tuple], stamp: float) -> None:
         """Record several poses observed at the same ``stamp``: name -> (position, quaternion)."""
@@ -590,6 +604,7 @@ class TaskExecution:
                 self._segment_goal(seg, now)
             return
         gp, gq, stamp = self._segment_goal(seg, now)
+        self._check_not_carried(seg)
         self._goal_stamp = stamp
         moved = np.linalg.norm(gp - self._goal[0]) > self.settings.goal_update_position or \
             rotation_angle(gq, self._goal[1]) > self.settings.goal_update_angle
@@ -597,6 +612,22 @@ class TaskExecution:
             self._goal = (gp, gq)
             self._apply_goal()
             self.goal_updates += 1
+
+    def _check_not_carried(self, seg: ExecutionSegment) -> None:
+        """Raise ``REFERENCE_CARRIED`` when the reference object moves with the arm
+        (:attr:`ExecutionSettings.carried_height`)."""
+        limit = self.settings.carried_height
+        name = seg.reference_object
+        if limit <= 0.0 or name == seg.held_object or self._target is None:
+            return
+        p = self.objects[name][0]
+        rise = float(p[2]) - self._first_heights[name]
+        if rise > limit and np.linalg.norm(p - self._target[0]) < CARRY_RADIUS:
+            raise ExecutionError(
+                ExecuteErrorCode.REFERENCE_CARRIED,
+                f"reference object {name!r} of segment {self.index} rose {rise * 100:.1f} cm next "
+                f"to the gripper: it moves with the arm (taken along with "
+                f"{seg.held_object or 'the gripper'!r}), so its goal cannot follow it")
 
     def _apply_goal(self) -> None:
         """Pass the goal to the DMP, its position blended from the demonstrated displacement

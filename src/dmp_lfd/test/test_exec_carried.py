@@ -1,0 +1,61 @@
+"""A reference object that the arm carries along must stop the execution, not be chased."""
+import numpy as np
+import pytest
+from dmp_core import CartesianDMP
+
+from dmp_lfd.execution import (ExecuteErrorCode, ExecutionError, ExecutionSegment,
+                               ExecutionSettings, ExecutionState, TaskExecution)
+from dmp_lfd.segmentation import GripperAction
+from dmp_lfd.synthetic_demos import minimum_jerk_path
+
+DOWN = np.array([0.0, 1.0, 0.0, 0.0])
+UNIT = np.array([1.0, 0.0, 0.0, 0.0])
+CUP = np.array([0.45, 0.15, 0.0])
+OFFSET = np.array([0.0, 0.0, 0.2])  # goal above the cup (release of the held can)
+
+
+def _carry(settings=None):
+    """A carry of the can from right above the cup to its release pose, referring to the cup."""
+    t, p = minimum_jerk_path(CUP + [0.0, -0.05, 0.12], [(CUP + OFFSET, 2.0)])
+    seg = ExecutionSegment(CartesianDMP(n_basis=20).fit(t, p, np.tile(DOWN, (t.size, 1))),
+                           reference_object="cup", goal_offset_position=OFFSET,
+                           goal_offset_quaternion=DOWN, gripper_action=GripperAction.RELEASE,
+                           held_object="can")
+    ex = TaskExecution([seg], 0.08, settings=settings)
+    ex.update_object("cup", CUP, UNIT, 0.0)
+    ex.start(0.0, p[0], DOWN)
+    return ex, p[0]
+
+
+def _run(ex, start, cup_positions, dt=0.002):
+    now = 0.0
+    for cup in cup_positions:
+        now += dt
+        ex.update_object("cup", cup, UNIT, now)
+        ex.step(now, dt, start, DOWN)
+
+
+def test_a_cup_lifted_next_to_the_gripper_stops_with_reference_carried():
+    ex, start = _carry()
+    lifted = [CUP + [0.0, 0.0, 0.001 * k] for k in range(60)]  # rises 6 cm with the arm
+    with pytest.raises(ExecutionError) as info:
+        _run(ex, start, lifted)
+    assert info.value.code == ExecuteErrorCode.REFERENCE_CARRIED
+    assert "'cup'" in str(info.value) and "'can'" in str(info.value)
+    assert ex.state == ExecutionState.FAILED
+    assert ex.goal[0][2] < CUP[2] + OFFSET[2] + 0.04  # the goal did not chase it up
+
+
+def test_a_cup_pushed_across_the_table_is_followed():
+    ex, start = _carry()
+    pushed = [CUP + [0.0, 0.001 * k, 0.0] for k in range(100)]  # 10 cm sideways, on the table
+    _run(ex, start, pushed)
+    assert ex.state != ExecutionState.FAILED
+    assert ex.goal[0] == pytest.approx(pushed[-1] + OFFSET)
+    assert ex.goal_updates > 10
+
+
+def test_the_guard_can_be_switched_off():
+    ex, start = _carry(ExecutionSettings(carried_height=0.0))
+    _run(ex, start, [CUP + [0.0, 0.0, 0.001 * k] for k in range(60)])
+    assert ex.state != ExecutionState.FAILED
