@@ -401,7 +401,7 @@ class ExecuteNode(Node):
             return self._result(exc.code, str(exc))
         if not goal_handle.is_active:
             return self._result(ExecuteErrorCode.PREEMPTED, "preempted before it started")
-        for name, (p, q, stamp) in self._objects_seen.items():
+        for name, (p, q, stamp) in list(self._objects_seen.items()):  # the loop thread adds to it
             execution.update_object(name, p, q, stamp)
         self._controller_error = None
         run = _Run(goal_handle, execution, segment_count)  # the first tick starts it

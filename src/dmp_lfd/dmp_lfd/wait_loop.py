@@ -56,8 +56,9 @@ def loop_node(owner: Node, suffix: str = "loop") -> Node:
 class WaitLoop:
     """Waits on ``node``'s subscriptions, timers and guard conditions and runs their callbacks.
 
-    The entities are read again at every wait, so they may be added while it runs. Call :meth:`stop` before destroying the node. An exception in a callback is logged
-    and the loop goes on.
+    The entities are read again at every wait, so they may be added while it runs. Call
+    :meth:`stop` before destroying the node. An exception in a callback is logged and the loop
+    goes on.
     """
 
     def __init__(self, node: Node, timeout: float = 0.5):
@@ -93,21 +94,26 @@ class WaitLoop:
                                           context.handle)
                 by_pointer = {s.handle.pointer: s for s in subs}
                 timer_by_pointer = {t.handle.pointer: t for t in timers}
-            wait_set.clear_entities()
-            for s in subs:
-                wait_set.add_subscription(s.handle)
-            for t in timers:
-                wait_set.add_timer(t.handle)
-            for g in guards:
-                wait_set.add_guard_condition(g.handle)
-            wait_set.wait(self._timeout_ns)
+            try:
+                wait_set.clear_entities()
+                for s in subs:
+                    wait_set.add_subscription(s.handle)
+                for t in timers:
+                    wait_set.add_timer(t.handle)
+                for g in guards:
+                    wait_set.add_guard_condition(g.handle)
+                wait_set.wait(self._timeout_ns)
+            except Exception:
+                if self._stopping.is_set() or not context.ok():
+                    break  # shut down while waiting: the handles are gone
+                raise
             if self._stopping.is_set():
                 break
             for pointer in wait_set.get_ready_entities("timer"):
                 timer = timer_by_pointer[pointer]
                 try:
                     timer.handle.call_timer()
-                except Exception:  # destroyed or canceled meanwhile  # noqa: BLE001
+                except Exception:  # destroyed or canceled meanwhile
                     continue
                 self._run(timer.callback)
             for pointer in wait_set.get_ready_entities("subscription"):
@@ -119,6 +125,6 @@ class WaitLoop:
     def _run(self, callback, *args) -> None:
         try:
             callback(*args)
-        except Exception as exc:  # a control loop must outlive one bad message  # noqa: BLE001
+        except Exception as exc:  # a control loop must outlive one bad message
             self.node.get_logger().error(f"callback {getattr(callback, '__name__', callback)} "
                                          f"raised {type(exc).__name__}: {exc}")
