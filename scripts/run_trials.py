@@ -13,11 +13,10 @@ from a single demonstration); then N trials per (task, executing arm), each with
   pouring put-back refers to the can's place, and the cup may still be moved meanwhile), or the
   can while it is approached for its first grasp; only while the tool is more than 15 cm from the
   object's axis, base to rim (a person does not reach into the gripper), at the latest when the
-  tool comes within 18 cm of it (tried again every 0.1 s while no free path exists), and along a
-  path that keeps
-  12 cm from the other object and, for the cup in pouring, from the place the can is put back to
-  (a person moves the cup to a free spot, not onto the spot the robot is about to set the can
-  down on; that collision would not test the method),
+  tool comes within 18 cm of it, and along a path that keeps 12 cm from the other object and,
+  for the cup in pouring, from the place the can is put back to (a person moves the cup to a
+  free spot, not onto the spot the robot is about to set the can down on; that collision would
+  not test the method; while no such path exists the push is tried again every 0.1 s),
 * tracking with 1 mm noise, 30 ms latency and 5 % dropouts.
 
 Success (from the simulator state, ``sim_bridge.judge``): coke_in_cup - the can ends inside the
