@@ -219,8 +219,8 @@ class ExecutionSettings:
         phase slows by ``1 + alpha_e * error^2`` while the measured end effector lags the command
         (an arm slowed down near a singularity); 0 disables it.
     carried_height : float
-        [m] a reference object (other than the held one) that has risen this far above the
-        height it was first seen at, within :data:`CARRY_RADIUS` of the target, moves with the
+        [m] a reference object (other than the held one) that has risen this far during its
+        segment, together with the target and within :data:`CARRY_RADIUS` of it, moves with the
         arm: grasped or dragged along with the held object. Its goal would chase it (into a
         joint limit or singularity), so the execution stops with ``REFERENCE_CARRIED``; 0 = off.
     """
@@ -444,7 +444,9 @@ class TaskExecution:
         self.error: ExecutionError | None = None
         # name -> (position, quaternion wxyz, stamp [s])
         self.objects: dict[str, tuple[np.ndarray, np.ndarray, float]] = {}
-        self._first_heights: dict[str, float] = {}  # name -> z [m] when first seen
+        # Heights [m] of the running segment's reference object and of the target when the
+        # segment's first pose of that object came (:meth:`_check_not_carried`).
+        self._carry_start: tuple[float, float] | None = None
         # name -> pose (as in ``objects``) where the object was when a grasp of it closed
         self.grasp_places: dict[str, tuple[np.ndarray, np.ndarray, float]] = {}
         self._goal = (np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
@@ -467,7 +469,6 @@ class TaskExecution:
             return
         self.objects[name] = (np.array(position, dtype=float), np.array(quaternion, dtype=float),
                               float(stamp))
-        self._first_heights.setdefault(name, float(self.objects[name][0][2]))
 
     def update_objects(self, poses: Mapping[str, tuple], stamp: float) -> None:
         """Record several poses observed at the same ``stamp``: name -> (position, quaternion)."""
@@ -563,6 +564,7 @@ class TaskExecution:
                             np.asarray(quaternion, dtype=float), v, w)
 
     def _begin_segment(self, now, p, q, v, w):
+        self._carry_start = None
         self._segment_start = now
         self._phase_start = now
         self._target = (p.copy(), q.copy(), v.copy(), w.copy())
@@ -620,9 +622,13 @@ class TaskExecution:
         name = seg.reference_object
         if limit <= 0.0 or name == seg.held_object or self._target is None:
             return
-        p = self.objects[name][0]
-        rise = float(p[2]) - self._first_heights[name]
-        if rise > limit and np.linalg.norm(p - self._target[0]) < CARRY_RADIUS:
+        p, tool = self.objects[name][0], self._target[0]
+        if self._carry_start is None:
+            self._carry_start = (float(p[2]), float(tool[2]))
+            return
+        rise = float(p[2]) - self._carry_start[0]
+        tool_rise = float(tool[2]) - self._carry_start[1]
+        if rise > limit and tool_rise > limit and np.linalg.norm(p - tool) < CARRY_RADIUS:
             raise ExecutionError(
                 ExecuteErrorCode.REFERENCE_CARRIED,
                 f"reference object {name!r} of segment {self.index} rose {rise * 100:.1f} cm next "

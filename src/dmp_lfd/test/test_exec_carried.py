@@ -27,35 +27,49 @@ def _carry(settings=None):
     return ex, p[0]
 
 
-def _run(ex, start, cup_positions, dt=0.002):
-    now = 0.0
-    for cup in cup_positions:
+def _run(ex, start, cup_at, steps=1000, dt=0.002):
+    """Step ``ex`` with the cup where ``cup_at(k, target)`` puts it (target: the last command)."""
+    now, target = 0.0, start
+    for k in range(steps):
         now += dt
-        ex.update_object("cup", cup, UNIT, now)
-        ex.step(now, dt, start, DOWN)
+        ex.update_object("cup", cup_at(k, target), UNIT, now)
+        target = ex.step(now, dt, start, DOWN).position
 
 
-def test_a_cup_lifted_next_to_the_gripper_stops_with_reference_carried():
+def _attached(k, target):
+    """The cup hanging on the carried can: it rises with the target."""
+    return target - (CUP + [0.0, -0.05, 0.12]) + CUP
+
+
+def test_a_cup_that_rises_with_the_arm_stops_with_reference_carried():
     ex, start = _carry()
-    lifted = [CUP + [0.0, 0.0, 0.001 * k] for k in range(60)]  # rises 6 cm with the arm
     with pytest.raises(ExecutionError) as info:
-        _run(ex, start, lifted)
+        _run(ex, start, _attached)
     assert info.value.code == ExecuteErrorCode.REFERENCE_CARRIED
     assert "'cup'" in str(info.value) and "'can'" in str(info.value)
     assert ex.state == ExecutionState.FAILED
     assert ex.goal[0][2] < CUP[2] + OFFSET[2] + 0.04  # the goal did not chase it up
 
 
+def test_a_cup_standing_tilted_from_the_start_is_not_taken_for_carried():
+    """A cup knocked onto its rim before the segment (base 3 cm up) stays where it is."""
+    ex, start = _carry()
+    _run(ex, start, lambda k, target: CUP + [0.0, 0.0, 0.035])
+    assert ex.state != ExecutionState.FAILED
+
+
 def test_a_cup_pushed_across_the_table_is_followed():
     ex, start = _carry()
-    pushed = [CUP + [0.0, 0.001 * k, 0.0] for k in range(100)]  # 10 cm sideways, on the table
-    _run(ex, start, pushed)
+    def pushed(k, target):  # 10 cm sideways over the first 0.2 s, on the table
+        return CUP + [0.0, 0.001 * min(k, 100), 0.0]
+
+    _run(ex, start, pushed, steps=300)
     assert ex.state != ExecutionState.FAILED
-    assert ex.goal[0] == pytest.approx(pushed[-1] + OFFSET)
+    assert ex.goal[0] == pytest.approx(pushed(100, None) + OFFSET)
     assert ex.goal_updates > 10
 
 
 def test_the_guard_can_be_switched_off():
     ex, start = _carry(ExecutionSettings(carried_height=0.0))
-    _run(ex, start, [CUP + [0.0, 0.0, 0.001 * k] for k in range(60)])
+    _run(ex, start, _attached)
     assert ex.state != ExecutionState.FAILED
