@@ -104,7 +104,7 @@ class CartesianControllerNode(Node):
             orientation_tolerance=declare_float(self, "orientation_tolerance", 0.03,
                                                 "Residual orientation error counted as not "
                                                 "followed [rad]", 1e-5, 3.2),
-            unreachable_timeout=declare_float(self, "unreachable_timeout", 1.0,
+            unreachable_timeout=declare_float(self, "unreachable_timeout", 2.0,
                                               "Time a target may stay not followed [s]", 0.0, 10.0),
         )
         if settings.posture_gain < 0:

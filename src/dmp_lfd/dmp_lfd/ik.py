@@ -295,7 +295,8 @@ class IKSettings:
     unreachable_timeout : float
         Time [s] the target may stay not followed before :meth:`CartesianIK.step` raises
         :class:`TargetUnreachable`. Passing close to a wrist singularity under the velocity limits
-        leaves a residual for up to about 0.7 s (UR5e pouring), hence the default of 1 s.
+        leaves a residual for more than 1 s (UR5e pouring: up to 15 deg for over a second, then
+        caught up), hence the default of 2 s.
     """
 
     damping: float = 1e-4
@@ -303,7 +304,7 @@ class IKSettings:
     position_margin: float = 0.02
     position_tolerance: float = 0.005
     orientation_tolerance: float = 0.03
-    unreachable_timeout: float = 1.0
+    unreachable_timeout: float = 2.0
 
 
 @dataclass

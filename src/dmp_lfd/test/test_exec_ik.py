@@ -97,7 +97,7 @@ def test_unreachable_target_carries_context(panda):
     p0, q0 = panda.forward_kinematics(PANDA_HOME)
     target = p0 + [2.0, 0.0, 0.0]
     with pytest.raises(TargetUnreachable) as info:
-        for _ in range(1000):
+        for _ in range(int(3.0 / DT)):  # longer than the unreachable timeout
             panda.step(target, q0, DT)
     err = info.value
     np.testing.assert_allclose(err.position, target)
