@@ -31,7 +31,7 @@ def loop_node(owner: Node, suffix: str = "loop") -> Node:
     """A node for ``owner``'s high-rate subscriptions and timers, served by a :class:`WaitLoop`.
 
     It is named ``<owner>_<suffix>`` in the owner's namespace and context, offers no services
-    (no executor serves it) and follows the owner's ``use_sim_time``. On simulated time the owner's clock is
+    (no executor serves it) and follows the owner's ``use_sim_time`` as it is at construction. On simulated time the owner's clock is
     set from the loop node's /clock messages, and the owner's own /clock subscription is
     removed: it would wake the owner's executor at the simulator's publish rate.
     """
