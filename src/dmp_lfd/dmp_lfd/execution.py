@@ -620,7 +620,7 @@ class TaskExecution:
         (:attr:`ExecutionSettings.carried_height`)."""
         limit = self.settings.carried_height
         name = seg.reference_object
-        if limit <= 0.0 or name == seg.held_object or self._target is None:
+        if limit <= 0.0 or name == seg.held_object:
             return
         p, tool = self.objects[name][0], self._target[0]
         if self._carry_start is None:
