@@ -5,8 +5,9 @@
 
 std_msgs/Header header
 
-# Which robot the joints belong to: a URDF or MJCF file path, or a built-in robot name the learning node
-# knows (e.g. "ur5e", "panda"). Used for forward kinematics when end_effector_poses is empty.
+# Which robot the joints belong to: a built-in robot name the learning node knows (e.g. "ur5e",
+# "panda"), URDF or MJCF text, or a URDF/MJCF file under the node's model_directories. Used for
+# forward kinematics when end_effector_poses is empty.
 string robot_description
 string end_effector_frame     # frame (URDF link / MJCF site or body) whose pose the task is learned in
 
