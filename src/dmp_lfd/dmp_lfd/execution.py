@@ -34,6 +34,11 @@ machine that the caller ticks at the control rate (the ROS node from a timer, th
    the gripper has finished (its opening stopped changing).
 4. A reference object that is not seen keeps its last pose (the goal holds); if it stays unseen for
    longer than ``object_timeout`` the execution aborts with ``OBJECT_LOST``.
+5. Tracked poses are checked before they count (:func:`observation_fault`): non-finite ones and
+   ones stamped in the future are dropped and counted (``poses_dropped``). The running segment's
+   reference object jumping faster than ``max_object_speed``, or a goal derived from an object
+   out of the arm's reach (``reach_radius``), stops the execution with ``OBJECT_IMPLAUSIBLE``: the
+   arm holds instead of lunging after a tracking glitch.
 
 Poses are ``(position (3,) [m], quaternion (4,) wxyz)`` in the task frame, which is the world frame
 of the simulation and the base frame of the arm.
@@ -63,12 +68,19 @@ __all__ = [
     "run_in_simulation",
     "rotation_angle",
     "segments_from_task",
+    "observation_fault",
+    "TIME_SCALE_RANGE",
 ]
 
 
 #: [m] a lifted reference object this close to the target moves with the arm
 #: (:attr:`ExecutionSettings.carried_height`).
 CARRY_RADIUS = 0.2
+
+#: Accepted :attr:`ExecutionSettings.time_scale` (inclusive): a quarter to four times the
+#: demonstrated duration. Faster drives the arm into its velocity limits (at 1e-3 it missed the
+#: grasp), slower than 4x makes a task of minutes take hours (1e9 never progressed).
+TIME_SCALE_RANGE = (0.25, 4.0)
 
 
 class ExecuteErrorCode(IntEnum):
@@ -86,6 +98,8 @@ class ExecuteErrorCode(IntEnum):
     PREEMPTED = 9
     INVALID_TIME_SCALE = 10
     REFERENCE_CARRIED = 11
+    TIME_WENT_BACKWARDS = 12
+    OBJECT_IMPLAUSIBLE = 13
     INTERNAL_ERROR = 99
 
 
@@ -171,7 +185,8 @@ class ExecutionSettings:
     Attributes
     ----------
     time_scale : float
-        Multiplier of every segment's demonstrated duration (> 0; 2 = half speed).
+        Multiplier of every segment's demonstrated duration (2 = half speed), within
+        :data:`TIME_SCALE_RANGE`.
     object_timeout : float
         [s] a reference object may go unseen (goal held) before the execution aborts.
     goal_update_position, goal_update_angle : float
@@ -223,6 +238,21 @@ class ExecutionSettings:
         segment, together with the target and within :data:`CARRY_RADIUS` of it, moves with the
         arm: grasped or dragged along with the held object. Its goal would chase it (into a
         joint limit or singularity), so the execution stops with ``REFERENCE_CARRIED``; 0 = off.
+    future_stamp_tolerance : float
+        [s] an object pose stamped later than this after the current time is dropped (a clock
+        error; kept, it would hide every later pose of the object).
+    max_object_speed : float
+        [m/s] the running segment's reference object moving faster than this between two poses
+        (beyond ``object_jump_tolerance``) is a tracking glitch: ``OBJECT_IMPLAUSIBLE``; 0 = off.
+    object_jump_tolerance : float
+        [m] jump allowed on top of ``max_object_speed`` times the time between two poses
+        (tracking noise, a late pose).
+    reach_radius : float
+        [m] a goal derived from an object farther than this from ``reach_center`` is out of the
+        arm's reach: ``OBJECT_IMPLAUSIBLE``; 0 = off. The ROS node sets it from the kinematic
+        chain (:meth:`dmp_lfd.ik.CartesianIK.reach`).
+    reach_center : tuple of float
+        [m] centre of the reachable sphere (the arm's first joint) in the task frame.
     """
 
     time_scale: float = 1.0
@@ -246,12 +276,20 @@ class ExecutionSettings:
     descent_slope: float = 8.0
     phase_stop_gain: float = 200.0
     carried_height: float = 0.03
+    future_stamp_tolerance: float = 0.2
+    max_object_speed: float = 2.0
+    object_jump_tolerance: float = 0.05
+    reach_radius: float = 0.0
+    reach_center: tuple = (0.0, 0.0, 0.0)
 
     def validate(self) -> None:
-        """Raise :class:`ExecutionError` (``INVALID_TIME_SCALE``) on a time scale that is not > 0."""
-        if not (math.isfinite(self.time_scale) and self.time_scale > 0.0):
+        """Raise :class:`ExecutionError` (``INVALID_TIME_SCALE``) on a time scale outside
+        :data:`TIME_SCALE_RANGE`."""
+        lo, hi = TIME_SCALE_RANGE
+        if not (math.isfinite(self.time_scale) and lo <= self.time_scale <= hi):
             raise ExecutionError(ExecuteErrorCode.INVALID_TIME_SCALE,
-                                 f"time_scale must be a finite number > 0, got {self.time_scale}")
+                                 f"time_scale must be within {lo:g} .. {hi:g} (0 = 1), "
+                                 f"got {self.time_scale}")
 
 
 @dataclass
@@ -293,7 +331,8 @@ def segments_from_task(task) -> list[ExecutionSegment]:
     Raises
     ------
     ExecutionError
-        ``INVALID_TASK`` when the task has no segments.
+        ``INVALID_TASK`` when the task has no segments, or a goal offset that is not finite or
+        not a unit quaternion.
     """
     from dmp_core import CartesianDMP
 
@@ -302,7 +341,13 @@ def segments_from_task(task) -> list[ExecutionSegment]:
     out = []
     demo_orientation = {name: np.asarray(q, dtype=float)
                         for name, q in zip(task.object_names, task.object_quaternions)}
-    for s in task.segments:
+    for i, s in enumerate(task.segments):
+        offset = np.r_[np.asarray(s.offset_position, float), np.asarray(s.offset_quaternion, float)]
+        if offset.shape != (7,) or not np.all(np.isfinite(offset)) or \
+                abs(np.linalg.norm(offset[3:]) - 1.0) > 1e-3:
+            raise ExecutionError(ExecuteErrorCode.INVALID_TASK,
+                                 f"segments[{i}].goal_offset must be a finite position and a unit "
+                                 f"quaternion, got {offset.tolist()}")
         out.append(ExecutionSegment(
             dmp=CartesianDMP.from_dict(s.dmp.to_dict()),
             reference_object=s.reference_object,
@@ -378,6 +423,33 @@ def _puts_back(seg: ExecutionSegment) -> bool:
     return bool(seg.reference_object) and seg.reference_object == seg.held_object
 
 
+def observation_fault(position, quaternion, stamp: float, now: float | None,
+                      future_tolerance: float) -> str:
+    """Why a tracked pose must be dropped, or ``""`` when it may be used.
+
+    Parameters
+    ----------
+    position : array_like, shape (3,)
+        [m]
+    quaternion : array_like, shape (4,)
+        wxyz; its norm is not checked (the trackers' quaternions are normalised on use).
+    stamp : float
+        [s] when the pose was observed.
+    now : float or None
+        [s] current time on the same clock; None skips the future check.
+    future_tolerance : float
+        [s] how far ``stamp`` may lie after ``now``.
+    """
+    if not (np.all(np.isfinite(position)) and np.all(np.isfinite(quaternion))
+            and math.isfinite(stamp)):
+        return "non-finite"
+    if np.linalg.norm(quaternion) < 1e-6:
+        return "zero quaternion"
+    if now is not None and stamp > now + future_tolerance:
+        return f"stamped {stamp - now:.3f} s in the future"
+    return ""
+
+
 def rotation_angle(q1: np.ndarray, q2: np.ndarray) -> float:
     """Angle [rad] of the rotation between two unit quaternions (wxyz); q and -q are the same."""
     d = abs(float(np.dot(q1, q2)))
@@ -442,6 +514,7 @@ class TaskExecution:
         self.index = 0
         self.goal_updates = 0
         self.error: ExecutionError | None = None
+        self.poses_dropped = 0  # tracked poses refused by :func:`observation_fault`
         # name -> (position, quaternion wxyz, stamp [s])
         self.objects: dict[str, tuple[np.ndarray, np.ndarray, float]] = {}
         # Heights [m] of the running segment's reference object and of the target when the
@@ -462,18 +535,53 @@ class TaskExecution:
 
     # -- inputs ---------------------------------------------------------------------------------
 
-    def update_object(self, name: str, position, quaternion, stamp: float) -> None:
-        """Record a tracked object pose observed at ``stamp`` [s] (older than the stored one: ignored)."""
-        old = self.objects.get(name)
-        if old is not None and stamp < old[2]:
-            return
-        self.objects[name] = (np.array(position, dtype=float), np.array(quaternion, dtype=float),
-                              float(stamp))
+    def update_object(self, name: str, position, quaternion, stamp: float,
+                      now: float | None = None) -> bool:
+        """Record a tracked object pose observed at ``stamp`` [s]; True if it was taken.
 
-    def update_objects(self, poses: Mapping[str, tuple], stamp: float) -> None:
+        A pose older than the stored one is ignored, unless the stored one lies in the future
+        (a clock that went back). A non-finite pose, or one stamped more than
+        ``future_stamp_tolerance`` after ``now``, is dropped and counted in ``poses_dropped``.
+        The running segment's reference object moving faster than ``max_object_speed`` fails the
+        execution with ``OBJECT_IMPLAUSIBLE`` (see :meth:`step`).
+        """
+        s = self.settings
+        p = np.array(position, dtype=float)
+        q = np.array(quaternion, dtype=float)
+        stamp = float(stamp)
+        if observation_fault(p, q, stamp, now, s.future_stamp_tolerance):
+            self.poses_dropped += 1
+            return False
+        old = self.objects.get(name)
+        if old is not None and stamp < old[2] and not (
+                now is not None and old[2] > now + s.future_stamp_tolerance):
+            return False
+        if old is not None and s.max_object_speed > 0.0 and self._is_running_reference(name):
+            jump = float(np.linalg.norm(p - old[0]))
+            allowed = s.max_object_speed * max(stamp - old[2], 0.0) + s.object_jump_tolerance
+            if jump > allowed and self.state not in (ExecutionState.FAILED,
+                                                     ExecutionState.SUCCEEDED):
+                self._fail(ExecutionError(
+                    ExecuteErrorCode.OBJECT_IMPLAUSIBLE,
+                    f"reference object {name!r} of segment {self.index} jumped {jump:.3f} m in "
+                    f"{stamp - old[2]:.3f} s (at most {allowed:.3f} m at max_object_speed "
+                    f"{s.max_object_speed:g} m/s): a tracking glitch; the arm holds"))
+                return False
+        self.objects[name] = (p, q, stamp)
+        return True
+
+    def update_objects(self, poses: Mapping[str, tuple], stamp: float,
+                       now: float | None = None) -> None:
         """Record several poses observed at the same ``stamp``: name -> (position, quaternion)."""
         for name, (p, q) in poses.items():
-            self.update_object(name, p, q, stamp)
+            self.update_object(name, p, q, stamp, now)
+
+    def _is_running_reference(self, name: str) -> bool:
+        """Whether ``name`` is the tracked reference of the segment running now."""
+        if self.state == ExecutionState.IDLE:
+            return False
+        seg = self.current_segment
+        return seg.reference_object == name and not _puts_back(seg)
 
     # -- helpers --------------------------------------------------------------------------------
 
@@ -519,7 +627,21 @@ class TaskExecution:
             return None  # not seen yet, still within the timeout
         p, q = _compose(seen[0], self._object_orientation(seg, seen[1]), seg.goal_offset_position,
                         seg.goal_offset_quaternion)
+        self._check_reach(seg, p)
         return p, q, seen[2]
+
+    def _check_reach(self, seg: ExecutionSegment, goal_position: np.ndarray) -> None:
+        """Raise ``OBJECT_IMPLAUSIBLE`` for a goal out of the arm's reach
+        (:attr:`ExecutionSettings.reach_radius`)."""
+        radius = self.settings.reach_radius
+        if radius <= 0.0:
+            return
+        distance = float(np.linalg.norm(goal_position - np.asarray(self.settings.reach_center)))
+        if distance > radius:
+            raise ExecutionError(
+                ExecuteErrorCode.OBJECT_IMPLAUSIBLE,
+                f"segment {self.index}: the goal from {seg.reference_object!r} lies {distance:.2f} m "
+                f"from the arm's base, beyond its reach of {radius:.2f} m; the arm holds")
 
     def _put_back_goal(self, seg: ExecutionSegment):
         """Goal (position, quaternion, inf) of a put-back: the grasp place composed with the
@@ -945,7 +1067,7 @@ def run_in_simulation(sim, segments: Sequence[ExecutionSegment], *, ik=None,
 
     def feed(now):
         for stamp, poses in tracker.poll(now, sim.object_poses):
-            execution.update_objects(poses, stamp)
+            execution.update_objects(poses, stamp, now)
 
     feed(sim.time)
     p, q = sim.end_effector_pose()

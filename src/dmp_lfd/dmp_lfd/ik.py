@@ -492,6 +492,21 @@ class CartesianIK:
         pin.framesForwardKinematics(self.model, self.data, self._q_full)
         return self.data.oMf[self.frame_id]
 
+    def reach(self) -> tuple[np.ndarray, float]:
+        """A sphere that holds every pose the frame can reach: centre (3,) [m], radius [m].
+
+        The centre is the first joint's origin; the radius is the sum of the distances between
+        consecutive joint origins and from the last one to the frame. Each distance is the same in
+        every configuration (both points are fixed in one link), so by the triangle inequality no
+        configuration puts the frame farther away: a bound, not the exact workspace.
+        """
+        pin = self._pin
+        pin.framesForwardKinematics(self.model, self.data, pin.neutral(self.model))
+        points = [self.data.oMi[j].translation.copy() for j in range(1, self.model.njoints)]
+        points.append(self.data.oMf[self.frame_id].translation.copy())
+        radius = float(sum(np.linalg.norm(b - a) for a, b in zip(points[:-1], points[1:])))
+        return points[0], radius
+
     def reset(self, q) -> None:
         """Start the warm start from ``q`` (n,) [rad], e.g. the measured joint positions."""
         self.q = self._check_q(q).copy()
