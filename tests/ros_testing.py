@@ -1,5 +1,16 @@
 """Helpers for tests that talk to ROS nodes (fixtures are in conftest.py)."""
+import os
+import signal
+import subprocess
 import sys
+
+import numpy as np
+
+#: The interpreter of this run, for node subprocesses.
+PYTHON = sys.executable
+
+HOME = np.array([0.39983, 0.0, 0.34873])  # Panda tcp at the home configuration
+DOWN = np.array([0.0, 1.0, 0.0, 0.0])      # tcp pointing down, wxyz
 
 
 def spin_until(node, future, timeout_sec=30.0):
@@ -9,5 +20,64 @@ def spin_until(node, future, timeout_sec=30.0):
     return future.result()
 
 
-#: The interpreter of this run, for node subprocesses.
-PYTHON = sys.executable
+def line_task(goal, duration, reference="", offset=(0.0, 0.0, 0.0), start=HOME):
+    """A one-segment ``DMPLfDTask`` message: a minimum-jerk line from ``start`` to ``goal``.
+
+    With a ``reference`` object the goal is ``offset`` [m] in that object's frame, the tool
+    pointing down.
+    """
+    from dmp_core import CartesianDMP
+    from dmp_lfd.conversions import RclpyTypes, task_to_msg
+    from dmp_lfd.segmentation import EventKind, GripperAction
+    from dmp_lfd.task_learning import Task, TaskSegment
+
+    t = np.linspace(0.0, duration, int(duration * 50) + 1)
+    u = t / duration
+    s = 10 * u**3 - 15 * u**4 + 6 * u**5
+    p = np.asarray(start) + np.outer(s, np.asarray(goal) - np.asarray(start))
+    dmp = CartesianDMP(n_basis=15).fit(t, p, np.tile(DOWN, (t.size, 1)))
+    # With a reference (upright in the world), the offset keeps the tool pointing down.
+    seg = TaskSegment(dmp=dmp, reference_object=reference,
+                      offset_position=np.asarray(offset, dtype=float),
+                      offset_quaternion=DOWN if reference else np.array([1.0, 0, 0, 0]),
+                      gripper_action=GripperAction.NONE, event_kind=EventKind.END, held_object="",
+                      start_time=0.0, end_time=duration)
+    task = Task(name="t", source="test", robot_description="panda", end_effector_frame="tcp",
+                frame_id="world", stamp=(0, 0), object_names=[], object_positions=np.zeros((0, 3)),
+                object_quaternions=np.zeros((0, 4)), segments=[seg])
+    return task_to_msg(task, RclpyTypes())
+
+
+def panda_world_commands(execute_parameters=None):
+    """Commands of a simulated Panda cell: sim_node (2x real time), track_object, the
+    Cartesian controller and execute_node (``execute_parameters`` added to its own)."""
+    from dmp_lfd.pipeline import ros_args
+
+    execute = {"use_sim_time": True, "object_timeout": 0.5, "control_rate": 250.0,
+               **(execute_parameters or {})}
+    return {
+        "sim": [PYTHON, "-m", "sim_bridge.sim_node",
+                *ros_args({"robot": "panda", "real_time_factor": 2.0})],
+        "track": [PYTHON, "-m", "sim_bridge.track_object_node", *ros_args({"use_sim_time": True})],
+        "controller": [PYTHON, "-m", "dmp_lfd.cartesian_controller_node"],
+        "execute": [PYTHON, "-m", "dmp_lfd.execute_node", *ros_args(execute)],
+    }
+
+
+def start_logged(command, log_path):
+    """Start one node process with this run's DDS isolation, its output to ``log_path``."""
+    return subprocess.Popen(command, env=dict(os.environ), stdout=open(log_path, "a"),
+                            stderr=subprocess.STDOUT)
+
+
+def stop_all(processes):
+    """SIGINT every process, then kill what has not exited within 10 s."""
+    for p in processes:
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+    for p in processes:
+        try:
+            p.wait(10)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()

@@ -9,8 +9,16 @@ Publishes
     target cannot be followed (unreachable, invalid), empty strings are never sent.
 
 One IK step (:class:`dmp_lfd.ik.CartesianIK`) runs per target message, warm-started from the last
-solution; after a pause of ``reseed_after`` without targets the solver restarts from the measured
-joint positions. Without targets the last command stays, so the arm holds still.
+solution; after a pause of ``reseed_after`` without targets, or when the targets' stamps go back,
+the solver restarts from the measured joint positions. Without targets the last command stays, so
+the arm holds still.
+
+A world that restarts under the controller (a simulator reset, a restarted driver) shows as joint
+states whose stamps go back. Then the controller commands the measured joints at once (overriding
+commands still in flight from before the reset) and reseeds; for ``reseed_after`` of wall time it
+ignores targets not stamped before the last one it had (computed in the old world, still in
+flight), so the first target it follows is one of the new world's (its clock restarted too). Every command is within the joint velocity limits times the time since the last
+target (:class:`~dmp_lfd.ik.CartesianIK` scales the whole step down).
 
 The step's time comes from the targets' header stamps (the execution node stamps each with its
 own, possibly simulated, clock), or from the node's clock for unstamped targets. So the node needs
@@ -23,6 +31,8 @@ message); the parameters stay on this node.
 """
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 import rclpy
@@ -59,6 +69,17 @@ def default_joint_names(description: str) -> list[str]:
         return []
     info = ROBOTS.get(description)
     return list(info.arm_joint_names) if info else []
+
+
+def default_posture(description: str) -> list[float]:
+    """Home configuration of a built-in robot (sim_bridge), or [] (= the middle of each joint's
+    range). The trials' in-process IK uses the same posture, so node and trials agree."""
+    try:
+        from sim_bridge.robots import ROBOTS
+    except ImportError:  # pragma: no cover
+        return []
+    info = ROBOTS.get(description)
+    return list(info.home_configuration) if info else []
 
 
 def default_velocity_limits(description: str, n: int) -> list[float]:
@@ -114,7 +135,13 @@ class CartesianControllerNode(Node):
                                           "measured joints [s]", 0.001, 10.0)
         velocity_scale = declare_float(self, "velocity_scale", 1.0,
                                        "Fraction of the joint velocity limits to use", 0.01, 1.0)
-        self.ik = CartesianIK.from_description(description, frame, joints or None, settings=settings)
+        posture = self.declare_parameter(
+            "posture", default_posture(description) or [0.0],
+            ro(description="Null-space posture of a redundant arm [rad], in joint_names order "
+                           "(default: the built-in robot's home; [0.0]: the middle of each "
+                           "joint's range)", read_only=True)).value
+        self.ik = CartesianIK.from_description(description, frame, joints or None, settings=settings,
+                                               posture=posture if len(posture) > 1 else None)
         self.ik.velocity_limits = self.ik.velocity_limits * velocity_scale
         limits = default_velocity_limits(description, self.ik.nq)
         if limits:
@@ -124,6 +151,9 @@ class CartesianControllerNode(Node):
         self._measured = None
         self._last_target_time = None
         self._failed = False
+        self._reseed = False         # the world restarted: the next target starts from measured
+        self._joint_stamp = None     # [ns] header stamp of the newest joint state
+        self._old_world = None       # (wall deadline [s], last target stamp [s]) after a restart
         self._unmeasured_since = None
         self.pub_command = lean_publisher(self, Float64MultiArray, f"/{controller}/commands", 10)
         self.pub_status = lean_publisher(self, String, "/cartesian_controller/status", 10)
@@ -146,6 +176,17 @@ class CartesianControllerNode(Node):
             self._index_names = names
             self._index = np.array([names.index(n) for n in self.joint_names])
         self._measured = np.asarray(msg.position, dtype=float)[self._index]
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if self._joint_stamp is not None and stamp < self._joint_stamp:
+            # The world restarted: hold where the arm is now, then start over from there.
+            self._reseed = True
+            if self._last_target_time is not None:
+                self._command.data = self._measured.tolist()
+                self.pub_command.publish(self._command)
+                self._old_world = (time.monotonic() + self.reseed_after, self._last_target_time)
+            self.get_logger().warn("joint state stamps went back (a reset or restarted driver): "
+                                   "holding the measured joints, reseeding the IK")
+        self._joint_stamp = stamp
 
     def _on_target(self, msg: PoseStamped) -> None:
         stamp = msg.header.stamp
@@ -160,16 +201,25 @@ class CartesianControllerNode(Node):
             if now - self._unmeasured_since > 1.0:
                 self._report("no /joint_states with the arm joints: targets ignored")
             return
+        if self._old_world is not None:
+            deadline, old_stamp = self._old_world
+            if time.monotonic() > deadline or now < old_stamp:
+                self._old_world = None
+            else:
+                return  # computed before the world restarted (see the module docstring)
         last = self._last_target_time
         self._last_target_time = now
-        if last is None or now - last > self.reseed_after or self._failed:
-            # A new stream of targets (or one after a failure): start from the measured joints.
-            # A short gap (a busy machine) keeps the time the target has not been followed.
+        gap = None if last is None else now - last
+        if gap is None or not 0.0 <= gap <= self.reseed_after or self._failed or self._reseed:
+            # A new stream of targets, one after a failure, or time gone back (a reset world):
+            # start from the measured joints. A short gap (a busy machine) keeps the time the
+            # target has not been followed.
             carried = self.ik.status.not_followed_time if (
-                last is not None and not self._failed and now - last < 2.0) else 0.0
+                gap is not None and 0.0 <= gap < 2.0 and not self._failed
+                and not self._reseed) else 0.0
             self.ik.reset(self._measured)
             self.ik.status.not_followed_time = carried
-            self._failed = False
+            self._failed = self._reseed = False
             dt = 0.002
         else:
             dt = min(max(now - last, 1e-4), 0.05)

@@ -31,8 +31,15 @@ run at once: a new goal starts only after the old one has stopped.
 Faults end the goal with an error code and leave the arm holding still (no new targets: the
 controller keeps the last command): a reference object lost past ``object_timeout``, the controller
 reporting an unreachable target (``IK_FAILED``), joint states older than ``joint_state_timeout``
-(``JOINT_STATES_STALE``; only time in which the node's own timer ran counts), a missing or unreadable task bag, a gripper that does not finish. A cancel
-stops the targets at the next control tick.
+of control ticks or ``joint_state_wall_timeout`` of wall time (``JOINT_STATES_STALE``: the wall
+clock catches a dead simulator or driver, whose ``/clock`` stops with its joint states), the
+node's clock going back (``TIME_WENT_BACKWARDS``: the world restarted under the goal), an
+implausible reference object (``OBJECT_IMPLAUSIBLE``), a missing or unreadable task bag, a gripper
+that does not finish. A cancel stops the targets at the next control tick.
+
+Task bags are read only from under ``task_directories``: a path elsewhere gets
+``TASK_BAG_NOT_FOUND`` with the same message whether or not it exists, so the action cannot be
+used to probe the file system.
 """
 
 from __future__ import annotations
@@ -40,6 +47,7 @@ from __future__ import annotations
 import math
 import os
 import threading
+import time
 
 import numpy as np
 import rclpy
@@ -61,13 +69,15 @@ from .cartesian_controller_node import declare_float, default_joint_names
 from .conversions import (RclpyTypes, pose_to_msg, poses_to_arrays, seconds_from_time,
                           task_from_msg)
 from .execution import (ExecuteErrorCode, ExecutionError, ExecutionSettings, ExecutionState,
-                        TaskExecution, segments_from_task)
+                        TaskExecution, observation_fault, segments_from_task)
 from .lean_topics import lean_publisher, lean_subscription
 from .wait_loop import WaitLoop, loop_node
 
 __all__ = ["ExecuteNode", "main", "load_task"]
 
 MAX_TICK_GAP = 0.1  # longest time [s] one control tick integrates
+WATCHDOG_PERIOD = 0.05  # [s] of wall time between checks of the joint states and the clock
+DEFAULT_TASK_DIRECTORY = "~/.ros/dmp_lfd/tasks"  # where learn_node saves by default
 
 # Every number of ExecutionSettings (but the per-goal time_scale) as a read-only parameter:
 # name -> (description, lowest, highest).
@@ -101,17 +111,31 @@ SETTING_PARAMETERS = {
                         "0 = off", 0.0, 1e6),
     "carried_height": ("A reference object risen this far off the table next to the gripper "
                        "moves with the arm: REFERENCE_CARRIED [m]; 0 = off", 0.0, 1.0),
+    "future_stamp_tolerance": ("Object poses stamped further than this in the future are "
+                               "dropped [s]", 0.0, 10.0),
+    "max_object_speed": ("The running segment's reference object moving faster is a tracking "
+                         "glitch: OBJECT_IMPLAUSIBLE [m/s]; 0 = off", 0.0, 100.0),
+    "object_jump_tolerance": ("Jump allowed on top of max_object_speed times the time between "
+                              "two poses [m]", 0.0, 1.0),
 }
 
 
-def load_task(goal) -> object:
+def load_task(goal, task_directories=None) -> object:
     """The :class:`~dmp_lfd.task_learning.Task` of an ExecuteTask goal.
+
+    Parameters
+    ----------
+    goal : lfd_msgs.action.ExecuteTask.Goal
+    task_directories : sequence of str, optional
+        Task bags are read only from under these (after resolving links and ``..``); None
+        allows any path.
 
     Raises
     ------
     ExecutionError
         ``INVALID_TASK`` (both or neither of task and bag, or an unparsable task message),
-        ``TASK_BAG_NOT_FOUND``, ``TASK_BAG_UNREADABLE``.
+        ``TASK_BAG_NOT_FOUND`` (also for any path outside ``task_directories``, whether it
+        exists or not), ``TASK_BAG_UNREADABLE``.
     """
     has_task = len(goal.task.segments) > 0
     has_bag = bool(goal.task_bag_path)
@@ -125,6 +149,14 @@ def load_task(goal) -> object:
         except (ValueError, KeyError) as exc:
             raise ExecutionError(ExecuteErrorCode.INVALID_TASK, f"task: {exc}") from exc
     path = goal.task_bag_path
+    if task_directories is not None:
+        roots = [os.path.realpath(os.path.expanduser(d)) for d in task_directories if d]
+        real = os.path.realpath(os.path.expanduser(path))
+        if not any(os.path.commonpath([real, root]) == root for root in roots):
+            raise ExecutionError(ExecuteErrorCode.TASK_BAG_NOT_FOUND,
+                                 f"task_bag_path {path!r} is not under the task_directories "
+                                 f"{roots}")
+        path = real
     if not os.path.exists(path):
         raise ExecutionError(ExecuteErrorCode.TASK_BAG_NOT_FOUND, f"task_bag_path {path!r} does not exist")
     try:
@@ -151,6 +183,8 @@ class _Run:
         self.next_feedback = -math.inf
         self.q_stamp_seen = None
         self.stale_time = 0.0
+        self.wall_stale_time = 0.0  # [s] of on-time watchdog checks without a joint state
+        self.last_watchdog = None   # steady time [s] of the previous watchdog check
         self.goal_key = None
         self.started = False
 
@@ -192,6 +226,14 @@ class ExecuteNode(Node):
                                            0.1, 500.0)
         self.joint_state_timeout = declare_float(self, "joint_state_timeout", 0.25,
                                                  "Joint states older than this abort [s]", 0.005, 10.0)
+        self.joint_state_wall_timeout = declare_float(
+            self, "joint_state_wall_timeout", 0.5,
+            "Joint states not received for this long in wall time abort, whatever /clock does [s]",
+            0.1, 10.0)
+        self.task_directories = [d for d in self.declare_parameter(
+            "task_directories", [DEFAULT_TASK_DIRECTORY],
+            pd(description="Directories task_bag_path may point into (links and '..' resolved)",
+               read_only=True)).value if d]
         default_open, default_closed = 0.08, 0.0
         try:
             from sim_bridge.robots import ROBOTS
@@ -219,6 +261,13 @@ class ExecuteNode(Node):
         self.kinematics = CartesianIK.from_description(description, frame,
                                                        [j for j in joints if j] or None)
         self.joint_names = self.kinematics.joint_names
+        center, chain_radius = self.kinematics.reach()
+        radius = declare_float(self, "reach_radius", -1.0,
+                               "Goals derived from objects farther than this from the arm's first "
+                               "joint are implausible: OBJECT_IMPLAUSIBLE [m]; -1 = the kinematic "
+                               "chain's bound, 0 = off", -1.0, 100.0)
+        self.settings_template.reach_radius = chain_radius if radius < 0.0 else radius
+        self.settings_template.reach_center = tuple(float(c) for c in center)
         self._types = RclpyTypes()
         self._lock = threading.Lock()
         self._run: _Run | None = None
@@ -227,6 +276,7 @@ class ExecuteNode(Node):
         self._joint_names_seen = None
         self._q = None
         self._q_stamp = None       # node clock [s] when the last joint state arrived
+        self._q_wall = None        # steady clock [s] when the last joint state arrived
         self._first_joint_state = Future()
         self._width = None
         self._controller_error = None
@@ -257,6 +307,9 @@ class ExecuteNode(Node):
         self._timer = self._loop_node.create_timer(1.0 / self.control_rate, self._tick)
         self._timer.cancel()  # runs only while a goal does
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        # On the wall clock, so that it runs when /clock stops (a dead simulator).
+        self._watchdog_timer = self._loop_node.create_timer(WATCHDOG_PERIOD, self._watchdog,
+                                                            clock=self._steady)
         self._target_msg = PoseStamped()
         self._target_msg.header.frame_id = self.frame_id
         self._gripper_sent = None
@@ -279,6 +332,7 @@ class ExecuteNode(Node):
             self._joint_index = np.array([names.index(n) for n in self.joint_names])
         self._q = np.asarray(msg.position, dtype=float)[self._joint_index]
         self._q_stamp = self._now()
+        self._q_wall = time.monotonic()
         if not self._first_joint_state.done():
             self._resolve(self._first_joint_state, True)
 
@@ -291,13 +345,20 @@ class ExecuteNode(Node):
         if not msg.objects:
             return
         p, q = poses_to_arrays([o.pose for o in msg.objects])
-        for i, o in enumerate(msg.objects):
-            self._objects_seen[o.name] = (p[i], q[i], stamp)
+        now = self._now()
+        tolerance = self.settings_template.future_stamp_tolerance
         run = self._run
+        for i, o in enumerate(msg.objects):
+            fault = observation_fault(p[i], q[i], stamp, now, tolerance)
+            if fault:  # a running execution also counts it (feedback object_poses_dropped)
+                self.get_logger().warn(f"pose of {o.name!r} dropped: {fault}",
+                                       throttle_duration_sec=1.0)
+            else:
+                self._objects_seen[o.name] = (p[i], q[i], stamp)
+            if run is not None:
+                run.execution.update_object(o.name, p[i], q[i], stamp, now)
         if run is None:
             return
-        for i, o in enumerate(msg.objects):
-            run.execution.update_object(o.name, p[i], q[i], stamp)
         # React at once rather than at the next tick: a moved reference object reaches the
         # target within this callback. On simulated time the clock may not have moved since the
         # last tick; then the tick returns at once and the next one takes the new pose.
@@ -375,7 +436,7 @@ class ExecuteNode(Node):
         """The execution core for a goal, and its segment count (see :func:`load_task`)."""
         scale = 1.0 if goal.time_scale == 0.0 else float(goal.time_scale)
         settings = ExecutionSettings(**{**self.settings_template.__dict__, "time_scale": scale})
-        segments = segments_from_task(load_task(goal))
+        segments = segments_from_task(load_task(goal, self.task_directories))
         return TaskExecution(segments, self.gripper_open, self.gripper_closed, settings), len(segments)
 
     async def _execute(self, goal_handle):
@@ -401,8 +462,9 @@ class ExecuteNode(Node):
             return self._result(exc.code, str(exc))
         if not goal_handle.is_active:
             return self._result(ExecuteErrorCode.PREEMPTED, "preempted before it started")
+        now = self._now()
         for name, (p, q, stamp) in list(self._objects_seen.items()):  # the loop thread adds to it
-            execution.update_object(name, p, q, stamp)
+            execution.update_object(name, p, q, stamp, now)
         self._controller_error = None
         run = _Run(goal_handle, execution, segment_count)  # the first tick starts it
         self._run = run
@@ -461,7 +523,10 @@ class ExecuteNode(Node):
             self._end(run, ExecuteErrorCode.IK_FAILED, self._controller_error)
             return
         nominal = 1.0 / self.control_rate
-        if run.last_tick is not None and now <= run.last_tick:
+        if run.last_tick is not None and now < run.last_tick:
+            self._end_time_went_back(run, now)
+            return
+        if run.last_tick is not None and now == run.last_tick:
             return  # the (simulated) clock has not moved
         # The DMP integrates the time that passed, late ticks included (a busy machine): segment
         # ends are judged on the clock, so a DMP stepped by less would fall behind it. Only a stall
@@ -512,6 +577,37 @@ class ExecuteNode(Node):
         if execution.state == ExecutionState.SUCCEEDED:
             self._end(run, ExecuteErrorCode.SUCCESS, "")
 
+    def _end_time_went_back(self, run: _Run, now: float) -> None:
+        self._end(run, ExecuteErrorCode.TIME_WENT_BACKWARDS,
+                  f"the clock went back from {run.last_tick:.3f} s to {now:.3f} s: the simulator "
+                  "or the robot restarted under the goal; it does not resume in the new world")
+
+    def _watchdog(self) -> None:
+        """Wall-clock checks of the running goal: joint states still coming, clock not gone back.
+
+        Like the tick's staleness count, only on-time checks count towards
+        ``joint_state_wall_timeout``: after this process was held up, the joint states that came
+        meanwhile are still in the queue.
+        """
+        run = self._run
+        if run is None or run.finished.done():
+            return
+        wall = time.monotonic()
+        if run.last_tick is not None and self._now() < run.last_tick:
+            self._end_time_went_back(run, self._now())
+            return
+        if run.last_watchdog is not None:
+            if self._q_wall is not None and self._q_wall > run.last_watchdog:
+                run.wall_stale_time = 0.0
+            else:
+                run.wall_stale_time += min(wall - run.last_watchdog, 2 * WATCHDOG_PERIOD)
+        run.last_watchdog = wall
+        if run.wall_stale_time > self.joint_state_wall_timeout:
+            self._end(run, ExecuteErrorCode.JOINT_STATES_STALE,
+                      f"/joint_states not received for {run.wall_stale_time:.2f} s of wall time "
+                      f"(joint_state_wall_timeout {self.joint_state_wall_timeout:g} s): is the "
+                      "simulator or the robot driver running?")
+
     def _publish_target(self, cmd, now: float) -> None:
         msg = self._target_msg
         msg.header.stamp = self._clock.now().to_msg()
@@ -542,6 +638,7 @@ class ExecuteNode(Node):
             fb.reference_object_pose.header.frame_id = self.frame_id
             fb.reference_object_pose.pose = pose_to_msg(self._types, ref[0], ref[1])
         fb.goal_updates = int(run.execution.goal_updates)
+        fb.object_poses_dropped = int(run.execution.poses_dropped)
         run.goal_handle.publish_feedback(fb)
 
     def destroy_node(self):
