@@ -1,15 +1,21 @@
 """Keep DDS on this machine and give each run a ROS domain of its own.
 
 Every ROS process the tests, the demo and the benchmarks start must use loopback discovery only, no
-static peers, and a domain no concurrent run uses. `isolate_ros_environment` sets all three in an
-environment mapping (default: this process's), before rclpy is initialised.
+static peers, DDS sockets bound to loopback (`FASTDDS_PROFILE`), and a domain no concurrent run uses.
+`isolate_ros_environment` sets all of it in an environment mapping (default: this process's), before
+rclpy is initialised.
 """
 from __future__ import annotations
 
 import fcntl
 import os
+import pathlib
 import tempfile
 from collections.abc import MutableMapping
+
+#: Fast DDS profile binding every DDS socket to 127.0.0.1 (shared memory kept); next to this module,
+#: so the symlink install finds it without a rebuild.
+FASTDDS_PROFILE = pathlib.Path(__file__).with_name("fastdds_loopback.xml")
 
 #: Domains claimed by runs of this workspace; 0 (the ROS default) is left to other software,
 #: 61-101 to interactive shells (scripts/env.sh), and ids above 101 clash with Linux's ephemeral ports.
@@ -50,7 +56,14 @@ def claim_domain_id() -> int:
 
 
 def isolate_ros_environment(env: MutableMapping[str, str] | None = None) -> int:
-    """Set loopback-only discovery, drop static peers and claim a domain in ``env``.
+    """Keep DDS on loopback, drop static peers and claim a domain in ``env``.
+
+    ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` limits whom a participant discovers, not where its
+    sockets listen: Fast DDS still binds 0.0.0.0 and eth0. `FASTDDS_PROFILE`, set as
+    ``FASTRTPS_DEFAULT_PROFILES_FILE``, binds them to 127.0.0.1 (only rmw_fastrtps's own send-only
+    sockets stay elsewhere; README, "DDS stays on this machine"). ``RMW_FASTRTPS_USE_QOS_FROM_XML``
+    is removed: set, it makes rmw_fastrtps take QoS from XML, and the profile holds transports only,
+    so the nodes keep the QoS they code.
 
     Parameters
     ----------
@@ -61,10 +74,19 @@ def isolate_ros_environment(env: MutableMapping[str, str] | None = None) -> int:
     -------
     int
         The ROS domain id now set in ``ROS_DOMAIN_ID``.
+
+    Raises
+    ------
+    FileNotFoundError
+        If `FASTDDS_PROFILE` is missing (Fast DDS would fall back to binding every interface).
     """
     env = os.environ if env is None else env
+    if not FASTDDS_PROFILE.is_file():
+        raise FileNotFoundError(f"Fast DDS loopback profile missing: {FASTDDS_PROFILE}")
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.pop("ROS_STATIC_PEERS", None)
+    env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(FASTDDS_PROFILE)
+    env.pop("RMW_FASTRTPS_USE_QOS_FROM_XML", None)
     domain_id = claim_domain_id()
     env["ROS_DOMAIN_ID"] = str(domain_id)
     return domain_id
