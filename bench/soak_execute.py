@@ -1,0 +1,177 @@
+"""Soak of the execution through the ROS graph: many goals in a row, the scene reset between them.
+
+Run by hand (``python bench/soak_execute.py``, about 10 minutes for 50 goals on two cores). The
+scripted teacher demonstrates *coke in cup* on the UR5e, the task is learned in this process and
+saved as a task bag, and the real processes run it on the Panda: ``sim_node``, ``track_object``,
+the Cartesian controller and ``execute_node``, each goal sent as ``task_bag_path`` through
+``/execute_task``. Before each goal ``/reset_scene`` puts the arm home and the can and the cup up
+to ``--displacement`` from the demonstrated scene (the clock restarts at 0 each time, which the
+nodes must survive). The simulator's ground truth judges each run (:class:`sim_bridge.judge.TaskJudge`).
+
+Prints the success count, the result codes, and each node's resident memory (``VmRSS``) after
+and after the first goal and after the last, and writes them to ``output/soak/summary.json``.
+"""
+import argparse
+import collections
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from dmp_lfd.ros_isolation import isolate_ros_environment
+
+isolate_ros_environment()
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def rss_mib(pid: int) -> float:
+    """Resident memory of a process [MiB] (``VmRSS`` of ``/proc/<pid>/status``)."""
+    with open(f"/proc/{pid}/status") as status:
+        for line in status:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    return float("nan")
+
+
+def learn_task_bag(task_dir: str) -> str:
+    """The teacher's demonstration learned into a task bag under ``task_dir``; its path."""
+    from sim_bridge.robots import ROBOTS
+    from sim_bridge.teacher import ROLL_AXIS, record_demonstration
+
+    from dmp_lfd.bag_io import read_demonstration, write_task
+    from dmp_lfd.parameters import SegmentationParameters
+    from dmp_lfd.task_learning import learn_task
+
+    bag, _ = record_demonstration("coke_in_cup", 0, os.path.join(task_dir, "demos"))
+    demo = read_demonstration(bag, "ur5e", "tcp", joint_names=ROBOTS["ur5e"].arm_joint_names)
+    task = learn_task(demo, "coke_in_cup", SegmentationParameters(roll_axis=ROLL_AXIS)).task
+    return write_task(task, os.path.join(task_dir, "coke_in_cup"))
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--goals", type=int, default=50)
+    parser.add_argument("--displacement", type=float, default=0.03,
+                        help="largest object displacement per axis at each reset [m]")
+    parser.add_argument("--real-time-factor", type=float, default=2.0)
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--output", default=os.path.join(ROOT, "output", "soak"))
+    args = parser.parse_args(argv)
+
+    import rclpy
+    from lfd_msgs.msg import SceneObject, TrackedObjects
+    from lfd_msgs.srv import ResetScene
+    from sim_bridge.judge import TaskJudge
+    from sim_bridge.scene import SceneConfig
+
+    from dmp_lfd.client import LfdClient, TaskResult
+    from dmp_lfd.conversions import RclpyTypes, pose_to_msg, poses_to_arrays
+    from dmp_lfd.pipeline import ros_args, start_pipeline
+
+    os.makedirs(args.output, exist_ok=True)
+    task_dir = tempfile.mkdtemp(prefix="soak_tasks_")
+    print(f"learning coke_in_cup from the teacher's demonstration into {task_dir} ...", flush=True)
+    bag = learn_task_bag(task_dir)
+    scene = SceneConfig()
+    logs = {name: open(os.path.join(args.output, f"{name}.log"), "w")
+            for name in ("sim", "track")}
+    procs = {
+        "sim_node": subprocess.Popen(
+            [sys.executable, "-m", "sim_bridge.sim_node",
+             *ros_args({"robot": "panda", "real_time_factor": args.real_time_factor})],
+            stdout=logs["sim"], stderr=subprocess.STDOUT),
+        "track_object": subprocess.Popen(
+            [sys.executable, "-m", "sim_bridge.track_object_node",
+             *ros_args({"use_sim_time": True})], stdout=logs["track"], stderr=subprocess.STDOUT),
+    }
+    controller, execute = start_pipeline(
+        {"use_sim_time": True, "symmetric_objects": ["can", "cup"],
+         "task_directories": [task_dir]},
+        flags=["--no-learn"], log_path=os.path.join(args.output, "pipeline.log"))
+    procs.update(cartesian_controller=controller, execute_node=execute)
+
+    rclpy.init()
+    client = LfdClient()
+    node = client.node
+    latest = {}
+    node.create_subscription(TrackedObjects, "/sim/object_poses",
+                             lambda m: latest.__setitem__("objects", m), 10)
+    reset = node.create_client(ResetScene, "/reset_scene")
+    rng = np.random.default_rng(args.seed)
+    types = RclpyTypes()
+    runs, rss = [], {}
+    wall0 = time.monotonic()
+    try:
+        assert client.wait_for_servers(60.0, learn=False), "the nodes did not come up"
+        assert reset.wait_for_service(timeout_sec=30.0)
+        rss["before_first"] = {n: rss_mib(p.pid) for n, p in procs.items()}
+        for k in range(args.goals):
+            request = ResetScene.Request()
+            for name, (x, y) in (("can", scene.can_position), ("cup", scene.cup_position)):
+                dx, dy = rng.uniform(-args.displacement, args.displacement, 2)
+                request.objects.append(SceneObject(
+                    name=name, pose=pose_to_msg(types, [x + dx, y + dy, 0.0], [1.0, 0, 0, 0])))
+            future = reset.call_async(request)
+            client.executor.spin_until_future_complete(future, timeout_sec=10.0)
+            assert future.done() and future.result().success, "reset_scene failed"
+            end = time.monotonic() + 0.5
+            while time.monotonic() < end:  # the tracker and the nodes see the new scene
+                client.executor.spin_once(timeout_sec=0.05)
+            judge = TaskJudge("coke_in_cup")
+            t0 = time.monotonic()
+            assert client.execute(task_bag_path=bag)
+            while not client.is_task_complete(spin_time=0.1):
+                if "objects" in latest:
+                    judge.observe(_poses(latest["objects"], poses_to_arrays))
+                if time.monotonic() - t0 > 120.0:
+                    client.cancel()
+            end = time.monotonic() + 1.0  # the released can settles
+            while time.monotonic() < end:
+                client.executor.spin_once(timeout_sec=0.05)
+            judged, _ = judge.verdict(_poses(latest["objects"], poses_to_arrays))
+            ok = client.result == TaskResult.SUCCEEDED and judged
+            runs.append(dict(goal=k, success=bool(ok), code=client.result_code.name,
+                             judged=bool(judged), wall_s=round(time.monotonic() - t0, 2),
+                             message=client.result_message))
+            print(f"goal {k + 1:3d}/{args.goals}: {'ok  ' if ok else 'FAIL'} "
+                  f"{client.result_code.name} {client.result_message[:80]}", flush=True)
+            if k == 0:
+                rss["after_first"] = {n: rss_mib(p.pid) for n, p in procs.items()}
+        rss["after_last"] = {n: rss_mib(p.pid) for n, p in procs.items()}
+    finally:
+        client.close()
+        rclpy.try_shutdown()
+        for p in procs.values():
+            p.terminate()
+        for p in procs.values():
+            try:
+                p.wait(10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+    successes = sum(r["success"] for r in runs)
+    codes = collections.Counter(r["code"] for r in runs)
+    print(f"\n{successes}/{len(runs)} goals succeeded (judged by the simulator); codes: "
+          f"{dict(codes)}; {time.monotonic() - wall0:.0f} s wall time")
+    print("resident memory [MiB]   before goal 1  after goal 1  after the last  change from goal 1")
+    for name in procs:
+        s, a, b = (rss[k][name] for k in ("before_first", "after_first", "after_last"))
+        print(f"  {name:22s} {s:10.1f}  {a:12.1f}  {b:14.1f}  {b - a:+12.1f}")
+    with open(os.path.join(args.output, "summary.json"), "w") as handle:
+        json.dump(dict(goals=len(runs), successes=successes, codes=dict(codes), rss_mib=rss,
+                       runs=runs), handle, indent=2)
+    return 0 if successes == len(runs) else 1
+
+
+def _poses(msg, poses_to_arrays):
+    p, q = poses_to_arrays([o.pose for o in msg.objects])
+    return {o.name: (p[i], q[i]) for i, o in enumerate(msg.objects)}
+
+
+if __name__ == "__main__":
+    sys.exit(main())
