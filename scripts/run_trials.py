@@ -17,7 +17,8 @@ from a single demonstration); then N trials per (task, executing arm), each with
   for the cup in pouring, from the place the can is put back to (a person moves the cup to a
   free spot, not onto the spot the robot is about to set the can down on; that collision would
   not test the method; while no such path exists the push is tried again every 0.1 s),
-* tracking with 1 mm noise, 30 ms latency and 5 % dropouts.
+* tracking with 1 mm noise, 30 ms latency and 5 % dropouts at 30 Hz (``--noise``, ``--latency``,
+  ``--dropout``: a camera gives 5 mm, 100 ms and 20 %).
 
 Success (from the simulator state, ``sim_bridge.judge``): coke_in_cup - the can ends inside the
 cup; pouring - the can poured into the cup (tilted past 60 deg with its mouth above the rim, within
@@ -185,7 +186,7 @@ def run_trial(args):
                     push.update(retry_at=s.time + 0.1, missed="no free path for the push")
         judge.observe(s.object_poses())
 
-    tracker = SimulatedTracker(rate=30.0, noise=0.001, latency=0.03, dropout=0.05, seed=seed)
+    tracker = SimulatedTracker(rate=30.0, seed=seed, **_worker["tracking"])
     t0 = time.perf_counter()
     settings = ExecutionSettings(symmetric_objects=("can", "cup"))
     frames = _worker.get("frames")
@@ -211,8 +212,9 @@ def run_trial(args):
                 push_segment=push["segment"], push_time=round(push.get("time", -1.0), 2), **judged)
 
 
-def _init_worker(tasks):
+def _init_worker(tasks, tracking):
     _worker["tasks"] = tasks
+    _worker["tracking"] = tracking
 
 
 def main(argv=None) -> int:
@@ -224,12 +226,18 @@ def main(argv=None) -> int:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=1000)
     parser.add_argument("--output", default=os.path.join(ROOT, "output", "trials"))
+    parser.add_argument("--noise", type=float, default=0.001,
+                        help="standard deviation of the tracked positions' noise [m]")
+    parser.add_argument("--latency", type=float, default=0.03, help="tracking latency [s]")
+    parser.add_argument("--dropout", type=float, default=0.05,
+                        help="probability that a tracked observation is lost")
     parser.add_argument("--replay", nargs=3, metavar=("TASK", "ROBOT", "SEED"),
                         help="run one trial again and write a GIF of it")
     args = parser.parse_args(argv)
+    tracking = dict(noise=args.noise, latency=args.latency, dropout=args.dropout)
     if args.replay:
         name, robot, seed = args.replay[0], args.replay[1], int(args.replay[2])
-        _init_worker({name: learn(name, os.path.join(args.output, "demos"))})
+        _init_worker({name: learn(name, os.path.join(args.output, "demos"))}, tracking)
         _worker["frames"] = []
         res = run_trial((name, robot, 0, seed))
         print(json.dumps(res, indent=1))
@@ -250,13 +258,14 @@ def main(argv=None) -> int:
     if args.workers > 1:
         import multiprocessing as mp
 
-        with mp.get_context("fork").Pool(args.workers, initializer=_init_worker, initargs=(tasks,)) as pool:
+        with mp.get_context("fork").Pool(args.workers, initializer=_init_worker,
+                                                 initargs=(tasks, tracking)) as pool:
             for i, res in enumerate(pool.imap_unordered(run_trial, jobs)):
                 results.append(res)
                 if (i + 1) % 20 == 0:
                     print(f"{i + 1}/{len(jobs)} trials", flush=True)
     else:
-        _init_worker(tasks)
+        _init_worker(tasks, tracking)
         for job in jobs:
             results.append(run_trial(job))
     summary = {}

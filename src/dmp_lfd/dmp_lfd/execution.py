@@ -53,6 +53,7 @@ from typing import Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
+from .object_estimate import StillObjectEstimate
 from .segmentation import GripperAction
 
 __all__ = [
@@ -253,6 +254,12 @@ class ExecutionSettings:
         chain (:meth:`dmp_lfd.ik.CartesianIK.reach`).
     reach_center : tuple of float
         [m] centre of the reachable sphere (the arm's first joint) in the task frame.
+    tracking_gate : float
+        [m] tracked positions of an object are averaged while it stands still
+        (:class:`~dmp_lfd.object_estimate.StillObjectEstimate`); two observations in a row
+        farther than this from the average mean it moved. 0 uses every observation as it comes.
+    tracking_window : float
+        [s] how far back (from the newest observation) a still object's positions are averaged.
     """
 
     time_scale: float = 1.0
@@ -278,9 +285,11 @@ class ExecutionSettings:
     carried_height: float = 0.03
     future_stamp_tolerance: float = 0.2
     max_object_speed: float = 2.0
-    object_jump_tolerance: float = 0.05
+    object_jump_tolerance: float = 0.1
     reach_radius: float = 0.0
     reach_center: tuple = (0.0, 0.0, 0.0)
+    tracking_gate: float = 0.02
+    tracking_window: float = 1.0
 
     def validate(self) -> None:
         """Raise :class:`ExecutionError` (``INVALID_TIME_SCALE``) on a time scale outside
@@ -515,8 +524,10 @@ class TaskExecution:
         self.goal_updates = 0
         self.error: ExecutionError | None = None
         self.poses_dropped = 0  # tracked poses refused by :func:`observation_fault`
-        # name -> (position, quaternion wxyz, stamp [s])
+        # name -> (estimated position, quaternion wxyz, stamp [s]) of the newest observation
         self.objects: dict[str, tuple[np.ndarray, np.ndarray, float]] = {}
+        self._estimates: dict[str, StillObjectEstimate] = {}
+        self._observed: dict[str, np.ndarray] = {}  # name -> newest observed position
         # Heights [m] of the running segment's reference object and of the target when the
         # segment's first pose of that object came (:meth:`_check_not_carried`).
         self._carry_start: tuple[float, float] | None = None
@@ -567,7 +578,12 @@ class TaskExecution:
                     f"{stamp - old[2]:.3f} s (at most {allowed:.3f} m at max_object_speed "
                     f"{s.max_object_speed:g} m/s): a tracking glitch; the arm holds"))
                 return False
-        self.objects[name] = (p, q, stamp)
+        estimate = self._estimates.get(name)
+        if estimate is None:
+            estimate = self._estimates[name] = StillObjectEstimate(s.tracking_gate,
+                                                                   s.tracking_window)
+        self.objects[name] = (estimate.update(p, stamp), q, stamp)
+        self._observed[name] = p
         return True
 
     def update_objects(self, poses: Mapping[str, tuple], stamp: float,
@@ -744,7 +760,8 @@ class TaskExecution:
         name = seg.reference_object
         if limit <= 0.0 or name == seg.held_object:
             return
-        p, tool = self.objects[name][0], self._target[0]
+        # The observation, not the estimate: that waits for a second observation to follow a move.
+        p, tool = self._observed[name], self._target[0]
         if self._carry_start is None:
             self._carry_start = (float(p[2]), float(tool[2]))
             return

@@ -63,9 +63,10 @@ def test_a_cup_pushed_across_the_table_is_followed():
     def pushed(k, target):  # 10 cm sideways over the first 0.2 s, on the table
         return CUP + [0.0, 0.001 * min(k, 100), 0.0]
 
-    _run(ex, start, pushed, steps=300)
+    _run(ex, start, pushed, steps=800)  # it then stands still for longer than tracking_window
     assert ex.state != ExecutionState.FAILED
-    assert ex.goal[0] == pytest.approx(pushed(100, None) + OFFSET)
+    # Followed to within the goal update threshold (1 mm).
+    assert ex.goal[0] == pytest.approx(pushed(100, None) + OFFSET, abs=1e-3)
     assert ex.goal_updates > 10
 
 

@@ -49,9 +49,11 @@ def test_nan_and_future_poses_are_dropped_counted_and_hide_nothing():
     assert not ex.update_object("can", CAN + [math.nan, 0, 0], UNIT, 0.1, now=0.1)
     assert not ex.update_object("can", CAN + [0.02, 0, 0], UNIT, 1000.0, now=0.1)
     assert ex.poses_dropped == 2
-    # A later real pose is still taken: the future one did not become the newest.
+    # Later real poses are still taken (the future one did not become the newest): the can
+    # moved 3 cm, seen twice.
     assert ex.update_object("can", CAN + [0.03, 0, 0], UNIT, 0.2, now=0.2)
-    _step(ex, 0.2)
+    assert ex.update_object("can", CAN + [0.03, 0, 0], UNIT, 0.23, now=0.23)
+    _step(ex, 0.23)
     assert ex.goal[0] == pytest.approx(CAN + [0.03, 0, 0] + OFFSET)
 
 
@@ -84,9 +86,10 @@ def test_a_push_at_a_plausible_speed_is_followed():
 
 def test_a_goal_out_of_reach_is_implausible():
     ex = _approach(reach_radius=1.0, reach_center=(0.0, 0.0, 0.333), max_object_speed=0.0)
-    ex.update_object("can", CAN + [1.5, 0, 0], UNIT, 0.1, now=0.1)  # no speed check: reach only
+    for stamp in (0.1, 0.13):  # no speed check: reach only
+        ex.update_object("can", CAN + [1.5, 0, 0], UNIT, stamp, now=stamp)
     with pytest.raises(ExecutionError) as info:
-        _step(ex, 0.1)
+        _step(ex, 0.13)
     assert info.value.code == ExecuteErrorCode.OBJECT_IMPLAUSIBLE
     assert "beyond its reach" in str(info.value)
 
