@@ -106,7 +106,8 @@ class LfdClient:
     # -- learning -------------------------------------------------------------------------------
 
     def learn(self, demonstration, task_name: str, save: bool = True, robot_description: str = "",
-              end_effector_frame: str = "tcp", joint_names=None, timeout: float = 60.0):
+              end_effector_frame: str = "tcp", joint_names=None, timeout: float = 60.0,
+              overwrite: bool = False):
         """Learn a task; returns ``(task message, saved bag path or "")``.
 
         Parameters
@@ -116,6 +117,9 @@ class LfdClient:
             :func:`dmp_lfd.bag_io.read_demonstration`).
         robot_description, end_effector_frame, joint_names
             For a bag: the demonstrating robot, its frame and the arm joints to keep.
+        overwrite : bool
+            With ``save``: replace a task bag of the same name (otherwise the service answers
+            ``TASK_EXISTS``).
 
         Raises
         ------
@@ -138,6 +142,7 @@ class LfdClient:
         request.demonstration = demonstration
         request.task_name = task_name
         request.save = bool(save)
+        request.overwrite = bool(overwrite)
         if not self._learn.wait_for_service(timeout_sec=min(timeout, 10.0)):
             raise TimeoutError("/learn_dmp_lfd is not available")
         future = self._learn.call_async(request)

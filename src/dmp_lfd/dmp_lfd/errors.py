@@ -14,7 +14,10 @@ __all__ = [
     "LearningError",
     "RobotModelError",
     "InvalidRobotDescription",
+    "DescriptionNotAllowed",
+    "DescriptionTooLarge",
     "UnknownJoint",
+    "MissingJoint",
     "FrameNotFound",
 ]
 
@@ -58,18 +61,50 @@ class LearningError(ValueError):
 
 
 class RobotModelError(LearningError):
-    """A robot description problem (base class of the three below)."""
+    """A robot description problem (base class of the ones below)."""
 
 
 class InvalidRobotDescription(RobotModelError):
-    """The description is neither a loadable URDF/MJCF file nor a known robot name."""
+    """The description is neither a loadable URDF/MJCF file or text nor a known robot name.
+
+    The message quotes a long description (URDF/MJCF text) by its first characters only.
+    """
 
     def __init__(self, description: str, reason: str):
+        quoted = description if len(description) <= 80 else description[:60] + " ..."
         super().__init__(
             ErrorCode.INVALID_ROBOT_DESCRIPTION,
-            f"robot_description {description!r}: {reason}",
+            f"robot_description {quoted!r}: {reason}",
         )
         self.description = description
+
+
+class DescriptionNotAllowed(RobotModelError):
+    """A description path outside the allowed directories.
+
+    The message is the same whether the path exists or not, and names only the directories, so
+    the service cannot be used to probe for files.
+    """
+
+    def __init__(self, directories: Sequence[str]):
+        super().__init__(
+            ErrorCode.INVALID_ROBOT_DESCRIPTION,
+            "robot_description is neither a known robot name, URDF/MJCF text, nor a file under "
+            f"model_directories {list(directories)}",
+        )
+        self.directories = list(directories)
+
+
+class DescriptionTooLarge(RobotModelError):
+    """A description above a size limit (``limit`` named by ``parameter``, in ``unit``)."""
+
+    def __init__(self, what: str, size: int, parameter: str, limit: int, unit: str):
+        super().__init__(
+            ErrorCode.ROBOT_DESCRIPTION_TOO_LARGE,
+            f"robot_description: {what} has {size} {unit}, more than {parameter} = {limit}",
+        )
+        self.size = size
+        self.limit = limit
 
 
 class UnknownJoint(RobotModelError):
@@ -83,6 +118,25 @@ class UnknownJoint(RobotModelError):
         )
         self.joints = list(joints)
         self.valid = list(valid)
+
+
+class MissingJoint(RobotModelError):
+    """Joints of the chain to the end-effector frame that the demonstration does not give.
+
+    Those not in ``settable`` (the model's 1-DoF joints) cannot be given at all.
+    """
+
+    def __init__(self, joints: Sequence[str], frame: str, given: Sequence[str],
+                 settable: Sequence[str] | None = None):
+        unsettable = [j for j in joints if settable is not None and j not in settable]
+        note = (f"; {unsettable} have more than one configuration value, which joint_names "
+                "cannot set" if unsettable else "")
+        super().__init__(
+            ErrorCode.MISSING_JOINT,
+            f"joint_trajectory.joint_names: joint(s) {list(joints)} of the chain to "
+            f"end_effector_frame {frame!r} are missing (given: {list(given)}){note}",
+        )
+        self.joints = list(joints)
 
 
 class FrameNotFound(RobotModelError):

@@ -5,7 +5,10 @@
 
 The demonstration bag is what ``ros2 bag record /joint_states /gripper_width /tracked_objects``
 writes (MCAP or sqlite3); the task bag is an MCAP rosbag2 bag with one ``lfd_msgs/DMPLfDTask``.
-Segmentation parameters (thesis Table 4.1) are options named like the node's parameters.
+Segmentation parameters (thesis Table 4.1) and the demonstration limits (``--max-samples``,
+``--min-sample-spacing``, ``--max-duration``, ``--max-joints``, ``--max-objects``,
+``--max-gripper-width``) are options named like the node's parameters; ``--robot`` may be any
+readable file. An existing task bag is replaced only with ``--overwrite``.
 Exit status: 0 on success, 2 on a learning error (the message names the problem), 1 otherwise.
 """
 
@@ -18,10 +21,13 @@ import time
 
 from . import bag_io
 from .errors import LearningError
-from .parameters import PARAMETER_SPECS, DmpSettings, SegmentationParameters
+from .parameters import (DEMONSTRATION_LIMIT_NAMES, LIMIT_SPECS, PARAMETER_SPECS, DmpSettings,
+                         LearningLimits, SegmentationParameters)
 from .robot_model import RobotModel
 from .segmentation import EventKind, GripperAction
-from .task_learning import learn_task
+from .task_learning import check_task_bag_free, learn_task
+
+_DEMONSTRATION_LIMITS = [spec for spec in LIMIT_SPECS if spec.name in DEMONSTRATION_LIMIT_NAMES]
 
 
 def _parser(figures_only: bool) -> argparse.ArgumentParser:
@@ -37,6 +43,8 @@ def _parser(figures_only: bool) -> argparse.ArgumentParser:
     if not figures_only:
         p.add_argument("--out", required=True, help="directory for the task bag")
         p.add_argument("--name", default="", help="task name (default: the bag's name)")
+        p.add_argument("--overwrite", action="store_true",
+                       help="replace an existing task bag of that name in --out")
     p.add_argument("--figures", default="", required=figures_only,
                    help="directory for the segmentation figures (PNG)")
     p.add_argument("--joint-states-topic", default="/joint_states")
@@ -45,6 +53,10 @@ def _parser(figures_only: bool) -> argparse.ArgumentParser:
     for spec in PARAMETER_SPECS:
         p.add_argument("--" + spec.name.replace("_", "-"), type=float, default=spec.default,
                        metavar=spec.unit.upper().replace("/", "_"),
+                       help=f"{spec.description} Default {spec.default} {spec.unit}.")
+    for spec in _DEMONSTRATION_LIMITS:
+        p.add_argument("--" + spec.name.replace("_", "-"), type=type(spec.default),
+                       default=spec.default, metavar=spec.unit.upper(),
                        help=f"{spec.description} Default {spec.default} {spec.unit}.")
     p.add_argument("--roll-axis", type=int, default=2, choices=(0, 1, 2))
     p.add_argument("--no-put-back-reference", dest="put_back_reference", action="store_false",
@@ -61,7 +73,11 @@ def run(argv=None, figures_only: bool = False) -> int:
     params = SegmentationParameters(
         **{s.name: getattr(args, s.name) for s in PARAMETER_SPECS}, roll_axis=args.roll_axis,
         put_back_reference=args.put_back_reference)
+    limits = LearningLimits(**{s.name: getattr(args, s.name) for s in _DEMONSTRATION_LIMITS})
+    out_path = "" if figures_only else os.path.join(args.out, name)
     try:
+        if out_path:
+            check_task_bag_free(out_path, args.overwrite)  # before the work
         t0 = time.perf_counter()
         known = None
         models = {}
@@ -77,7 +93,8 @@ def run(argv=None, figures_only: bool = False) -> int:
             joint_names=joints, known_joints=known)
         t1 = time.perf_counter()
         result = learn_task(demo, name or "segmentation", params,
-                            DmpSettings(args.n_basis, args.formulation), robot_models=models)
+                            DmpSettings(args.n_basis, args.formulation), robot_models=models,
+                            limits=limits)
         t2 = time.perf_counter()
     except LearningError as exc:
         print(f"error {exc.code.name} ({int(exc.code)}): {exc}", file=sys.stderr)
@@ -90,9 +107,9 @@ def run(argv=None, figures_only: bool = False) -> int:
         print(f"  segment {k + 1}: {s.start_time:7.3f} -> {s.end_time:7.3f} s  "
               f"{EventKind(s.event_kind).name.lower():9s} gripper {action:7s} "
               f"reference {s.reference_object or '-':8s} held {s.held_object or '-'}")
-    if not figures_only:
+    if out_path:
         os.makedirs(args.out, exist_ok=True)
-        path = bag_io.write_task(result.task, os.path.join(args.out, name))
+        path = bag_io.write_task(result.task, out_path, overwrite=args.overwrite)
         print(f"task bag: {path}")
     if args.figures:
         from .figures import render_segmentation_figures

@@ -3,12 +3,17 @@
 A thin adapter (thesis section 4.1.2, ``learn_dmp_lfd_srv``): the request's demonstration becomes
 numpy (:mod:`dmp_lfd.conversions`), :func:`dmp_lfd.task_learning.learn_task` learns the task, and
 the task goes back in the response and, when asked, into a rosbag2 bag (MCAP) in the
-``output_directory`` parameter. Bad input gets ``success = false``, an error code and a message
-naming the problem; the node keeps serving.
+``output_directory`` parameter (an existing bag only with ``overwrite``). Bad input gets
+``success = false``, an error code and a message naming the problem; the node keeps serving.
 
 Parameters: every entry of thesis Table 4.1 (see :mod:`dmp_lfd.parameters`, read at each request,
 so ``ros2 param set`` applies to the next one), ``roll_axis``, ``put_back_reference``,
-``n_basis``, ``formulation``, ``output_directory`` and ``max_samples``.
+``n_basis``, ``formulation``, ``output_directory``; and, read-only (a client able to change them
+could lift them), the request limits of :data:`dmp_lfd.parameters.LIMIT_SPECS` (``max_samples``,
+``max_message_samples``, ``min_sample_spacing``, ``max_duration``, ``max_joints``,
+``max_objects``, ``max_gripper_width``, ``max_description_size``, ``max_description_joints``)
+and ``model_directories``, the only directories a ``robot_description`` file may be read from
+(default none: built-in robot names and URDF/MJCF text only).
 """
 
 from __future__ import annotations
@@ -20,15 +25,17 @@ import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from lfd_msgs.srv import LearnDMPLfD
 
 from . import bag_io
 from .conversions import RclpyTypes, demonstration_from_msg, task_to_msg
-from .demonstration import DEFAULT_MAX_SAMPLES
+from .demonstration import check_sizes
 from .errors import ErrorCode, LearningError
-from .parameters import PARAMETER_SPECS, DmpSettings, SegmentationParameters
-from .task_learning import learn_task, validate_task_name
+from .parameters import (LIMIT_SPECS, PARAMETER_SPECS, DmpSettings, LearningLimits,
+                         SegmentationParameters)
+from .task_learning import check_task_bag_free, learn_task, validate_task_name
 
 NODE_NAME = "learn_dmp_lfd"
 SERVICE_NAME = "learn_dmp_lfd"
@@ -63,9 +70,28 @@ class LearnNode(Node):
                         "(eq. 2.1)"))
         self.declare_parameter("output_directory", DEFAULT_OUTPUT_DIRECTORY, ParameterDescriptor(
             description="Directory the task bags are saved in (created when needed)"))
-        self.declare_parameter("max_samples", DEFAULT_MAX_SAMPLES, ParameterDescriptor(
-            description="Largest demonstration accepted [samples] (default 10 min at 1 kHz)",
-            integer_range=[IntegerRange(from_value=2, to_value=100_000_000, step=1)]))
+        for spec in LIMIT_SPECS:
+            if isinstance(spec.default, int):
+                self.declare_parameter(spec.name, spec.default, ParameterDescriptor(
+                    description=f"{spec.description} [{spec.unit}]", read_only=True,
+                    integer_range=[IntegerRange(from_value=int(spec.minimum),
+                                                to_value=int(spec.maximum), step=1)]))
+            else:
+                self.declare_parameter(spec.name, float(spec.default), ParameterDescriptor(
+                    description=f"{spec.description} [{spec.unit}]", read_only=True,
+                    floating_point_range=[FloatingPointRange(
+                        from_value=float(spec.minimum), to_value=float(spec.maximum), step=0.0)]))
+        self.declare_parameter("model_directories", Parameter.Type.STRING_ARRAY,
+                               ParameterDescriptor(
+                                   description="Directories a robot_description file may be in "
+                                               "(links and '..' resolved); empty: only built-in "
+                                               "robot names and URDF/MJCF text",
+                                   read_only=True))
+        directories = self.get_parameter_or(
+            "model_directories", Parameter("model_directories", value=[])).value or []
+        self._limits = LearningLimits(
+            **{spec.name: type(spec.default)(self._parameter(spec.name)) for spec in LIMIT_SPECS},
+            model_directories=tuple(d for d in directories if d))
         self._types = RclpyTypes()
         self._robot_models: dict = {}
         _warm_up()
@@ -75,7 +101,7 @@ class LearnNode(Node):
     def _parameter(self, name):
         return self.get_parameter(name).value
 
-    def _settings(self) -> tuple[SegmentationParameters, DmpSettings, int, Path]:
+    def _settings(self) -> tuple[SegmentationParameters, DmpSettings, LearningLimits, Path]:
         params = SegmentationParameters(
             **{spec.name: float(self._parameter(spec.name)) for spec in PARAMETER_SPECS},
             roll_axis=int(self._parameter("roll_axis")),
@@ -87,27 +113,34 @@ class LearnNode(Node):
                                 f"parameter formulation {formulation!r}: 'modified' or 'original'")
         dmp = DmpSettings(n_basis=int(self._parameter("n_basis")), formulation=formulation)
         out = Path(os.path.expanduser(str(self._parameter("output_directory"))))
-        return params, dmp, int(self._parameter("max_samples")), out
+        return params, dmp, self._limits, out
 
     def _on_learn(self, request, response):
         try:
-            params, dmp, max_samples, out_dir = self._settings()
-            n = max(len(request.demonstration.joint_trajectory.points),
-                    len(request.demonstration.sample_times))
-            if n > max_samples:  # before converting a huge message
-                raise LearningError(
-                    ErrorCode.DEMONSTRATION_TOO_LARGE,
-                    f"joint_trajectory.points: {n} samples, more than max_samples = {max_samples}")
+            params, dmp, limits, out_dir = self._settings()
+            msg = request.demonstration
+            n_joints = len(msg.joint_trajectory.joint_names)
+            per_sample = max(len(msg.joint_trajectory.points), len(msg.end_effector_poses))
+            check_sizes(  # before converting a huge message
+                max(per_sample, len(msg.sample_times), len(msg.gripper_width),
+                    -(-len(msg.joint_positions) // max(n_joints, 1))),
+                n_joints, len(msg.objects), limits, n_message_samples=per_sample)
             name = request.task_name or ("" if request.save else "task")
             if request.save:
                 bag_path = _bag_path(out_dir, name)
-            demo = demonstration_from_msg(request.demonstration, source="service request")
-            result = learn_task(demo, name, params, dmp, max_samples, self._robot_models)
+                check_task_bag_free(bag_path, request.overwrite)  # before learning
+            demo = demonstration_from_msg(msg, source="service request")
+            result = learn_task(demo, name, params, dmp, robot_models=self._robot_models,
+                                limits=limits)
             response.task = task_to_msg(result.task, self._types)
             if request.save:
                 try:
                     out_dir.mkdir(parents=True, exist_ok=True)
-                    response.bag_path = bag_io.write_task(result.task, bag_path)
+                    response.bag_path = bag_io.write_task(result.task, bag_path,
+                                                          overwrite=request.overwrite)
+                except FileExistsError as exc:  # appeared while learning, or not a bag
+                    code = ErrorCode.SAVE_FAILED if request.overwrite else ErrorCode.TASK_EXISTS
+                    raise LearningError(code, f"saving to {bag_path}: {exc}")
                 except OSError as exc:
                     raise LearningError(ErrorCode.SAVE_FAILED, f"saving to {bag_path}: {exc}")
             response.success = True

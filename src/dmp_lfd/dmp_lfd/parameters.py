@@ -23,6 +23,37 @@ Defaults, and where they differ from Table 4.1
   the place the released object was grasped from (see
   :func:`dmp_lfd.segmentation.assign_reference_objects`). Putting a can back where it stood then
   does not follow the cup it was poured into when someone moves the cup.
+
+Limits of one learning request
+------------------------------
+:data:`LIMIT_SPECS` bounds what one request may cost; :class:`LearningLimits` carries them to
+:func:`dmp_lfd.demonstration.validate_demonstration` and the robot model loader, which refuse a
+request outside them with its own error code before any work. At the defaults, a request of the
+largest size they allow stays below 1 GB of the learning node's memory (at most 670 MiB) and 2 s
+of service time (at most 1.7 s; measured with a learn_node process and an rclpy client, see the
+README):
+
+- ``max_samples`` 200,000: 200 s at 1 kHz, 400 s at the 500 Hz of a UR arm (the thesis's
+  demonstrations last about 30 s). The service time grows with samples x (joints + objects):
+  300,000 samples with 16 joints and 32 objects took 1.3 to 2.4 s, 600,000 with 7 joints and
+  32 objects 1.6 to 3 s.
+- ``max_message_samples`` 25,000: the forms with one message per sample
+  (``joint_trajectory.points``, ``end_effector_poses``) cost rclpy about 30 and 13 us a sample
+  to deserialize before the node sees the request (60,000 points: 1.9 s); the compact form
+  (``sample_times``, ``joint_positions``) costs nanoseconds a sample.
+- ``min_sample_spacing`` 0.1 ms: 10 kHz, above any arm's joint-state rate with its jitter. Closer
+  samples make the velocities meaningless (the smoothing used to build ``8 sigma / dt`` taps).
+- ``max_duration`` 3600 s: an hour; times beyond any demonstration (such as 1e300 s) are refused.
+- ``max_joints`` 16: an arm, its gripper's joints and a few more; forward kinematics and the
+  request grow with samples x joints.
+- ``max_objects`` 32: the segmentation keeps a distance per object and sample.
+- ``max_gripper_width`` 0.5 m: wider than any parallel gripper; a width outside 0 .. 0.5 m is a
+  unit or sensor error.
+- ``max_description_size`` 1 MiB: a URDF/MJCF for kinematics is tens of kB (the built-in UR5e and
+  Panda MJCF files are 27 and 34 kB); checked before a file is read.
+- ``max_description_joints`` 128: Pinocchio's MJCF parser needs memory growing with the cube of
+  the joint count (about 75 MB for 128 joints, 1 GB for 300, 10 GB for 700), whatever the text's
+  size.
 """
 
 from __future__ import annotations
@@ -30,7 +61,8 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from typing import NamedTuple
 
-__all__ = ["ParameterSpec", "PARAMETER_SPECS", "SegmentationParameters", "DmpSettings"]
+__all__ = ["ParameterSpec", "PARAMETER_SPECS", "LIMIT_SPECS", "DEMONSTRATION_LIMIT_NAMES",
+           "LearningLimits", "SegmentationParameters", "DmpSettings"]
 
 
 class ParameterSpec(NamedTuple):
@@ -70,6 +102,61 @@ PARAMETER_SPECS: tuple[ParameterSpec, ...] = (
                   "Standard deviation of the Gaussian smoothing of velocities and of the end-effector "
                   "path before the proximity test (not given in the thesis)."),
 )
+
+
+#: Limits of one learning request (see the module docstring for the defaults). Integer defaults
+#: are integer parameters of the node.
+LIMIT_SPECS: tuple[ParameterSpec, ...] = (
+    ParameterSpec("max_samples", 200_000, "samples", 2, 100_000_000,
+                  "Largest demonstration accepted (default 200 s at 1 kHz, 400 s at 500 Hz)."),
+    ParameterSpec("max_message_samples", 25_000, "samples", 2, 100_000_000,
+                  "Largest demonstration accepted in the message-per-sample forms "
+                  "(joint_trajectory.points, end_effector_poses): rclpy makes Python objects of "
+                  "every point and pose before the node sees the request; longer ones use the "
+                  "compact form (sample_times, joint_positions)."),
+    ParameterSpec("min_sample_spacing", 1e-4, "s", 1e-6, 1.0,
+                  "Smallest time between two consecutive samples accepted."),
+    ParameterSpec("max_duration", 3600.0, "s", 1.0, 86_400.0,
+                  "Longest demonstration accepted (first to last sample)."),
+    ParameterSpec("max_joints", 16, "joints", 1, 1000,
+                  "Most joint names accepted in one demonstration."),
+    ParameterSpec("max_objects", 32, "objects", 1, 1000,
+                  "Most objects accepted in one demonstration."),
+    ParameterSpec("max_gripper_width", 0.5, "m", 1e-3, 10.0,
+                  "Widest gripper opening accepted; openings outside 0 .. this are refused."),
+    ParameterSpec("max_description_size", 1_048_576, "bytes", 1024, 67_108_864,
+                  "Largest robot_description accepted, as text or as a file (checked before "
+                  "reading it)."),
+    ParameterSpec("max_description_joints", 128, "joints", 1, 256,
+                  "Most joints a URDF/MJCF robot_description may declare (Pinocchio's MJCF "
+                  "parser needs memory growing with the cube of the joint count)."),
+)
+
+#: The limits that concern the demonstration itself (also options of ``learn_cli``).
+DEMONSTRATION_LIMIT_NAMES = ("max_samples", "min_sample_spacing", "max_duration", "max_joints",
+                             "max_objects", "max_gripper_width")
+_LIMIT_DEFAULTS = {spec.name: spec.default for spec in LIMIT_SPECS}
+
+
+@dataclass(frozen=True)
+class LearningLimits:
+    """Bounds on one learning request (see :data:`LIMIT_SPECS` for units and ranges).
+
+    ``model_directories``: the directories a robot description file may be in (links and ``..``
+    resolved); ``None`` allows any readable path (a local user's tools), an empty tuple none
+    (built-in robot names and URDF/MJCF text only, the service's default).
+    """
+
+    max_samples: int = _LIMIT_DEFAULTS["max_samples"]
+    max_message_samples: int = _LIMIT_DEFAULTS["max_message_samples"]
+    min_sample_spacing: float = _LIMIT_DEFAULTS["min_sample_spacing"]
+    max_duration: float = _LIMIT_DEFAULTS["max_duration"]
+    max_joints: int = _LIMIT_DEFAULTS["max_joints"]
+    max_objects: int = _LIMIT_DEFAULTS["max_objects"]
+    max_gripper_width: float = _LIMIT_DEFAULTS["max_gripper_width"]
+    max_description_size: int = _LIMIT_DEFAULTS["max_description_size"]
+    max_description_joints: int = _LIMIT_DEFAULTS["max_description_joints"]
+    model_directories: tuple | None = None
 
 
 @dataclass

@@ -1,9 +1,15 @@
 """Kinematic model of the demonstration robot on Pinocchio (thesis section 3.2.2, first step).
 
-:class:`RobotModel` loads a URDF or MJCF file (or a built-in robot name through
+:class:`RobotModel` loads a URDF or MJCF file, URDF/MJCF text, or a built-in robot name (through
 ``sim_bridge.robots.model_path``) and computes the end-effector pose of many joint samples at once.
 The Pinocchio ``model``/``data`` and the end-effector ``frame_id`` stay public so inverse kinematics
 can reuse the same model.
+
+A description from an untrusted caller (the learning service) is loaded with limits: files only
+from allowed directories (links and ``..`` resolved, one message for every path outside them,
+existing or not), a size checked before reading, and a joint count and XML depth checked by a
+streaming parse before Pinocchio sees the text (its parsers recurse per level and crash on deep
+trees; its MJCF parser's memory grows with the cube of the joint count).
 
 Forward kinematics of a serial chain of 1-DoF joints (revolute or prismatic, any axis) is evaluated
 for all samples together with numpy: per joint one batched rotation and translation, identical to
@@ -15,47 +21,176 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import re
+import tempfile
+import xml.parsers.expat
 from typing import Sequence
 
 import numpy as np
 from dmp_core import HAVE_NUMBA, jit
 
-from .errors import FrameNotFound, InvalidRobotDescription, UnknownJoint
+from .errors import (DescriptionNotAllowed, DescriptionTooLarge, FrameNotFound,
+                     InvalidRobotDescription, UnknownJoint)
 from .transforms import quaternion_from_matrix
 
-__all__ = ["RobotModel", "resolve_description"]
+__all__ = ["RobotModel", "resolve_description", "description_format", "MAX_XML_DEPTH"]
 
 _URDF_SUFFIXES = (".urdf",)
 _MJCF_SUFFIXES = (".xml", ".mjcf")
 
+#: XML nesting deeper than this is refused before parsing (the real robots' MJCF files nest about
+#: 15 levels; Pinocchio's parsers recurse per level and overflow the stack at a few thousand).
+MAX_XML_DEPTH = 256
 
-def resolve_description(description: str) -> str:
-    """File path of a robot description given as a path or a built-in robot name.
+_ELEMENT_NAME = re.compile(r"[A-Za-z_][\w.:-]*")
+_SPACE = re.compile(r"\s*")
 
-    Parameters
-    ----------
-    description : str
-        A URDF (``.urdf``) or MJCF (``.xml``, ``.mjcf``) file path, or a robot name that
-        ``sim_bridge.robots.model_path(name)`` knows (e.g. ``"ur5e"``, ``"panda"``). Without
-        sim_bridge, robosuite's ``robots/<name>/robot.xml`` asset is used when installed.
 
-    Returns
-    -------
-    str
-        Absolute path of an existing file.
+def _root_element(text: str) -> str:
+    """Name of the first element after an XML declaration and comments, "" if none (linear)."""
+    pos = _SPACE.match(text).end()
+    while True:
+        for opening, closing in (("<?", "?>"), ("<!--", "-->")):
+            if text.startswith(opening, pos):
+                end = text.find(closing, pos + len(opening))
+                if end < 0:
+                    return ""
+                pos = _SPACE.match(text, end + len(closing)).end()
+                break
+        else:
+            break
+    match = _ELEMENT_NAME.match(text, pos + 1) if text.startswith("<", pos) else None
+    return match.group(0) if match else ""
+
+
+def description_format(description: str) -> str | None:
+    """``"urdf"`` or ``"mjcf"`` when ``description`` is URDF/MJCF text, None for a name or a path.
+
+    Text is recognised by its markup: it starts with ``<`` and its root element is ``<robot>``
+    (URDF) or ``<mujoco>`` (MJCF).
 
     Raises
     ------
     InvalidRobotDescription
-        Empty, a missing file, or an unknown name.
+        Markup with another root element, or with a DOCTYPE.
     """
+    if not description.lstrip().startswith("<"):
+        return None
+    root = _root_element(description)
+    if root == "robot":
+        return "urdf"
+    if root == "mujoco":
+        return "mjcf"
+    raise InvalidRobotDescription(description,
+                                  "XML text whose root element is neither <robot> (URDF) nor "
+                                  "<mujoco> (MJCF), or with a DOCTYPE")
+
+
+class _Refused(Exception):
+    """Raised from inside the streaming parse to stop it."""
+
+
+def _check_structure(text: str, fmt: str, max_joints: int, description: str,
+                     allow_include: bool) -> None:
+    """Count the joints and the nesting depth of URDF/MJCF ``text`` with expat (streaming, O(size)).
+
+    URDF joints are the ``<joint>`` children of ``<robot>`` (not those inside ``<transmission>``);
+    MJCF joints every ``<joint>`` and ``<freejoint>`` outside ``<default>``.
+
+    Raises
+    ------
+    DescriptionTooLarge
+        More than ``max_joints`` joints.
+    InvalidRobotDescription
+        Not well-formed, a DTD, nesting deeper than :data:`MAX_XML_DEPTH`, or an MJCF
+        ``<include>`` when not ``allow_include`` (text must not make the node read files).
+    """
+    parser = xml.parsers.expat.ParserCreate()
+    stack: list[str] = []
+    joints = 0
+    in_default = 0
+
+    def start(name, _attrs):
+        nonlocal joints, in_default
+        stack.append(name)
+        if len(stack) > MAX_XML_DEPTH:
+            raise _Refused(f"XML nested deeper than {MAX_XML_DEPTH} levels")
+        if fmt == "urdf":
+            joints += name == "joint" and len(stack) == 2
+        else:
+            in_default += name == "default"
+            joints += name in ("joint", "freejoint") and not in_default
+            if name == "include" and not allow_include:
+                raise _Refused("MJCF text may not <include> files")
+        if joints > max_joints:
+            raise DescriptionTooLarge("the model", joints, "max_description_joints", max_joints,
+                                      "joints or more")
+
+    def end(name):
+        nonlocal in_default
+        in_default -= name == "default" and fmt == "mjcf"
+        stack.pop()
+
+    def doctype(*_args):
+        raise _Refused("a DTD is not accepted")
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = end
+    parser.StartDoctypeDeclHandler = doctype
+    try:
+        parser.Parse(text, True)
+    except _Refused as exc:
+        raise InvalidRobotDescription(description, str(exc)) from None
+    except xml.parsers.expat.ExpatError as exc:
+        raise InvalidRobotDescription(description, f"not well-formed XML ({exc})") from None
+
+
+def _check_text_size(text: str, max_size: int) -> None:
+    size = len(text.encode("utf-8")) if len(text) <= max_size else len(text)
+    if size > max_size:
+        raise DescriptionTooLarge("the text", size, "max_description_size", max_size,
+                                  "bytes or more" if len(text) > max_size else "bytes")
+
+
+def _file_under(path: str, directories: Sequence[str], description: str) -> str:
+    """The real path of ``path`` if it is a file under one of ``directories``.
+
+    A relative path is looked up in each directory in turn. Links and ``..`` are resolved first,
+    so neither leads out.
+
+    Raises
+    ------
+    DescriptionNotAllowed
+        Outside every directory: the same message whether the path exists or not.
+    InvalidRobotDescription
+        Under a directory, but not a regular file there.
+    """
+    roots = [os.path.realpath(os.path.expanduser(d)) for d in directories if d]
+    candidates = [path] if os.path.isabs(path) else [os.path.join(r, path) for r in roots]
+    inside = False
+    for candidate in candidates:
+        real = os.path.realpath(candidate)
+        if not any(os.path.commonpath([real, root]) == root for root in roots):
+            continue
+        inside = True
+        if os.path.isfile(real):  # regular files only: no FIFO or device to block on
+            return real
+    if inside:
+        raise InvalidRobotDescription(description, f"no such file under model_directories {roots}")
+    raise DescriptionNotAllowed(roots)
+
+
+def _resolve(description: str, allowed_directories: Sequence[str] | None) -> tuple[str, bool]:
+    """``(absolute file path, True when the description was a path and not a robot name)``."""
     if not description:
         raise InvalidRobotDescription(description, "empty (needed when end_effector_poses is empty)")
     path = os.path.expanduser(description)
     if os.path.sep in description or path.lower().endswith(_URDF_SUFFIXES + _MJCF_SUFFIXES):
+        if allowed_directories is not None:
+            return _file_under(path, allowed_directories, description), True
         if not os.path.isfile(path):
             raise InvalidRobotDescription(description, "no such file")
-        return os.path.abspath(path)
+        return os.path.abspath(path), True
     reason = "not a file and not a known robot name"
     try:
         from sim_bridge import robots  # optional: the simulation package's robot registry
@@ -63,7 +198,7 @@ def resolve_description(description: str) -> str:
         robots = None
     if robots is not None:
         try:
-            return os.path.abspath(str(robots.model_path(description)))
+            return os.path.abspath(str(robots.model_path(description))), False
         except (KeyError, ValueError, FileNotFoundError) as exc:
             known = sorted(getattr(robots, "ROBOTS", {}))
             reason = f"unknown robot name ({exc}); known: {known}"
@@ -75,8 +210,38 @@ def resolve_description(description: str) -> str:
                 "robot.xml",
             )
             if os.path.isfile(asset):
-                return asset
+                return asset, False
     raise InvalidRobotDescription(description, reason)
+
+
+def resolve_description(description: str,
+                        allowed_directories: Sequence[str] | None = None) -> str:
+    """File path of a robot description given as a path or a built-in robot name.
+
+    Parameters
+    ----------
+    description : str
+        A URDF (``.urdf``) or MJCF (``.xml``, ``.mjcf``) file path, or a robot name that
+        ``sim_bridge.robots.model_path(name)`` knows (e.g. ``"ur5e"``, ``"panda"``). Without
+        sim_bridge, robosuite's ``robots/<name>/robot.xml`` asset is used when installed.
+    allowed_directories : sequence of str, optional
+        When given, a path must lead (links and ``..`` resolved) to a file under one of these; a
+        relative path is looked up in each. None (the default) accepts any existing file, for
+        trusted callers (the controller and execution nodes' own parameters, the command line).
+
+    Returns
+    -------
+    str
+        Absolute path of an existing file.
+
+    Raises
+    ------
+    InvalidRobotDescription
+        Empty, a missing file, or an unknown name.
+    DescriptionNotAllowed
+        A path outside ``allowed_directories`` (the same message whether it exists or not).
+    """
+    return _resolve(description, allowed_directories)[0]
 
 
 class RobotModel:
@@ -119,23 +284,64 @@ class RobotModel:
         self._chain = self._build_chain()
 
     @classmethod
-    def from_description(cls, description: str, end_effector_frame: str) -> "RobotModel":
-        """Load a URDF or MJCF file, or a built-in robot name (see :func:`resolve_description`).
+    def from_description(
+        cls,
+        description: str,
+        end_effector_frame: str,
+        allowed_directories: Sequence[str] | None = None,
+        max_size: int | None = None,
+        max_joints: int | None = None,
+    ) -> "RobotModel":
+        """Load a built-in robot name, URDF/MJCF text, or a URDF/MJCF file.
+
+        Parameters
+        ----------
+        description : str
+            A robot name or a file path (see :func:`resolve_description`), or URDF/MJCF text
+            (see :func:`description_format`).
+        end_effector_frame : str
+        allowed_directories : sequence of str, optional
+            Directories a file must be under; None (default) accepts any path.
+        max_size : int, optional
+            Largest text or file accepted [bytes]; a file's size is checked before it is read.
+        max_joints : int, optional
+            Most joints the text or file may declare, counted before Pinocchio parses it.
+
+        The limits apply to text and files, not to built-in robot names. Without them (the
+        defaults) any file is loaded as it is, as trusted callers need.
 
         Raises
         ------
         InvalidRobotDescription
-            The file cannot be found or parsed.
+            The description cannot be found or parsed.
+        DescriptionNotAllowed
+            A path outside ``allowed_directories``.
+        DescriptionTooLarge
+            Above ``max_size`` or ``max_joints``.
         FrameNotFound
             ``end_effector_frame`` is not a frame (link, body or site) of the model; the message
             lists the frames.
         """
         import pinocchio as pin
 
-        path = resolve_description(description)
+        if max_size is not None:
+            _check_text_size(description, max_size)
+        fmt = description_format(description)
+        if fmt is not None:
+            if max_joints is not None:
+                _check_structure(description, fmt, max_joints, description, allow_include=False)
+            return cls(_model_from_text(pin, description, fmt), end_effector_frame, "")
+        path, is_file = _resolve(description, allowed_directories)
+        limited = is_file and (max_size is not None or max_joints is not None)
+        fmt = "urdf" if path.lower().endswith(_URDF_SUFFIXES) else "mjcf"
+        if limited:
+            text = _read_limited(path, max_size, description)
+            if max_joints is not None:
+                _check_structure(text, fmt, max_joints, description, allow_include=True)
         try:
-            if path.lower().endswith(_URDF_SUFFIXES):
-                model = pin.buildModelFromUrdf(path)
+            if fmt == "urdf":
+                # The checked text itself, so the file cannot change between check and parse.
+                model = pin.buildModelFromXML(text) if limited else pin.buildModelFromUrdf(path)
             else:
                 model = pin.buildModelFromMJCF(path)
         except Exception as exc:  # pinocchio raises plain ValueError/RuntimeError on parse errors
@@ -271,6 +477,41 @@ class RobotModel:
             rot[i] = placement.rotation
             pos[i] = placement.translation
         return rot, pos
+
+
+def _read_limited(path: str, max_size: int | None, description: str) -> str:
+    """The text of ``path``, its size checked with ``os.stat`` before reading (and while reading)."""
+    try:
+        size = os.stat(path).st_size
+        if max_size is not None and size > max_size:
+            raise DescriptionTooLarge("the file", size, "max_description_size", max_size, "bytes")
+        with open(path, "rb") as handle:
+            data = handle.read(max_size + 1 if max_size is not None else -1)
+    except OSError as exc:
+        raise InvalidRobotDescription(description, f"cannot be read: {exc.strerror}") from None
+    if max_size is not None and len(data) > max_size:  # grew since, or st_size 0 (a device)
+        raise DescriptionTooLarge("the file", len(data), "max_description_size", max_size,
+                                  "bytes or more")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InvalidRobotDescription(description, f"not UTF-8 text ({exc})") from None
+
+
+def _model_from_text(pin, text: str, fmt: str):
+    """A Pinocchio model from URDF or MJCF text (Pinocchio reads MJCF from files only)."""
+    try:
+        if fmt == "urdf":
+            return pin.buildModelFromXML(text)
+        handle = tempfile.NamedTemporaryFile("w", suffix=".xml", encoding="utf-8", delete=False)
+        try:
+            with handle:
+                handle.write(text)
+            return pin.buildModelFromMJCF(handle.name)
+        finally:
+            os.unlink(handle.name)
+    except Exception as exc:  # pinocchio raises plain ValueError/RuntimeError on parse errors
+        raise InvalidRobotDescription(text, f"cannot be loaded: {exc}") from exc
 
 
 def _rotate_columns(rot: np.ndarray, axis: np.ndarray, angles: np.ndarray) -> np.ndarray:

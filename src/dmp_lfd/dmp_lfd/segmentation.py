@@ -181,6 +181,21 @@ class Segmentation:
 def smooth(x: np.ndarray, sigma: float, dt: float) -> np.ndarray:
     """Gaussian smoothing along axis 0, standard deviation ``sigma`` [s] (no-op for 0).
 
+    Parameters
+    ----------
+    x : ndarray, shape (n, ...)
+        Samples ``dt`` apart.
+    sigma : float
+        Standard deviation of the Gaussian [s].
+    dt : float
+        Sample period [s], > 0.
+
+    Returns
+    -------
+    ndarray, shape of ``x``
+
+    Notes
+    -----
     The ends are mirrored (not extended with the last sample), so one noisy end sample of a
     differentiated signal is not smeared over the kernel's width into a false event.
 
@@ -188,11 +203,22 @@ def smooth(x: np.ndarray, sigma: float, dt: float) -> np.ndarray:
     (a test checks it to 1e-12): long kernels (sigma 50 ms at 1 kHz is 401 taps) are applied by FFT
     convolution (overlap-add, one column at a time) of the edge-padded signal instead of
     O(n * taps) direct sums.
+
+    The cost stays O(n log n) whatever ``sigma / dt``: a kernel reaching past the signal (its
+    4-sigma radius at least n samples, as tiny ``dt`` would make it) is applied in the frequency
+    domain to the 2n-periodic mirror image of the signal, which is what ``mode="reflect"``
+    extends it with. That is the untruncated Gaussian, which differs from scipy's kernel (cut at
+    4 sigma) by less than 1e-4 of the signal's range.
     """
     x = np.asarray(x, dtype=float)
     if sigma <= 0.0 or x.shape[0] < 2:
         return x
+    if not dt > 0.0:
+        raise ValueError(f"dt must be > 0 s, got {dt}")
+    n = x.shape[0]
     sd = sigma / dt
+    if not 4.0 * sd + 0.5 < n:  # also sd = inf
+        return _smooth_periodic(x, sd)
     radius = int(4.0 * sd + 0.5)
     if radius <= 32:
         return gaussian_filter1d(x, sd, axis=0, mode="reflect")
@@ -207,6 +233,18 @@ def smooth(x: np.ndarray, sigma: float, dt: float) -> np.ndarray:
         out[:, j] = oaconvolve(np.pad(cols[:, j], radius, mode="symmetric"), kernel,
                                mode="valid")
     return out.reshape(x.shape)
+
+
+def _smooth_periodic(x: np.ndarray, sd: float) -> np.ndarray:
+    """Gaussian of ``sd`` samples applied to the 2n-periodic mirror image of ``x`` (n, ...) by FFT."""
+    n = x.shape[0]
+    omega = np.pi * np.arange(n + 1) / n  # the rfft frequencies of period 2n [rad/sample]
+    with np.errstate(over="ignore", invalid="ignore"):
+        gain = np.exp(-0.5 * (sd * omega) ** 2)
+    gain[0] = 1.0  # the mean stays (inf * 0 when sd is inf)
+    gain = np.nan_to_num(gain, nan=0.0).reshape((-1,) + (1,) * (x.ndim - 1))
+    spectrum = np.fft.rfft(np.concatenate([x, x[::-1]], axis=0), axis=0)
+    return np.fft.irfft(spectrum * gain, n=2 * n, axis=0)[:n]
 
 
 def _nominal_dt(t: np.ndarray) -> float:
@@ -269,7 +307,9 @@ def detect_gripper_events(
     where the object was still being lowered.
     """
     dt = _nominal_dt(t)
-    v = np.gradient(width, t)
+    # Relative to the first sample, a constant width differentiates to exactly 0: the rounding of
+    # the non-uniform gradient weights would otherwise scale with the width itself.
+    v = np.gradient(width - width[0], t)
     vs = smooth(v, params.smoothing_sigma, dt)
     kept, rejected = cluster_band_exceedances(
         t, vs, params.gripper_change_threshold, params.gripper_change_distance_duration,

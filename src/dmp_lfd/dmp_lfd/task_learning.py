@@ -1,7 +1,8 @@
 """Learning a task from one demonstration: the whole pipeline (thesis sections 3.2.2 and 3.3).
 
-:func:`learn_task` validates the demonstration, computes the end-effector path by forward kinematics
-when only joints are given, segments it at task-critical events
+:func:`learn_task` validates the demonstration (within the request limits), computes the
+end-effector path by forward kinematics when only joints are given, segments it at task-critical
+events
 (:func:`~dmp_lfd.segmentation.segment_demonstration`) and learns one Cartesian DMP per segment
 (dmp_core ``CartesianDMP``). The result is a :class:`Task` (ROS-free); :mod:`dmp_lfd.conversions`
 turns it into ``lfd_msgs/msg/DMPLfDTask``.
@@ -13,20 +14,21 @@ goal is stored relative to the event's reference object: ``goal_in_task = object
 
 from __future__ import annotations
 
+import os
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .demonstration import DEFAULT_MAX_SAMPLES, Demonstration, validate_demonstration
-from .errors import ErrorCode, LearningError
-from .parameters import DmpSettings, SegmentationParameters
+from .demonstration import MIN_SEGMENT_SAMPLES, Demonstration, validate_demonstration
+from .errors import ErrorCode, LearningError, MissingJoint
+from .parameters import DmpSettings, LearningLimits, SegmentationParameters
 from .robot_model import RobotModel
 from .segmentation import EventKind, GripperAction, Segmentation, segment_demonstration
 from .transforms import make_quaternions_continuous
 
 __all__ = ["TaskSegment", "Task", "LearningResult", "learn_task", "validate_task_name",
-           "end_effector_path"]
+           "check_task_bag_free", "chain_joint_names", "end_effector_path", "MIN_SEGMENT_SAMPLES"]
 
 #: Task names become file names: letters, digits, ``_``, ``-`` and ``.``, not starting with ``.``.
 TASK_NAME_PATTERN = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.\-]{0,127}$")
@@ -111,24 +113,89 @@ def validate_task_name(name: str) -> str:
     return name
 
 
+def check_task_bag_free(path: str | os.PathLike, overwrite: bool) -> None:
+    """Refuse to write a task bag over anything at ``path`` unless ``overwrite``.
+
+    Raises
+    ------
+    LearningError
+        ``TASK_EXISTS``.
+    """
+    if not overwrite and os.path.lexists(path):
+        raise LearningError(ErrorCode.TASK_EXISTS,
+                            f"{path} exists; it is replaced only with overwrite")
+
+
+def chain_joint_names(robot: RobotModel) -> list:
+    """The joints from the model's root to the end-effector frame, root first.
+
+    These set the end-effector pose, so a demonstration must give all of them; joints of other
+    branches (gripper fingers) may be left out. Joints with more than one configuration value
+    (continuous, spherical, free, or an MJCF body's several joints) are listed too: ``joint_names``
+    cannot set them.
+    """
+    model = robot.model
+    names = []
+    j = model.frames[robot.frame_id].parentJoint
+    while j > 0:
+        if model.joints[j].nq > 0:
+            names.append(model.names[j])
+        j = model.parents[j]
+    return names[::-1]
+
+
+#: Robot models a cache passed to :func:`end_effector_path` keeps (the oldest goes first): keys may
+#: be whole URDF/MJCF texts sent by clients.
+ROBOT_MODEL_CACHE_SIZE = 8
+
+#: Forward kinematics runs on at most this many configuration values at once (32 MB of float64):
+#: the robot model's configuration has every joint, whichever the demonstration gives.
+FK_CHUNK_VALUES = 1 << 22
+
+
 def end_effector_path(
-    demo: Demonstration, robot_models: dict | None = None
+    demo: Demonstration, robot_models: dict | None = None, limits: LearningLimits | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """End-effector positions (n, 3) [m] and quaternions (n, 4) wxyz of a validated demonstration.
 
     Given poses are used as they are; otherwise forward kinematics of the joint trajectory with
-    the demonstration's robot description (thesis section 3.2.2, first step). ``robot_models``
-    caches loaded models by ``(description, frame)``.
+    the demonstration's robot description (thesis section 3.2.2, first step), loaded within
+    ``limits`` (``model_directories``, ``max_description_size``, ``max_description_joints``).
+    ``robot_models`` caches loaded models by ``(description, frame)``, at most
+    :data:`ROBOT_MODEL_CACHE_SIZE`.
+
+    Raises
+    ------
+    RobotModelError
+        The description cannot be loaded (or is not allowed, or too large), ``UNKNOWN_JOINT``,
+        or ``MISSING_JOINT`` when a joint of the chain to the end-effector frame is not given.
     """
     if demo.has_poses:
         return np.asarray(demo.positions, float), np.asarray(demo.quaternions, float)
+    limits = limits or LearningLimits()
     key = (demo.robot_description, demo.end_effector_frame)
     model = robot_models.get(key) if robot_models is not None else None
     if model is None:
-        model = RobotModel.from_description(demo.robot_description, demo.end_effector_frame)
+        model = RobotModel.from_description(
+            demo.robot_description, demo.end_effector_frame, limits.model_directories,
+            limits.max_description_size, limits.max_description_joints)
         if robot_models is not None:
+            while len(robot_models) >= ROBOT_MODEL_CACHE_SIZE:
+                del robot_models[next(iter(robot_models))]
             robot_models[key] = model
-    return model.forward_kinematics(demo.joint_names, demo.joint_positions)
+    model.configuration_indices(demo.joint_names)  # UNKNOWN_JOINT before MISSING_JOINT
+    given = set(demo.joint_names)
+    missing = [j for j in chain_joint_names(model) if j not in given]
+    if missing:
+        raise MissingJoint(missing, demo.end_effector_frame, demo.joint_names,
+                           settable=model.joint_names)
+    n = demo.n_samples
+    step = max(1, FK_CHUNK_VALUES // max(model.model.nq, 1))
+    if n <= step:
+        return model.forward_kinematics(demo.joint_names, demo.joint_positions)
+    parts = [model.forward_kinematics(demo.joint_names, demo.joint_positions[i:i + step])
+             for i in range(0, n, step)]
+    return (np.concatenate([p for p, _ in parts]), np.concatenate([q for _, q in parts]))
 
 
 def learn_task(
@@ -136,8 +203,9 @@ def learn_task(
     name: str = "task",
     parameters: SegmentationParameters | None = None,
     dmp_settings: DmpSettings | None = None,
-    max_samples: int = DEFAULT_MAX_SAMPLES,
+    max_samples: int | None = None,
     robot_models: dict | None = None,
+    limits: LearningLimits | None = None,
 ) -> LearningResult:
     """Learn a task from one demonstration (the learning pipeline, every step).
 
@@ -149,10 +217,14 @@ def learn_task(
     parameters : SegmentationParameters, optional
         Thesis Table 4.1 parameters; defaults as documented in :mod:`dmp_lfd.parameters`.
     dmp_settings : DmpSettings, optional
-    max_samples : int
-        Larger demonstrations are rejected (``DEMONSTRATION_TOO_LARGE``).
+    max_samples : int, optional
+        Overrides ``limits.max_samples``: larger demonstrations are rejected
+        (``DEMONSTRATION_TOO_LARGE``).
     robot_models : dict, optional
         Cache of :class:`RobotModel` by ``(description, frame)``, kept by the caller.
+    limits : LearningLimits, optional
+        Bounds on the request, checked before any work; default ``LearningLimits()`` (any
+        description file path, as for a local user).
 
     Returns
     -------
@@ -161,23 +233,31 @@ def learn_task(
     Raises
     ------
     LearningError
-        With the error code of ``LearnDMPLfD`` and a message naming the field.
+        With the error code of ``LearnDMPLfD`` and a message naming the field; ``NO_SEGMENTS``
+        when no segment has :data:`MIN_SEGMENT_SAMPLES` samples.
     """
     parameters = parameters or SegmentationParameters()
     dmp_settings = dmp_settings or DmpSettings()
+    limits = limits or LearningLimits()
+    if max_samples is not None:
+        limits = replace(limits, max_samples=int(max_samples))
     try:
         parameters.validate()
     except ValueError as exc:
         raise LearningError(ErrorCode.INVALID_PARAMETERS, str(exc)) from exc
     validate_task_name(name)
-    validate_demonstration(demo, max_samples)
-    positions, quaternions = end_effector_path(demo, robot_models)
+    validate_demonstration(demo, limits=limits)
+    positions, quaternions = end_effector_path(demo, robot_models, limits)
     quaternions = make_quaternions_continuous(quaternions)
     seg = segment_demonstration(
         demo.t, positions, quaternions, demo.gripper_width, demo.object_names,
         demo.object_positions, demo.object_quaternions, parameters,
     )
     segments = _learn_segments(demo.t, positions, quaternions, seg, dmp_settings)
+    if not segments:
+        raise LearningError(ErrorCode.NO_SEGMENTS,
+                            f"no segment of at least {MIN_SEGMENT_SAMPLES} samples between the "
+                            f"{len(seg.events)} event(s) in {demo.n_samples} samples")
     task = Task(
         name=name, source=demo.source, robot_description=demo.robot_description,
         end_effector_frame=demo.end_effector_frame, frame_id=demo.frame_id, stamp=demo.stamp,
@@ -187,10 +267,6 @@ def learn_task(
         segments=segments, parameters=parameters,
     )
     return LearningResult(task, seg, positions, quaternions, demo)
-
-
-#: A segment needs at least this many samples for its DMP (positions, velocities, accelerations).
-MIN_SEGMENT_SAMPLES = 3
 
 
 def _learn_segments(t, positions, quaternions, seg: Segmentation, settings: DmpSettings) -> list:

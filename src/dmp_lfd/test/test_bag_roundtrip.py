@@ -94,7 +94,7 @@ def test_read_task_msg_as_rclpy_message(tmp_path):
     assert [s.reference_object for s in msg.segments] == ["can", "cup", "can", "cup", ""]
 
 
-def test_learn_cli_bag_to_task_and_figures(tmp_path, robot, joint_demo):
+def test_learn_cli_bag_to_task_and_figures(tmp_path, robot, joint_demo, capsys):
     demo_bag = bag_io.write_demonstration(joint_demo.demonstration, tmp_path / "demo")
     code = learn_cli([demo_bag, "--robot", robot.description_path, "--ee-frame", "right_hand",
                       "--out", str(tmp_path / "tasks"), "--name", "demo",
@@ -104,8 +104,10 @@ def test_learn_cli_bag_to_task_and_figures(tmp_path, robot, joint_demo):
     assert task.segments[0].reference_object == "can"
     assert sorted(os.listdir(tmp_path / "figs")) == [
         "demo_distance.png", "demo_gripper.png", "demo_roll.png", "demo_trajectory.png"]
+    capsys.readouterr()
     assert learn_cli([demo_bag, "--robot", robot.description_path, "--ee-frame", "nope",
-                      "--out", str(tmp_path / "tasks")]) == 2
+                      "--out", str(tmp_path / "tasks"), "--name", "other"]) == 2
+    assert "'nope'" in capsys.readouterr().err
 
 
 def test_task_bag_records_roll_axis_and_put_back_reference(tmp_path):
