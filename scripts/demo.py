@@ -109,7 +109,8 @@ def main(argv=None) -> int:
 
         # 2. Learning.
         say(f"learning through /learn_dmp_lfd (roll_axis {ROLL_AXIS}) ...")
-        task_msg, task_bag = client.learn(bag, args.task, save=True, robot_description="ur5e")
+        task_msg, task_bag = client.learn(bag, args.task, save=True, robot_description="ur5e",
+                                       overwrite=True)  # the previous run's task bag
         task = task_from_msg(task_msg)
         say(f"learned {len(task.segments)} segments:")
         for i, s in enumerate(task.segments):
