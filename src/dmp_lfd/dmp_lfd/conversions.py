@@ -264,17 +264,20 @@ _MSG_PARAMETERS = (
 def parameters_to_msg(params: SegmentationParameters, types: MessageFactory):
     return types("lfd_msgs/msg/SegmentationParameters",
                  **{k: float(getattr(params, k)) for k in _MSG_PARAMETERS},
-                 roll_axis=int(params.roll_axis), put_back_reference=bool(params.put_back_reference))
+                 roll_axis=int(params.roll_axis), put_back_reference=bool(params.put_back_reference),
+                 put_back_radius=float(params.put_back_radius))
 
 
 def parameters_from_msg(msg) -> SegmentationParameters:
-    """Task parameters from a message (from a task bag older than ``roll_axis`` and
-    ``put_back_reference``, which did not record them: their defaults)."""
+    """Task parameters from a message (from a task bag older than ``roll_axis``,
+    ``put_back_reference`` or ``put_back_radius``, which did not record them: their defaults)."""
     d = SegmentationParameters
     return SegmentationParameters(**{k: float(getattr(msg, k)) for k in _MSG_PARAMETERS},
                                   roll_axis=int(getattr(msg, "roll_axis", d.roll_axis)),
                                   put_back_reference=bool(getattr(msg, "put_back_reference",
-                                                                  d.put_back_reference)))
+                                                                  d.put_back_reference)),
+                                  put_back_radius=float(getattr(msg, "put_back_radius",
+                                                                d.put_back_radius)))
 
 
 # -- DMP -----------------------------------------------------------------------------------------------

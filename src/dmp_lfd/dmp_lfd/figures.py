@@ -171,6 +171,7 @@ def _trajectory_figure(result: LearningResult) -> Figure:
     cmap = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
             "tab:pink", "tab:olive", "tab:cyan"]
     step = max(1, pos.shape[0] // 5000)
+    reasons = {round(ev.time, 6): ev.reference_reason for ev in seg.events}
     for k, s in enumerate(task.segments):
         sel = (t >= s.start_time) & (t <= s.end_time)
         idx = np.flatnonzero(sel)[::step]
@@ -178,8 +179,9 @@ def _trajectory_figure(result: LearningResult) -> Figure:
             s.gripper_action, {EventKind.ROTATION: "rotation", EventKind.PROXIMITY: "proximity",
                                EventKind.END: "end"}.get(s.event_kind, ""))
         ref = f", goal relative to {s.reference_object}" if s.reference_object else ""
+        reason = reasons.get(round(s.end_time, 6), "") if s.reference_object else ""
         ax.plot(pos[idx, 0], pos[idx, 1], pos[idx, 2], color=cmap[k % len(cmap)], lw=2,
-                label=f"segment {k + 1}: to {end}{ref}")
+                label=f"segment {k + 1}: to {end}{ref}" + (f"\n    ({reason})" if reason else ""))
     numbers = {name: i + 1 for i, name in enumerate(seg.object_names)}
     for name in seg.object_names:
         track = seg.tracks[name]
@@ -221,7 +223,7 @@ def _trajectory_figure(result: LearningResult) -> Figure:
     ax.set_title("Segmented demonstration: red diamonds are task-critical events labelled\n"
                  "with the reference object and gripper action (thesis Figs. 3.8 / 4.3a / 4.6a)",
                  fontsize=10)
-    ax.legend(loc="upper left", fontsize=8)
+    ax.legend(loc="upper left", fontsize=7)
     ax.view_init(elev=22, azim=-60)
     fig.tight_layout()
     return fig

@@ -23,6 +23,9 @@ Defaults, and where they differ from Table 4.1
   the place the released object was grasped from (see
   :func:`dmp_lfd.segmentation.assign_reference_objects`). Putting a can back where it stood then
   does not follow the cup it was poured into when someone moves the cup.
+- ``put_back_radius`` 0.05 m (not in the thesis): how close to its grasp place a released object
+  must be set down to count as put back; the teacher's pouring put-backs land 0.9-1.4 cm from it
+  (seeds 0-7), its coke-in-cup put-downs next to the cup 12-21 cm away (seeds 0-11).
 
 Limits of one learning request
 ------------------------------
@@ -98,6 +101,10 @@ PARAMETER_SPECS: tuple[ParameterSpec, ...] = (
                   "Single-linkage cut distance: minimum time between two rotation events (thesis 1.0 s)."),
     ParameterSpec("object_distance_threshold", 0.13, "m", 0.0, 10.0,
                   "Maximum end-effector to object distance of a proximity candidate (thesis 0.13 m)."),
+    ParameterSpec("put_back_radius", 0.05, "m", 0.0, 1.0,
+                  "A release that sets the held object down this close to where it was grasped "
+                  "puts it back: its goal refers to that place (put_back_reference; not in the "
+                  "thesis)."),
     ParameterSpec("smoothing_sigma", 0.05, "s", 0.0, 10.0,
                   "Standard deviation of the Gaussian smoothing of velocities and of the end-effector "
                   "path before the proximity test (not given in the thesis)."),
@@ -166,8 +173,8 @@ class SegmentationParameters:
     ``roll_axis`` (0, 1 or 2: x, y or z of the end-effector frame) is the axis whose rotation is the
     roll; z is the approach axis of the usual tool frames (Franka hand, UR tool0).
 
-    ``put_back_reference``: at a release, the place the released object was grasped from is a
-    reference candidate too (nearest wins); False is the thesis rule (held object excluded).
+    ``put_back_reference``: a release within ``put_back_radius`` of the place the released object
+    was grasped from refers to that place; False is the thesis rule (held object excluded).
     """
 
     min_segment_duration: float = 1.0
@@ -178,6 +185,7 @@ class SegmentationParameters:
     roll_angle_change_min_duration: float = 0.5
     roll_angle_change_distance_duration: float = 1.0
     object_distance_threshold: float = 0.13
+    put_back_radius: float = 0.05
     smoothing_sigma: float = 0.05
     roll_axis: int = 2
     put_back_reference: bool = True

@@ -18,9 +18,10 @@ Steps, in the order of thesis section 3.3.4, each a function here:
    another event (or the demonstration's start or end) is nearer than ``min_segment_duration``.
 5. :func:`assign_reference_objects`: for every event the nearest object, the held one excluded, and
    the end-effector pose in that object's frame (the goal offset; thesis section 3.3.3), using the
-   object's pose at that moment. At a release, the place the released object was grasped from
-   also counts (``put_back_reference``, an extension of the thesis): putting a can back where it
-   stood refers to that place, not to the cup it was poured into.
+   object's pose at that moment. A release that sets the object down within ``put_back_radius``
+   of the place it was grasped from refers to that place (``put_back_reference``, an extension of
+   the thesis): putting a can back where it stood refers to that place, not to the cup it was
+   poured into. Each event records why its reference was chosen (``reference_reason``).
 
 The roll velocity is the body-frame angular velocity about the roll axis of the end-effector frame.
 It equals the derivative of the Euler roll angle (the last intrinsic rotation) for rotations about
@@ -98,7 +99,7 @@ class Event:
     ``object`` is the grasped or released object (gripper), the candidate's object (proximity) or
     empty. ``reference_object`` is empty when no object qualifies; then the offset is the
     identity. Offsets: position [m], quaternion wxyz, in the reference
-    object's frame.
+    object's frame. ``reference_reason`` says why that reference (for the figures).
     """
 
     index: int
@@ -110,6 +111,7 @@ class Event:
     reference_object: str = ""
     offset_position: np.ndarray = field(default_factory=lambda: np.zeros(3))
     offset_quaternion: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0, 0.0]))
+    reference_reason: str = ""
 
 
 @dataclass
@@ -510,6 +512,7 @@ def assign_reference_objects(
     object_names: list,
     manipulations: list,
     put_back_reference: bool = False,
+    put_back_radius: float = 0.05,
 ) -> None:
     """Reference object and goal offset of every event, in place (thesis section 3.3.3).
 
@@ -517,26 +520,42 @@ def assign_reference_objects(
     with every object at its pose at that moment (a moved object at its updated pose). The offset is
     the end-effector pose in the object's frame, so ``goal = object_pose * offset``.
 
-    With ``put_back_reference``, a release also considers the place the released object was
-    grasped from. When that place is the nearest, the event's reference object is the held object
-    itself, its offset taken in the object's frame at the grasp: the execution reads a held
-    reference object as "where this object was when it was grasped" (a held object's current pose
-    moves with the hand and cannot serve as a goal).
+    With ``put_back_reference``, a release that sets the held object down within
+    ``put_back_radius`` [m] of the place it was grasped from puts it back: the event's reference
+    object is the held object itself, its offset taken in the object's frame at the grasp (the
+    execution reads a held reference object as "where this object was when it was grasped"; a
+    held object's current pose moves with the hand and cannot serve as a goal). A release
+    elsewhere refers to the nearest other object. The radius, not a nearest-wins race between
+    the place and the other objects, decides: a put-down next to the cup, a few centimetres
+    nearer to or farther from the grasp place from one demonstration to the next, always refers
+    to the cup (with nearest-wins, three teacher demonstrations of *coke in cup* in twelve
+    referred it to the grasp place).
     """
     for ev in events:
         ev.held_object = held_object_at(ev.index, manipulations)
         p, q = positions[ev.index], quaternions[ev.index]
         candidates = {name: tracks[name].pose_at(ev.index) for name in object_names
                       if name != ev.held_object}
+        distances = {name: float(np.linalg.norm(op - p)) for name, (op, _) in candidates.items()}
+        best = min(distances, key=distances.get, default="")
+        ev.reference_reason = ("nearest object: " + ", ".join(
+            f"{name} {d * 100:.1f} cm" for name, d in sorted(distances.items(),
+                                                               key=lambda kv: kv[1]))
+                               if best else "no other object")
         if put_back_reference and ev.gripper_action == GripperAction.RELEASE and ev.held_object:
             place = _grasp_place(ev.index, ev.held_object, tracks, manipulations)
             if place is not None:
-                candidates[ev.held_object] = place
-        best, best_d = "", np.inf
-        for name, (op, _) in candidates.items():
-            d = float(np.linalg.norm(op - p))
-            if d < best_d:
-                best, best_d = name, d
+                moved = float(np.linalg.norm(tracks[ev.held_object].pose_at(ev.index)[0]
+                                             - place[0]))
+                if moved <= put_back_radius:
+                    best = ev.held_object
+                    candidates[best] = place
+                    ev.reference_reason = (f"put back: {moved * 100:.1f} cm from where it was "
+                                           f"grasped (put_back_radius {put_back_radius * 100:g} cm)")
+                else:
+                    ev.reference_reason += (f"; not put back: {moved * 100:.1f} cm from where it "
+                                            f"was grasped (put_back_radius "
+                                            f"{put_back_radius * 100:g} cm)")
         ev.reference_object = best
         if best:
             op, oq = candidates[best]
@@ -618,7 +637,7 @@ def segment_demonstration(
     ]
     events.sort(key=lambda e: (e.index, int(e.kind)))
     assign_reference_objects(events, positions, quaternions, tracks, object_names, manipulations,
-                             params.put_back_reference)
+                             params.put_back_reference, params.put_back_radius)
     return Segmentation(
         t=t, parameters=params, object_names=list(object_names),
         gripper_velocity=gv, gripper_velocity_smooth=gvs,

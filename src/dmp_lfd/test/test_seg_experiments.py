@@ -119,3 +119,50 @@ def test_put_back_refers_to_the_place_the_can_was_grasped_from():
     thesis = _segment(demo)
     assert [e.reference_object for e in seg.events[:-1]] == \
         [e.reference_object for e in thesis.events[:-1]]
+
+
+def _put_down_at(place):
+    """Grasp the can, set it down at ``place`` (a put-down, the cup standing 25 cm from the can)."""
+    b = sd._Builder(sd.HOME)
+    b.hold(1.0)
+    sd._approach_and_grasp(b, sd.CAN, "can")
+    b.move(2.0, pos=b.pos + [0.0, 0.0, 0.15])
+    b.move(2.0, pos=place + sd.GRASP_OFFSET + [0.0, 0.0, 0.12])
+    b.move(1.5, pos=place + sd.GRASP_OFFSET)
+    b.hold(0.3)
+    b.grip(0.7, sd.OPEN, "")
+    b.hold(0.2)
+    b.move(2.0, pos=sd.HOME)
+    b.hold(1.0)
+    demo = sd._noisy_demo(b, 1000.0, True, 0, [("can", sd.CAN), ("cup", sd.CUP)])
+    return segment_demonstration(
+        demo.t, demo.positions, demo.quaternions, demo.gripper_width, demo.object_names,
+        demo.object_positions, demo.object_quaternions, SegmentationParameters())
+
+
+@pytest.mark.parametrize("toward_cup", [0.30, 0.40, 0.60])
+def test_a_put_down_away_from_the_grasp_place_refers_to_the_nearest_other_object(toward_cup):
+    """Set down 7.5 to 15 cm from where it was grasped (nearer to that place than to the cup for
+    the first two): not put back, so the cup, whatever the teacher's jitter; nearest-wins between
+    the place and the cup chose the place for the first two."""
+    seg = _put_down_at(sd.CAN + toward_cup * (sd.CUP - sd.CAN))
+    release = seg.events[1]
+    assert release.reference_object == "cup", release.reference_reason
+    assert "not put back" in release.reference_reason
+
+
+def test_a_put_down_where_it_was_grasped_puts_it_back():
+    seg = _put_down_at(sd.CAN + [0.0, 0.02, 0.0])
+    release = seg.events[1]
+    assert (release.reference_object, release.held_object) == ("can", "can")
+    assert release.reference_reason.startswith("put back:")
+
+
+def test_the_trajectory_figure_says_why_each_reference_was_chosen():
+    from dmp_lfd.figures import _trajectory_figure
+    from dmp_lfd.task_learning import learn_task
+
+    figure = _trajectory_figure(learn_task(sd.coke_in_cup(rate=200.0).demonstration, "coke"))
+    legend = [t.get_text() for t in figure.axes[0].get_legend().get_texts()]
+    assert "goal relative to cup" in legend[1] and "not put back" in legend[1], legend
+    assert "nearest object: can" in legend[0], legend
