@@ -55,7 +55,7 @@ import rclpy
 from geometry_msgs.msg import PoseStamped
 from lfd_msgs.action import ExecuteTask
 from lfd_msgs.msg import TrackedObjects
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.clock import Clock, ClockType
@@ -120,6 +120,11 @@ SETTING_PARAMETERS = {
     "tracking_gate": ("A still object's tracked positions are averaged; two in a row this far "
                       "from the average mean it moved [m]; 0 = no averaging", 0.0, 1.0),
     "tracking_window": ("How far back a still object's positions are averaged [s]", 0.0, 60.0),
+    "grasp_clearance": ("A grasp or release of a symmetric object with another object's centre "
+                        "this close turns about its axis so the fingers close across the line "
+                        "to that neighbour [m]; 0 = as demonstrated", 0.0, 1.0),
+    "release_into_radius": ("A release this close to an object's centre puts the held object "
+                            "into or onto it: no neighbour to turn from [m]", 0.0, 0.5),
 }
 
 
@@ -255,8 +260,12 @@ class ExecuteNode(Node):
             pd(description="Objects symmetric about their z axis (e.g. can, cup): their tracked "
                            "orientation is ignored, the demonstration's is used",
                read_only=True)).value
+        finger_axis = self.declare_parameter(
+            "finger_axis", ExecutionSettings.finger_axis,
+            pd(description="Tool axis along which the fingers close: 0 = x, 1 = y, 2 = z",
+               read_only=True, integer_range=[IntegerRange(from_value=0, to_value=2, step=1)])).value
         self.settings_template = ExecutionSettings(
-            symmetric_objects=tuple(n for n in symmetric if n),
+            symmetric_objects=tuple(n for n in symmetric if n), finger_axis=int(finger_axis),
             **{name: declare_float(self, name, getattr(d, name), text, lo, hi)
                for name, (text, lo, hi) in SETTING_PARAMETERS.items()})
 

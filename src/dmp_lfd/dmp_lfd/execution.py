@@ -34,7 +34,13 @@ machine that the caller ticks at the control rate (the ROS node from a timer, th
    the gripper has finished (its opening stopped changing).
 4. A reference object that is not seen keeps its last pose (the goal holds); if it stays unseen for
    longer than ``object_timeout`` the execution aborts with ``OBJECT_LOST``.
-5. Tracked poses are checked before they count (:func:`observation_fault`): non-finite ones and
+5. A still object's tracked positions are averaged (:mod:`dmp_lfd.object_estimate`), so a
+   camera's noise does not keep moving the goal; the descent guard and the grasp act on that
+   estimate. A grasp of a symmetric object next to another one, and the release of a held
+   symmetric object beside one, turn about the object's axis so that the fingers close and open
+   across the line to that neighbour (:func:`grasp_turn`, ``grasp_clearance``): the wide fingers
+   of a parallel gripper do not push or hook it.
+6. Tracked poses are checked before they count (:func:`observation_fault`): non-finite ones and
    ones stamped in the future are dropped and counted (``poses_dropped``). The running segment's
    reference object jumping faster than ``max_object_speed``, or a goal derived from an object
    out of the arm's reach (``reach_radius``), stops the execution with ``OBJECT_IMPLAUSIBLE``: the
@@ -70,6 +76,7 @@ __all__ = [
     "rotation_angle",
     "segments_from_task",
     "observation_fault",
+    "grasp_turn",
     "TIME_SCALE_RANGE",
 ]
 
@@ -260,6 +267,18 @@ class ExecutionSettings:
         farther than this from the average mean it moved. 0 uses every observation as it comes.
     tracking_window : float
         [s] how far back (from the newest observation) a still object's positions are averaged.
+    grasp_clearance : float
+        [m] a grasp of a symmetric object (``symmetric_objects``) with another object's centre
+        nearer than this (horizontally) turns about the object's axis so that the fingers close
+        across the line to that neighbour (:func:`grasp_turn`), and so does the release of a held
+        symmetric object (turning it about its axis, taken through the tool: a parallel gripper
+        centres what it holds), so that the opening fingers do not push the neighbour; 0 = as
+        demonstrated.
+    release_into_radius : float
+        [m] a release whose goal lies this close (horizontally) to another object's centre puts
+        the held object into or onto it: that object is no neighbour to turn away from.
+    finger_axis : int
+        Tool axis (0, 1, 2: x, y, z) along which the gripper's fingers close.
     """
 
     time_scale: float = 1.0
@@ -290,6 +309,9 @@ class ExecutionSettings:
     reach_center: tuple = (0.0, 0.0, 0.0)
     tracking_gate: float = 0.02
     tracking_window: float = 1.0
+    grasp_clearance: float = 0.2
+    release_into_radius: float = 0.05
+    finger_axis: int = 1
 
     def validate(self) -> None:
         """Raise :class:`ExecutionError` (``INVALID_TIME_SCALE``) on a time scale outside
@@ -418,6 +440,47 @@ def _compose(p1, q1, p2, q2) -> tuple[np.ndarray, np.ndarray]:
                   w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
                   w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2))
     return p, q / math.sqrt(float(q @ q))
+
+
+def grasp_turn(goal_position, goal_quaternion, object_position, neighbour_position,
+               finger_axis: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """A grasp of an object symmetric about its vertical axis, turned about that axis so that the
+    fingers close across the line to a neighbouring object, not towards it.
+
+    Any turn about the axis grasps the object the same way; the turn chosen is the smallest
+    (at most 90 deg) that puts the closing direction, seen from above, at right angles to the
+    direction from the object to the neighbour, so the open fingers straddle the object beside
+    the neighbour instead of reaching into it.
+
+    Parameters
+    ----------
+    goal_position : array_like, shape (3,)
+        [m] the grasp pose's position in the task frame.
+    goal_quaternion : array_like, shape (4,)
+        Its orientation, wxyz.
+    object_position, neighbour_position : array_like, shape (3,)
+        [m] the grasped object's axis (its position) and the neighbour's position.
+    finger_axis : int
+        Axis of the tool frame (0, 1, 2: x, y, z) along which the fingers close.
+
+    Returns
+    -------
+    position (3,) [m], quaternion (4,) wxyz
+        The turned grasp; the given one when the closing direction is nearly vertical (turning
+        does not move it) or the neighbour stands on the axis.
+    """
+    unit = np.zeros(3)
+    unit[finger_axis] = 1.0
+    closing = _compose(np.zeros(3), goal_quaternion, unit, (1.0, 0.0, 0.0, 0.0))[0]
+    away = np.asarray(neighbour_position, float)[:2] - np.asarray(object_position, float)[:2]
+    if np.linalg.norm(closing[:2]) < 0.3 or np.linalg.norm(away) < 1e-6:
+        return np.asarray(goal_position, float), np.asarray(goal_quaternion, float)
+    theta = math.atan2(closing[0] * away[1] - closing[1] * away[0],
+                       closing[0] * away[0] + closing[1] * away[1])  # from closing to away
+    delta = theta - math.copysign(0.5 * math.pi, theta)
+    turn = np.array((math.cos(0.5 * delta), 0.0, 0.0, math.sin(0.5 * delta)))
+    center = np.asarray(object_position, float)
+    return _compose(center, turn, np.asarray(goal_position, float) - center, goal_quaternion)
 
 
 def _normalised_time(dmp) -> float:
@@ -643,8 +706,28 @@ class TaskExecution:
             return None  # not seen yet, still within the timeout
         p, q = _compose(seen[0], self._object_orientation(seg, seen[1]), seg.goal_offset_position,
                         seg.goal_offset_quaternion)
+        p, q = self._clear_neighbour(seg, seen[0], p, q)
         self._check_reach(seg, p)
         return p, q, seen[2]
+
+    def _clear_neighbour(self, seg: ExecutionSegment, object_position, p, q):
+        """A grasp or release goal turned away from the nearest other object within
+        ``grasp_clearance`` (see :attr:`ExecutionSettings.grasp_clearance`)."""
+        s = self.settings
+        if s.grasp_clearance <= 0.0:
+            return p, q
+        if seg.gripper_action == GripperAction.GRASP and seg.reference_object in s.symmetric_objects:
+            axis, skip, inside = object_position, (seg.reference_object, seg.held_object), 0.0
+        elif seg.gripper_action == GripperAction.RELEASE and seg.held_object in s.symmetric_objects:
+            axis, skip, inside = p, (seg.held_object,), s.release_into_radius
+        else:
+            return p, q
+        near = [(float(np.linalg.norm(pose[0][:2] - axis[:2])), pose[0])
+                for name, pose in self.objects.items() if name not in skip]
+        near = [(gap, o) for gap, o in near if inside < gap < s.grasp_clearance]
+        if not near:
+            return p, q
+        return grasp_turn(p, q, axis, min(near, key=lambda item: item[0])[1], s.finger_axis)
 
     def _check_reach(self, seg: ExecutionSegment, goal_position: np.ndarray) -> None:
         """Raise ``OBJECT_IMPLAUSIBLE`` for a goal out of the arm's reach
