@@ -29,13 +29,7 @@ from dmp_lfd.robot_model import RobotModel  # noqa: E402
 R = LearnDMPLfD.Response
 FAST = 2.0  # [s] a generous bound: a refusal is checked before any work
 
-URDF = """<robot name="arm"><link name="base"/><link name="l1"/><link name="tool"/>
-  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
-    <origin xyz="0 0 0.3"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
-  <joint name="j2" type="revolute"><parent link="l1"/><child link="tool"/>
-    <origin xyz="0.4 0 0"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
-</robot>
-"""
+URDF = sd.TWO_JOINT_URDF
 
 
 @pytest.fixture(scope="module")

@@ -28,7 +28,7 @@ from .demonstration import Demonstration
 from .segmentation import EventKind, GripperAction
 from .transforms import quaternion_multiply
 
-__all__ = ["TrueEvent", "SyntheticDemo", "coke_in_cup", "pouring", "touch", "joint_space_demo",
+__all__ = ["TWO_JOINT_URDF", "TrueEvent", "SyntheticDemo", "coke_in_cup", "pouring", "touch", "joint_space_demo",
            "minimum_jerk", "minimum_jerk_path", "CAN", "CUP", "GRASP_OFFSET", "OPEN", "CLOSED"]
 
 CAN = np.array([0.55, -0.10, 0.80])
@@ -56,6 +56,18 @@ class SyntheticDemo:
     events: list
     #: Ground-truth proximity outcomes: (object, approximate time [s], set of acceptable statuses).
     candidates: list = field(default_factory=list)
+
+
+#: A two-joint arm (base -> j1 about z at 0.3 m -> j2 about y, 0.4 m on), frames ``base`` and
+#: ``tool``: the smallest URDF that tests of robot descriptions and joint checks need.
+TWO_JOINT_URDF = """<?xml version="1.0"?>
+<robot name="arm"><link name="base"/><link name="l1"/><link name="tool"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <origin xyz="0 0 0.3"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="tool"/>
+    <origin xyz="0.4 0 0"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+</robot>
+"""
 
 
 def minimum_jerk(u: np.ndarray) -> np.ndarray:
