@@ -61,6 +61,8 @@ def main(argv=None) -> int:
     parser.add_argument("--real-time-factor", type=float, default=2.0)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--output", default=os.path.join(ROOT, "output", "soak"))
+    parser.add_argument("--execute-parameter", nargs=2, action="append", default=[],
+                        metavar=("NAME", "VALUE"), help="an execute_node parameter (a float)")
     args = parser.parse_args(argv)
 
     import rclpy
@@ -91,7 +93,8 @@ def main(argv=None) -> int:
     }
     controller, execute = start_pipeline(
         {"use_sim_time": True, "symmetric_objects": ["can", "cup"],
-         "task_directories": [task_dir]},
+         "task_directories": [task_dir],
+         **{f"execute_dmp_lfd:{name}": float(value) for name, value in args.execute_parameter}},
         flags=["--no-learn"], log_path=os.path.join(args.output, "pipeline.log"))
     procs.update(cartesian_controller=controller, execute_node=execute)
 
