@@ -75,8 +75,10 @@ def main():
     lat = []
     for k in range(200):
         ref = ex.step(now + DT, DT, p0, q0)  # what the target would be without the move
-        # roll back is not possible, so compare goals: the goal must change in the very next tick
-        cup = cup + [0.0, 0.0005 * (1 if k % 2 else -1) + 0.002, 0.0]
+        # roll back is not possible, so compare goals: the goal must change in the very next tick.
+        # The cup moves 3 cm: beyond tracking_gate (2 cm), within which a still object's poses are
+        # averaged instead of followed one by one.
+        cup = cup + [0.0, 0.03 * (1 if k % 2 else -1), 0.0]
         a = time.perf_counter()
         ex.update_object("cup", cup, np.array([1.0, 0, 0, 0]), now + DT)
         now += 2 * DT
@@ -85,7 +87,7 @@ def main():
         assert np.allclose(ex.goal[0], cup + [0, 0, 0.2]), "goal not updated in the next tick"
         del ref, cmd
     lat = np.array(lat) * 1e6
-    print(f"object pose -> new goal in the next tick: always (200/200); compute "
+    print(f"moved object's pose -> new goal in the next tick: always (200/200); compute "
           f"median {np.median(lat):.1f} us, p99 {np.percentile(lat, 99):.1f} us; "
           f"worst-case latency = one control period ({DT * 1e3:.0f} ms at 500 Hz) + compute")
     if "--no-ros" not in sys.argv:
@@ -189,7 +191,7 @@ def ros_latency(sim_time: bool, samples: int = 100):
         cpu0, wall0 = [_cpu_seconds(p.pid) for p in procs], time.monotonic()
         node_ms, echo_ms, trip_ms = [], [], []
         for k in range(samples):
-            state["cup"] = cup + [0.0, 0.02 * (1 + k % 2), 0.0]
+            state["cup"] = cup + [0.0, 0.03 * (1 + k % 2), 0.0]  # 3 cm moves: beyond tracking_gate
             expect = state["cup"] + [0.0, 0.0, 0.25]
             state["goal"].clear()
             state["echo"].clear()

@@ -117,8 +117,8 @@ SETTING_PARAMETERS = {
                          "glitch: OBJECT_IMPLAUSIBLE [m/s]; 0 = off", 0.0, 100.0),
     "object_jump_tolerance": ("Jump allowed on top of max_object_speed times the time between "
                               "two poses [m]", 0.0, 1.0),
-    "tracking_gate": ("A still object's tracked positions are averaged; two in a row this far "
-                      "from the average mean it moved [m]; 0 = no averaging", 0.0, 1.0),
+    "tracking_gate": ("A still object's tracked positions are averaged; one this far from the "
+                      "average means it moved [m]; 0 = no averaging", 0.0, 1.0),
     "tracking_window": ("How far back a still object's positions are averaged [s]", 0.0, 60.0),
     "grasp_clearance": ("A grasp or release of a symmetric object with another object's centre "
                         "this close turns about its axis so the fingers close across the line "

@@ -263,8 +263,9 @@ class ExecutionSettings:
         [m] centre of the reachable sphere (the arm's first joint) in the task frame.
     tracking_gate : float
         [m] tracked positions of an object are averaged while it stands still
-        (:class:`~dmp_lfd.object_estimate.StillObjectEstimate`); two observations in a row
-        farther than this from the average mean it moved. 0 uses every observation as it comes.
+        (:class:`~dmp_lfd.object_estimate.StillObjectEstimate`); an observation farther than this
+        from the average means it moved, and the average restarts from it. 0 uses every
+        observation as it comes.
     tracking_window : float
         [s] how far back (from the newest observation) a still object's positions are averaged.
     grasp_clearance : float

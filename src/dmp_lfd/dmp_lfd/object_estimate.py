@@ -4,15 +4,15 @@ A camera's tracked positions jitter by millimetres (a tag tracker: 5 mm), while 
 tabletop task stand still between the moments a person moves them. :class:`StillObjectEstimate`
 averages the observations of the last ``window`` seconds since the object last moved, so the
 noise of a still object's estimate drops by the square root of their number. It starts afresh
-from the newest observation once two observations in a row lie farther than ``gate`` from it (the
-object moved; one alone is an outlier), so during a move it follows with a lag of two
-observations plus the gate.
+from an observation that lies farther than ``gate`` from it (the object moved), so a moved object
+reaches the goal with the observation that shows the move, as without averaging, and during a
+move the estimate lags by at most the gate.
 
 Why not a Kalman filter: a constant-velocity model needs process noise large enough to follow a
 push, and that lets the noise through. Measured by ``bench/bench_object_estimate.py`` (synthetic
 3-D tracks at 30 Hz, 5 mm noise per axis, 100 ms latency, 20 % dropouts, a 10 cm push over 1 s;
 median error over 200 tracks): a still object 1.6 mm (raw observations 7.7 mm, Kalman 4.6-6.7 mm
-for ``q`` = 0.01-1 m^2/s^3), also 1 s after the push; during the push 13.8 mm (Kalman 9.1-10.8,
+for ``q`` = 0.01-1 m^2/s^3), also 1 s after the push; during the push 11.5 mm (Kalman 9.1-10.8,
 raw 11.4). The grasp needs the still object, when the hand is near it; pushes come while the hand
 is away.
 """
@@ -32,9 +32,8 @@ class StillObjectEstimate:
     Parameters
     ----------
     gate : float
-        [m] an observation this far from the estimate counts against the object standing still;
-        two such in a row restart the mean from the newest. ``gate <= 0`` disables averaging
-        (the estimate is the newest observation).
+        [m] an observation this far from the estimate means the object moved: the mean restarts
+        from it. ``gate <= 0`` disables averaging (the estimate is the newest observation).
     window : float
         [s] observations older than this (before the newest) leave the mean, so a slow drift
         that never crosses the gate is followed within ``window``.
@@ -45,7 +44,6 @@ class StillObjectEstimate:
         self.window = float(window)
         self._kept: deque = deque()  # (stamp [s], position (3,)) in the mean
         self._sum = np.zeros(3)
-        self._strikes = 0
 
     @property
     def position(self) -> np.ndarray:
@@ -61,12 +59,8 @@ class StillObjectEstimate:
         """Take one observation (3,) [m] made at ``stamp`` [s]; return the new estimate (3,) [m]."""
         p = np.asarray(position, dtype=float)
         if self._kept and (self.gate <= 0.0 or np.linalg.norm(p - self.position) > self.gate):
-            self._strikes += 1
-            if self.gate > 0.0 and self._strikes < 2:
-                return self.position  # an outlier, or the first sign of a move: wait for the next
             self._kept.clear()  # it moved: start afresh from this observation
             self._sum = np.zeros(3)
-        self._strikes = 0
         self._kept.append((float(stamp), p))
         self._sum += p
         while self._kept[0][0] < stamp - self.window:

@@ -23,15 +23,14 @@ def test_a_still_object_is_known_better_than_one_observation():
     assert np.all(spread > 0.0005)  # ... and no more than those
 
 
-def test_one_outlier_is_ignored_and_a_move_is_followed_after_two_observations():
+def test_a_move_is_followed_with_the_observation_that_shows_it():
     estimate = StillObjectEstimate(gate=0.02)
     _track(estimate, [CAN] * 10)
-    assert estimate.update(CAN + [0.2, 0, 0], 0.4) == pytest.approx(CAN)  # a glitch
-    assert estimate.update(CAN, 0.43) == pytest.approx(CAN)
+    assert estimate.update(CAN + [0.015, 0, 0], 0.4) == pytest.approx(CAN + [0.015 / 11, 0, 0])
     moved = CAN + [0.05, 0, 0]
-    assert estimate.update(moved, 0.47) == pytest.approx(CAN)  # the first sign of a move
-    assert estimate.update(moved, 0.5) == pytest.approx(moved)  # the second: it moved
+    assert estimate.update(moved, 0.43) == pytest.approx(moved)  # beyond the gate: it moved
     assert estimate.count == 1
+    assert estimate.update(moved + [0.002, 0, 0], 0.47) == pytest.approx(moved + [0.001, 0, 0])
 
 
 def test_a_slow_drift_inside_the_gate_is_followed_within_the_window():
