@@ -38,14 +38,10 @@ import os
 import sys
 import time
 
+import numpy as np
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-for sub in ("src/dmp_lfd", "src/dmp_core", "src/sim_bridge"):
-    path = os.path.join(ROOT, sub)
-    if path not in sys.path:
-        sys.path.insert(0, path)
-
-import numpy as np  # noqa: E402
 
 NOMINAL = {"coke_in_cup": ((0.45, -0.15), (0.40, 0.15)), "pouring": ((0.45, -0.12), (0.42, 0.14))}
 _worker = {}
