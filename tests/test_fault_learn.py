@@ -166,11 +166,7 @@ def test_description_paths_do_not_probe_files(service, learn, small):
 
 
 def test_two_samples_have_no_segment(learn, small):
-    demo = copy.deepcopy(small)
-    keep = [0, demo.n_samples // 2]  # a grasp between them: learned with 0 segments before
-    demo.positions, demo.quaternions = demo.positions[keep], demo.quaternions[keep]
-    demo.t, demo.joint_positions = np.array([0.0, 0.5]), demo.joint_positions[keep]
-    demo.gripper_width = np.array([sd.OPEN, 0.0])
+    demo = sd.two_samples(small)  # a grasp between them: learned with 0 segments before
     _refused(learn, small, demo, R.NO_SEGMENTS, "segment")
 
 

@@ -61,24 +61,26 @@ def declare_float(node: Node, name: str, value: float, description: str, lo: flo
     return float(node.get_parameter(name).value)
 
 
-def default_joint_names(description: str) -> list[str]:
-    """Arm joint names of a built-in robot (sim_bridge), or [] (= the solver's frame chain)."""
+def _builtin_robot(description: str):
+    """sim_bridge's catalog entry of a built-in robot name, or None. The one place this module
+    reads the simulation package's robot catalog (optional: a real arm has no entry)."""
     try:
         from sim_bridge.robots import ROBOTS
     except ImportError:  # pragma: no cover
-        return []
-    info = ROBOTS.get(description)
+        return None
+    return ROBOTS.get(description)
+
+
+def default_joint_names(description: str) -> list[str]:
+    """Arm joint names of a built-in robot, or [] (= the solver's frame chain)."""
+    info = _builtin_robot(description)
     return list(info.arm_joint_names) if info else []
 
 
 def default_posture(description: str) -> list[float]:
-    """Home configuration of a built-in robot (sim_bridge), or [] (= the middle of each joint's
-    range). The trials' in-process IK uses the same posture, so node and trials agree."""
-    try:
-        from sim_bridge.robots import ROBOTS
-    except ImportError:  # pragma: no cover
-        return []
-    info = ROBOTS.get(description)
+    """Home configuration of a built-in robot, or [] (= the middle of each joint's range). The
+    trials' in-process IK uses the same posture, so node and trials agree."""
+    info = _builtin_robot(description)
     return list(info.home_configuration) if info else []
 
 

@@ -28,7 +28,7 @@ from .demonstration import Demonstration
 from .segmentation import EventKind, GripperAction
 from .transforms import quaternion_multiply
 
-__all__ = ["TWO_JOINT_URDF", "TrueEvent", "SyntheticDemo", "coke_in_cup", "pouring", "touch", "joint_space_demo",
+__all__ = ["TWO_JOINT_URDF", "two_samples", "TrueEvent", "SyntheticDemo", "coke_in_cup", "pouring", "touch", "joint_space_demo",
            "minimum_jerk", "minimum_jerk_path", "CAN", "CUP", "GRASP_OFFSET", "OPEN", "CLOSED"]
 
 CAN = np.array([0.55, -0.10, 0.80])
@@ -68,6 +68,19 @@ TWO_JOINT_URDF = """<?xml version="1.0"?>
     <origin xyz="0.4 0 0"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
 </robot>
 """
+
+
+def two_samples(demo: Demonstration) -> Demonstration:
+    """A copy of ``demo`` (with end-effector poses) cut to its first and middle sample, 0.5 s
+    apart, open then closed: a grasp between two samples, too short for any segment."""
+    import copy
+
+    short = copy.deepcopy(demo)
+    keep = [0, demo.n_samples // 2]
+    short.positions, short.quaternions = demo.positions[keep], demo.quaternions[keep]
+    short.t, short.joint_positions = np.array([0.0, 0.5]), demo.joint_positions[keep]
+    short.gripper_width = np.array([OPEN, 0.0])
+    return short
 
 
 def minimum_jerk(u: np.ndarray) -> np.ndarray:

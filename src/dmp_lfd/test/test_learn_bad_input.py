@@ -324,11 +324,7 @@ def test_learn_cli_does_not_replace_a_task_bag(tmp_path, capsys):
 
 
 def test_two_samples_have_no_segment(good, types):
-    demo = copy.deepcopy(good)
-    keep = [0, demo.n_samples // 2]  # a grasp between them: learned with 0 segments before
-    demo.positions, demo.quaternions = demo.positions[keep], demo.quaternions[keep]
-    demo.t, demo.joint_positions = np.array([0.0, 0.5]), demo.joint_positions[keep]
-    demo.gripper_width = np.array([sd.OPEN, 0.0])
+    demo = sd.two_samples(good)  # a grasp between them: learned with 0 segments before
     _expect(ErrorCode.NO_SEGMENTS, lambda: _learn_from(demo, types), "segment")
 
 
