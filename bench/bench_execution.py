@@ -6,7 +6,7 @@
 1. Control tick on the Panda: ``CartesianDMP.step`` + ``CartesianIK.step`` at 500 Hz along a
    0.3 m, 3 s movement, 20 repetitions; median and p99 of the wall time of a tick.
 2. Latency from a new object pose to a new target: in-process, the object pose enters
-   :class:`~dmp_lfd.execution.TaskExecution` (what the node's /tracked_objects callback does) and
+   :class:`~dmp_lfd.execution.task_execution.TaskExecution` (what the node's /tracked_objects callback does) and
    the next control tick's target already moves towards the new goal. Through ROS: sim_node and
    the pipeline run as processes, this script publishes ``/tracked_objects`` with the cup moved
    and times ``/execute_dmp_lfd/goal`` (published in the tick whose target first uses the new
@@ -29,8 +29,8 @@ import pinocchio as pin  # noqa: E402
 from dmp_core import CartesianDMP  # noqa: E402
 from sim_bridge.robots import ROBOTS, model_path  # noqa: E402
 
-from dmp_lfd.execution import ExecutionSegment, TaskExecution  # noqa: E402
-from dmp_lfd.ik import CartesianIK  # noqa: E402
+from dmp_lfd.execution.task_execution import ExecutionSegment, TaskExecution  # noqa: E402
+from dmp_lfd.kinematics.ik import CartesianIK  # noqa: E402
 
 DT = 0.002
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])
@@ -118,7 +118,7 @@ def ros_latency(sim_time: bool, samples: int = 100):
     """
     import subprocess
 
-    from dmp_lfd.ros_isolation import isolate_ros_environment
+    from dmp_lfd.ros.ros_isolation import isolate_ros_environment
 
     isolate_ros_environment()
     os.environ["PYTHONPATH"] = os.pathsep.join(
@@ -130,11 +130,11 @@ def ros_latency(sim_time: bool, samples: int = 100):
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
 
-    from dmp_lfd.client import LfdClient
-    from dmp_lfd.conversions import RclpyTypes, pose_to_msg, task_to_msg
-    from dmp_lfd.pipeline import ros_args, start_pipeline
-    from dmp_lfd.segmentation import EventKind, GripperAction
-    from dmp_lfd.task_learning import Task, TaskSegment
+    from dmp_lfd.ros.client import LfdClient
+    from dmp_lfd.io.conversions import RclpyTypes, pose_to_msg, task_to_msg
+    from dmp_lfd.ros.pipeline import ros_args, start_pipeline
+    from dmp_lfd.learning.segmentation import EventKind, GripperAction
+    from dmp_lfd.learning.task_learning import Task, TaskSegment
 
     procs = [subprocess.Popen([sys.executable, "-m", "sim_bridge.sim_node",
                                *ros_args({"robot": "panda", "real_time_factor": 1.0})],

@@ -26,9 +26,9 @@ def _stats(ts):
 
 
 def bench_in_process(durations, repeats):
-    from dmp_lfd import synthetic_demos as sd
-    from dmp_lfd.robot_model import RobotModel
-    from dmp_lfd.task_learning import learn_task
+    from dmp_lfd.learning import synthetic_demos as sd
+    from dmp_lfd.kinematics.robot_model import RobotModel
+    from dmp_lfd.learning.task_learning import learn_task
 
     robot = RobotModel.from_description("panda", "right_hand")
     cache = {}
@@ -52,14 +52,14 @@ def bench_service(durations, repeats):
     import rclpy
     from lfd_msgs.srv import LearnDMPLfD
 
-    from dmp_lfd import synthetic_demos as sd
-    from dmp_lfd.conversions import RclpyTypes, demonstration_to_msg
-    from dmp_lfd.robot_model import RobotModel
+    from dmp_lfd.learning import synthetic_demos as sd
+    from dmp_lfd.io.conversions import RclpyTypes, demonstration_to_msg
+    from dmp_lfd.kinematics.robot_model import RobotModel
 
-    from dmp_lfd.ros_isolation import isolate_ros_environment
+    from dmp_lfd.ros.ros_isolation import isolate_ros_environment
 
     isolate_ros_environment()
-    node_process = subprocess.Popen([sys.executable, "-m", "dmp_lfd.learn_node"],
+    node_process = subprocess.Popen([sys.executable, "-m", "dmp_lfd.ros.learn_node"],
                                     env=dict(os.environ), stdout=subprocess.DEVNULL,
                                     stderr=subprocess.STDOUT)
     context = rclpy.Context()

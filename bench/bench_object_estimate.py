@@ -12,7 +12,7 @@ import argparse
 
 import numpy as np
 
-from dmp_lfd.object_estimate import StillObjectEstimate
+from dmp_lfd.execution.object_estimate import StillObjectEstimate
 
 
 def truth(t):

@@ -15,7 +15,7 @@ import time
 
 def _isolate_dds():
     """Loopback discovery, no static peers, a domain of our own (before rclpy starts)."""
-    from dmp_lfd.ros_isolation import isolate_ros_environment
+    from dmp_lfd.ros.ros_isolation import isolate_ros_environment
 
     isolate_ros_environment()
 

@@ -22,7 +22,7 @@ import time
 
 import numpy as np
 
-from dmp_lfd.ros_isolation import isolate_ros_environment
+from dmp_lfd.ros.ros_isolation import isolate_ros_environment
 
 isolate_ros_environment()
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -42,9 +42,9 @@ def learn_task_bag(task_dir: str) -> str:
     from sim_bridge.robots import ROBOTS
     from sim_bridge.teacher import ROLL_AXIS, record_demonstration
 
-    from dmp_lfd.bag_io import read_demonstration, write_task
-    from dmp_lfd.parameters import SegmentationParameters
-    from dmp_lfd.task_learning import learn_task
+    from dmp_lfd.io.bags import read_demonstration, write_task
+    from dmp_lfd.learning.parameters import SegmentationParameters
+    from dmp_lfd.learning.task_learning import learn_task
 
     bag, _ = record_demonstration("coke_in_cup", 0, os.path.join(task_dir, "demos"))
     demo = read_demonstration(bag, "ur5e", "tcp", joint_names=ROBOTS["ur5e"].arm_joint_names)
@@ -71,9 +71,9 @@ def main(argv=None) -> int:
     from sim_bridge.judge import TaskJudge
     from sim_bridge.scene import SceneConfig
 
-    from dmp_lfd.client import LfdClient, TaskResult
-    from dmp_lfd.conversions import RclpyTypes, pose_to_msg, poses_to_arrays
-    from dmp_lfd.pipeline import ros_args, start_pipeline
+    from dmp_lfd.ros.client import LfdClient, TaskResult
+    from dmp_lfd.io.conversions import RclpyTypes, pose_to_msg, poses_to_arrays
+    from dmp_lfd.ros.pipeline import ros_args, start_pipeline
 
     os.makedirs(args.output, exist_ok=True)
     task_dir = tempfile.mkdtemp(prefix="soak_tasks_")

@@ -21,7 +21,7 @@ import time
 
 import numpy as np
 
-from dmp_lfd.ros_isolation import isolate_ros_environment
+from dmp_lfd.ros.ros_isolation import isolate_ros_environment
 
 isolate_ros_environment()
 
@@ -63,10 +63,10 @@ def main(argv=None) -> int:
     from sim_bridge.scene import SceneConfig
     from sim_bridge.teacher import ROLL_AXIS, record_demonstration
 
-    from dmp_lfd.client import LfdClient, TaskResult
-    from dmp_lfd.conversions import RclpyTypes, pose_to_msg, poses_to_arrays, task_from_msg
-    from dmp_lfd.learn_node import NODE_NAME as LEARN_NODE
-    from dmp_lfd.pipeline import ros_args, start_pipeline
+    from dmp_lfd.ros.client import LfdClient, TaskResult
+    from dmp_lfd.io.conversions import RclpyTypes, pose_to_msg, poses_to_arrays, task_from_msg
+    from dmp_lfd.ros.learn_node import NODE_NAME as LEARN_NODE
+    from dmp_lfd.ros.pipeline import ros_args, start_pipeline
 
     # 1. Demonstration on the UR5e.
     say(f"teacher demonstrates {args.task} on the UR5e (seed {args.seed}) ...")
@@ -196,16 +196,16 @@ def _stop(procs):
 
 def _figures(bag, task_name, output):
     try:
-        from dmp_lfd import figures
+        from dmp_lfd.learning import figures
     except ImportError:
-        say("dmp_lfd.figures is not installed: no segmentation figure")
+        say("dmp_lfd.learning.figures is not installed: no segmentation figure")
         return
     from sim_bridge.robots import ROBOTS
     from sim_bridge.teacher import ROLL_AXIS
 
-    from dmp_lfd.bag_io import read_demonstration
-    from dmp_lfd.parameters import SegmentationParameters
-    from dmp_lfd.task_learning import learn_task
+    from dmp_lfd.io.bags import read_demonstration
+    from dmp_lfd.learning.parameters import SegmentationParameters
+    from dmp_lfd.learning.task_learning import learn_task
 
     demo = read_demonstration(bag, "ur5e", "tcp", joint_names=ROBOTS["ur5e"].arm_joint_names)
     learned = learn_task(demo, task_name, SegmentationParameters(roll_axis=ROLL_AXIS))
@@ -217,7 +217,7 @@ def _figures(bag, task_name, output):
 
 
 def _object_poses(msg):
-    from dmp_lfd.conversions import poses_to_arrays
+    from dmp_lfd.io.conversions import poses_to_arrays
 
     p, q = poses_to_arrays([o.pose for o in msg.objects])
     return {o.name: (p[i], q[i]) for i, o in enumerate(msg.objects)}

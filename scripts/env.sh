@@ -35,7 +35,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 unset ROS_STATIC_PEERS
 # LOCALHOST limits discovery, not where Fast DDS binds: this profile puts its sockets on 127.0.0.1
 # (transports only; RMW_FASTRTPS_USE_QOS_FROM_XML unset so the nodes keep the QoS they code).
-export FASTRTPS_DEFAULT_PROFILES_FILE="$_lfd_ws/src/dmp_lfd/dmp_lfd/fastdds_loopback.xml"
+export FASTRTPS_DEFAULT_PROFILES_FILE="$_lfd_ws/src/dmp_lfd/dmp_lfd/ros/fastdds_loopback.xml"
 unset RMW_FASTRTPS_USE_QOS_FROM_XML
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 41) + 61 ))}"
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp

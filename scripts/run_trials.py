@@ -23,7 +23,7 @@ from a single demonstration); then N trials per (task, executing arm), each with
 Success (from the simulator state, ``sim_bridge.judge``): coke_in_cup - the can ends inside the
 cup; pouring - the can poured into the cup (tilted past 60 deg with its mouth above the rim, within
 3 cm of the opening) and ends upright on the table. The execution runs in this process
-(the ROS-free core :func:`dmp_lfd.execution.run_in_simulation` on sim_bridge's Simulation, the
+(the ROS-free core :func:`dmp_lfd.execution.task_execution.run_in_simulation` on sim_bridge's Simulation, the
 same code the ``/execute_task`` node steps), so hundreds of trials are feasible on two cores.
 
     python scripts/run_trials.py --trials 100            # writes output/trials/summary.json + plot
@@ -51,9 +51,9 @@ def learn(task: str, out_dir: str, seed: int = 0):
     from sim_bridge.robots import ROBOTS
     from sim_bridge.teacher import ROLL_AXIS, record_demonstration
 
-    from dmp_lfd.bag_io import read_demonstration
-    from dmp_lfd.parameters import SegmentationParameters
-    from dmp_lfd.task_learning import learn_task
+    from dmp_lfd.io.bags import read_demonstration
+    from dmp_lfd.learning.parameters import SegmentationParameters
+    from dmp_lfd.learning.task_learning import learn_task
 
     bag = os.path.join(out_dir, f"{task}_seed{seed}")
     if not os.path.exists(bag):
@@ -104,8 +104,8 @@ def run_trial(args):
     from sim_bridge.simulation import Simulation
     from sim_bridge.judge import TaskJudge
 
-    from dmp_lfd.segmentation import GripperAction
-    from dmp_lfd.execution import (ExecutionSettings, SimulatedTracker, run_in_simulation,
+    from dmp_lfd.learning.segmentation import GripperAction
+    from dmp_lfd.execution.task_execution import (ExecutionSettings, SimulatedTracker, run_in_simulation,
                                     segments_from_task)
 
     key = (robot,)

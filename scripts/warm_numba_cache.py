@@ -9,8 +9,8 @@ import time
 import numpy as np
 
 from dmp_core import DMP, CartesianDMP
-from dmp_lfd.ik import CartesianIK
-from dmp_lfd.robot_model import RobotModel
+from dmp_lfd.kinematics.ik import CartesianIK
+from dmp_lfd.kinematics.robot_model import RobotModel
 from sim_bridge.robots import ROBOTS
 
 

@@ -27,9 +27,9 @@ def line_task(goal, duration, reference="", offset=(0.0, 0.0, 0.0), start=HOME):
     pointing down.
     """
     from dmp_core import CartesianDMP
-    from dmp_lfd.conversions import RclpyTypes, task_to_msg
-    from dmp_lfd.segmentation import EventKind, GripperAction
-    from dmp_lfd.task_learning import Task, TaskSegment
+    from dmp_lfd.io.conversions import RclpyTypes, task_to_msg
+    from dmp_lfd.learning.segmentation import EventKind, GripperAction
+    from dmp_lfd.learning.task_learning import Task, TaskSegment
 
     t = np.linspace(0.0, duration, int(duration * 50) + 1)
     u = t / duration
@@ -51,7 +51,7 @@ def line_task(goal, duration, reference="", offset=(0.0, 0.0, 0.0), start=HOME):
 def panda_world_commands(execute_parameters=None):
     """Commands of a simulated Panda cell: sim_node (2x real time), track_object, the
     Cartesian controller and execute_node (``execute_parameters`` added to its own)."""
-    from dmp_lfd.pipeline import ros_args
+    from dmp_lfd.ros.pipeline import ros_args
 
     execute = {"use_sim_time": True, "object_timeout": 0.5, "control_rate": 250.0,
                **(execute_parameters or {})}
@@ -59,8 +59,8 @@ def panda_world_commands(execute_parameters=None):
         "sim": [PYTHON, "-m", "sim_bridge.sim_node",
                 *ros_args({"robot": "panda", "real_time_factor": 2.0})],
         "track": [PYTHON, "-m", "sim_bridge.track_object_node", *ros_args({"use_sim_time": True})],
-        "controller": [PYTHON, "-m", "dmp_lfd.cartesian_controller_node"],
-        "execute": [PYTHON, "-m", "dmp_lfd.execute_node", *ros_args(execute)],
+        "controller": [PYTHON, "-m", "dmp_lfd.ros.cartesian_controller_node"],
+        "execute": [PYTHON, "-m", "dmp_lfd.ros.execute_node", *ros_args(execute)],
     }
 
 

@@ -13,10 +13,10 @@ teacher = pytest.importorskip("sim_bridge.teacher")
 from sim_bridge.robots import ROBOTS  # noqa: E402
 from sim_bridge.simulation import Simulation  # noqa: E402
 
-from dmp_lfd.bag_io import read_demonstration  # noqa: E402
-from dmp_lfd.execution import SimulatedTracker, run_in_simulation, segments_from_task  # noqa: E402
-from dmp_lfd.parameters import SegmentationParameters  # noqa: E402
-from dmp_lfd.task_learning import learn_task  # noqa: E402
+from dmp_lfd.io.bags import read_demonstration  # noqa: E402
+from dmp_lfd.execution.task_execution import SimulatedTracker, run_in_simulation, segments_from_task  # noqa: E402
+from dmp_lfd.learning.parameters import SegmentationParameters  # noqa: E402
+from dmp_lfd.learning.task_learning import learn_task  # noqa: E402
 
 
 def test_ur5e_demo_to_panda_with_the_cup_pushed(tmp_path):

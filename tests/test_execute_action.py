@@ -14,8 +14,8 @@ pytest.importorskip("sim_bridge.sim_node")
 
 from ros_testing import HOME, line_task, panda_world_commands, start_logged, stop_all  # noqa: E402
 
-from dmp_lfd.client import LfdClient, TaskResult  # noqa: E402
-from dmp_lfd.execution import ExecuteErrorCode  # noqa: E402
+from dmp_lfd.ros.client import LfdClient, TaskResult  # noqa: E402
+from dmp_lfd.execution.task_execution import ExecuteErrorCode  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,7 @@ pytest.importorskip("lfd_msgs")
 from rclpy.action import GoalResponse  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
-from dmp_lfd.execute_node import ExecuteNode  # noqa: E402
+from dmp_lfd.ros.execute_node import ExecuteNode  # noqa: E402
 
 
 class _Running:

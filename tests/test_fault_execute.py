@@ -22,9 +22,9 @@ from ros_testing import (HOME, line_task, panda_world_commands, spin_until, star
                          stop_all)
 from sensor_msgs.msg import JointState  # noqa: E402
 
-from dmp_lfd.client import LfdClient, TaskResult  # noqa: E402
-from dmp_lfd.execution import ExecuteErrorCode  # noqa: E402
-from dmp_lfd.ik import PANDA_VELOCITY_LIMITS  # noqa: E402
+from dmp_lfd.ros.client import LfdClient, TaskResult  # noqa: E402
+from dmp_lfd.execution.task_execution import ExecuteErrorCode  # noqa: E402
+from dmp_lfd.kinematics.ik import PANDA_VELOCITY_LIMITS  # noqa: E402
 
 ABOVE_CAN = np.array([0.0, 0.0, 0.25])  # goal offset in the can's frame [m]
 

@@ -20,11 +20,11 @@ pytest.importorskip("lfd_msgs")
 from lfd_msgs.srv import LearnDMPLfD  # noqa: E402
 from ros_testing import PYTHON, spin_until, start_logged, stop_all  # noqa: E402
 
-from dmp_lfd import synthetic_demos as sd  # noqa: E402
-from dmp_lfd.client import LearnFailed, LfdClient  # noqa: E402
-from dmp_lfd.conversions import RclpyTypes, demonstration_to_msg  # noqa: E402
-from dmp_lfd.pipeline import ros_args  # noqa: E402
-from dmp_lfd.robot_model import RobotModel  # noqa: E402
+from dmp_lfd.learning import synthetic_demos as sd  # noqa: E402
+from dmp_lfd.ros.client import LearnFailed, LfdClient  # noqa: E402
+from dmp_lfd.io.conversions import RclpyTypes, demonstration_to_msg  # noqa: E402
+from dmp_lfd.ros.pipeline import ros_args  # noqa: E402
+from dmp_lfd.kinematics.robot_model import RobotModel  # noqa: E402
 
 R = LearnDMPLfD.Response
 FAST = 2.0  # [s] a generous bound: a refusal is checked before any work
@@ -38,7 +38,7 @@ def service(tmp_path_factory):
     models, tasks = root / "models", root / "tasks"
     models.mkdir()
     (models / "arm.urdf").write_text(URDF)
-    command = [PYTHON, "-m", "dmp_lfd.learn_node",
+    command = [PYTHON, "-m", "dmp_lfd.ros.learn_node",
                *ros_args({"output_directory": str(tasks), "model_directories": [str(models)]})]
     process = start_logged(command, root / "learn_node.log")
     yield {"root": root, "models": models, "tasks": tasks, "process": process}

@@ -5,9 +5,9 @@ import os
 import numpy as np
 from lfd_msgs.srv import LearnDMPLfD
 
-from dmp_lfd import bag_io
-from dmp_lfd import synthetic_demos as sd
-from dmp_lfd.conversions import RclpyTypes, demonstration_to_msg
+from dmp_lfd.io import bags
+from dmp_lfd.learning import synthetic_demos as sd
+from dmp_lfd.io.conversions import RclpyTypes, demonstration_to_msg
 from ros_testing import PYTHON, spin_until
 
 
@@ -18,7 +18,7 @@ def _call(node, client, demo_msg, name, save=False):
 
 def test_learn_service_good_and_bad_requests(ros_node, start_process, tmp_path):
     out = tmp_path / "tasks"
-    node_process = start_process(PYTHON, "-m", "dmp_lfd.learn_node", "--ros-args",
+    node_process = start_process(PYTHON, "-m", "dmp_lfd.ros.learn_node", "--ros-args",
                                  "-p", f"output_directory:={out}", "-p", "max_samples:=50000")
     client = ros_node.create_client(LearnDMPLfD, "/learn_dmp_lfd")
     assert client.wait_for_service(timeout_sec=60.0), "learn_node did not come up"
@@ -31,7 +31,7 @@ def test_learn_service_good_and_bad_requests(ros_node, start_process, tmp_path):
     assert response.error_code == LearnDMPLfD.Response.SUCCESS
     assert [s.reference_object for s in response.task.segments] == ["can", "cup", "can", "cup", ""]
     assert response.bag_path == str(out / "coke") and os.path.isdir(response.bag_path)
-    saved = bag_io.read_task(response.bag_path)
+    saved = bags.read_task(response.bag_path)
     assert [s.reference_object for s in saved.segments] == ["can", "cup", "can", "cup", ""]
 
     bad = []

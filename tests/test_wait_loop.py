@@ -1,4 +1,4 @@
-"""dmp_lfd.wait_loop: the fixed wait set that serves the 500 Hz nodes' subscriptions and timers."""
+"""dmp_lfd.ros.wait_loop: the fixed wait set that serves the 500 Hz nodes' subscriptions and timers."""
 import threading
 import time
 
@@ -8,7 +8,7 @@ from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray
 
-from dmp_lfd.wait_loop import WaitLoop, loop_node
+from dmp_lfd.ros.wait_loop import WaitLoop, loop_node
 
 
 def _wait_until(predicate, timeout=10.0):

@@ -9,7 +9,7 @@ import time
 from rclpy.task import Future
 from std_msgs.msg import String
 
-from dmp_lfd.ros_isolation import FASTDDS_PROFILE
+from dmp_lfd.ros.ros_isolation import FASTDDS_PROFILE
 from ros_testing import PYTHON, spin_until
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -49,7 +49,7 @@ def test_ros_processes_keep_dds_on_this_machine():
 
 def test_two_runs_never_share_a_ros_domain():
     # A second run started now must claim a different domain than this one holds.
-    code = "from dmp_lfd.ros_isolation import isolate_ros_environment as i; print(i())"
+    code = "from dmp_lfd.ros.ros_isolation import isolate_ros_environment as i; print(i())"
     other = int(subprocess.run([PYTHON, "-c", code], capture_output=True, text=True, check=True).stdout)
     assert other != int(os.environ["ROS_DOMAIN_ID"])
 

@@ -19,13 +19,13 @@ import os
 import sys
 import time
 
-from . import bag_io
-from .errors import LearningError
-from .parameters import (DEMONSTRATION_LIMIT_NAMES, LIMIT_SPECS, PARAMETER_SPECS, DmpSettings,
+from dmp_lfd.io import bags
+from dmp_lfd.errors import LearningError
+from dmp_lfd.learning.parameters import (DEMONSTRATION_LIMIT_NAMES, LIMIT_SPECS, PARAMETER_SPECS, DmpSettings,
                          LearningLimits, SegmentationParameters)
-from .robot_model import RobotModel
-from .segmentation import EventKind, GripperAction
-from .task_learning import check_task_bag_free, learn_task
+from dmp_lfd.kinematics.robot_model import RobotModel
+from dmp_lfd.learning.segmentation import EventKind, GripperAction
+from dmp_lfd.learning.task_learning import check_task_bag_free, learn_task
 
 _DEMONSTRATION_LIMITS = [spec for spec in LIMIT_SPECS if spec.name in DEMONSTRATION_LIMIT_NAMES]
 
@@ -86,9 +86,9 @@ def run(argv=None, figures_only: bool = False) -> int:
             known = set(model.joint_names)
             models[(args.robot, args.ee_frame)] = model
         joints = [j for j in args.joints.split(",") if j] or None
-        demo = bag_io.read_demonstration(
+        demo = bags.read_demonstration(
             args.bag, args.robot, args.ee_frame,
-            bag_io.DemonstrationTopics(args.joint_states_topic, args.gripper_topic,
+            bags.DemonstrationTopics(args.joint_states_topic, args.gripper_topic,
                                        args.objects_topic),
             joint_names=joints, known_joints=known)
         t1 = time.perf_counter()
@@ -109,10 +109,10 @@ def run(argv=None, figures_only: bool = False) -> int:
               f"reference {s.reference_object or '-':8s} held {s.held_object or '-'}")
     if out_path:
         os.makedirs(args.out, exist_ok=True)
-        path = bag_io.write_task(result.task, out_path, overwrite=args.overwrite)
+        path = bags.write_task(result.task, out_path, overwrite=args.overwrite)
         print(f"task bag: {path}")
     if args.figures:
-        from .figures import render_segmentation_figures
+        from dmp_lfd.learning.figures import render_segmentation_figures
 
         for path in render_segmentation_figures(result, args.figures,
                                                 name or os.path.basename(os.path.normpath(args.bag))):

@@ -2,7 +2,7 @@
 
 Poses are pairs ``(position (..., 3) [m], quaternion (..., 4) wxyz)``. ``a2b`` names the transform
 that maps coordinates in frame ``a`` to frame ``b`` (e.g. ``ee2world``). Message types store xyzw;
-the conversion happens in :mod:`dmp_lfd.conversions` only.
+the conversion happens in :mod:`dmp_lfd.io.conversions` only.
 """
 
 from __future__ import annotations

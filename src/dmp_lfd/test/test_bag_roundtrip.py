@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 import yaml
 
-from dmp_lfd import bag_io
-from dmp_lfd import synthetic_demos as sd
+from dmp_lfd.io import bags
+from dmp_lfd.learning import synthetic_demos as sd
 from dmp_lfd.learn_cli import run as learn_cli
-from dmp_lfd.parameters import SegmentationParameters
-from dmp_lfd.robot_model import RobotModel
-from dmp_lfd.task_learning import learn_task
+from dmp_lfd.learning.parameters import SegmentationParameters
+from dmp_lfd.kinematics.robot_model import RobotModel
+from dmp_lfd.learning.task_learning import learn_task
 
 
 
@@ -28,10 +28,10 @@ def joint_demo(robot):
 @pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
 def test_demonstration_bag_round_trip(tmp_path, robot, joint_demo, storage):
     demo = joint_demo.demonstration
-    path = bag_io.write_demonstration(demo, tmp_path / "demo", storage=storage, gripper_rate=50.0)
+    path = bags.write_demonstration(demo, tmp_path / "demo", storage=storage, gripper_rate=50.0)
     meta = yaml.safe_load(open(os.path.join(path, "metadata.yaml")))["rosbag2_bagfile_information"]
     assert meta["version"] == 9 and meta["storage_identifier"] == storage
-    read = bag_io.read_demonstration(path, robot.description_path, "right_hand",
+    read = bags.read_demonstration(path, robot.description_path, "right_hand",
                                      known_joints=set(robot.joint_names))
     assert read.joint_names == demo.joint_names
     np.testing.assert_allclose(read.t, demo.t, atol=1e-6)
@@ -51,13 +51,13 @@ def test_demonstration_bag_round_trip(tmp_path, robot, joint_demo, storage):
 
 def test_task_bag_round_trip(tmp_path):
     result = learn_task(sd.pouring(rate=200.0).demonstration, "pouring")
-    path = bag_io.write_task(result.task, tmp_path / "pouring")
+    path = bags.write_task(result.task, tmp_path / "pouring")
     meta = yaml.safe_load(open(os.path.join(path, "metadata.yaml")))["rosbag2_bagfile_information"]
     assert sorted(os.listdir(path)) == sorted(["metadata.yaml"] + meta["relative_file_paths"])
     assert meta["storage_identifier"] == "mcap" and meta["message_count"] == 1
     topic = meta["topics_with_message_count"][0]["topic_metadata"]
     assert topic["type"] == "lfd_msgs/msg/DMPLfDTask" and topic["serialization_format"] == "cdr"
-    task = bag_io.read_task(path)
+    task = bags.read_task(path)
     assert task.name == "pouring" and task.object_names == ["can", "cup"]
     assert len(task.segments) == len(result.task.segments) == 5
     for a, b in zip(result.task.segments, task.segments):
@@ -69,38 +69,38 @@ def test_task_bag_round_trip(tmp_path):
         for x, y in zip(ra, rb):
             np.testing.assert_array_equal(x, y)
     # Saving again replaces the bag.
-    assert bag_io.write_task(result.task, tmp_path / "pouring") == path
+    assert bags.write_task(result.task, tmp_path / "pouring") == path
 
 
 def test_task_bag_readable_by_mcap(tmp_path):
     from mcap.reader import make_reader
 
     result = learn_task(sd.coke_in_cup(rate=100.0).demonstration, "coke")
-    path = bag_io.write_task(result.task, tmp_path / "coke")
+    path = bags.write_task(result.task, tmp_path / "coke")
     meta = yaml.safe_load(open(os.path.join(path, "metadata.yaml")))["rosbag2_bagfile_information"]
     with open(os.path.join(path, meta["relative_file_paths"][0]), "rb") as f:
         reader = make_reader(f)
         schemas = [s.name for s in reader.get_summary().schemas.values()]
         channels = [c.topic for c in reader.get_summary().channels.values()]
-    assert schemas == ["lfd_msgs/msg/DMPLfDTask"] and channels == [bag_io.TASK_TOPIC]
+    assert schemas == ["lfd_msgs/msg/DMPLfDTask"] and channels == [bags.TASK_TOPIC]
 
 
 def test_read_task_msg_as_rclpy_message(tmp_path):
     pytest.importorskip("rclpy")
     lfd_msgs = pytest.importorskip("lfd_msgs.msg")
     result = learn_task(sd.coke_in_cup(rate=100.0).demonstration, "coke")
-    msg = bag_io.read_task_msg(bag_io.write_task(result.task, tmp_path / "coke"))
+    msg = bags.read_task_msg(bags.write_task(result.task, tmp_path / "coke"))
     assert isinstance(msg, lfd_msgs.DMPLfDTask)
     assert [s.reference_object for s in msg.segments] == ["can", "cup", "can", "cup", ""]
 
 
 def test_learn_cli_bag_to_task_and_figures(tmp_path, robot, joint_demo, capsys):
-    demo_bag = bag_io.write_demonstration(joint_demo.demonstration, tmp_path / "demo")
+    demo_bag = bags.write_demonstration(joint_demo.demonstration, tmp_path / "demo")
     code = learn_cli([demo_bag, "--robot", robot.description_path, "--ee-frame", "right_hand",
                       "--out", str(tmp_path / "tasks"), "--name", "demo",
                       "--figures", str(tmp_path / "figs")])
     assert code == 0
-    task = bag_io.read_task(tmp_path / "tasks" / "demo")
+    task = bags.read_task(tmp_path / "tasks" / "demo")
     assert task.segments[0].reference_object == "can"
     assert sorted(os.listdir(tmp_path / "figs")) == [
         "demo_distance.png", "demo_gripper.png", "demo_roll.png", "demo_trajectory.png"]
@@ -113,14 +113,14 @@ def test_learn_cli_bag_to_task_and_figures(tmp_path, robot, joint_demo, capsys):
 def test_task_bag_records_roll_axis_and_put_back_reference(tmp_path):
     params = SegmentationParameters(roll_axis=0, put_back_reference=False)
     result = learn_task(sd.coke_in_cup(rate=100.0).demonstration, "coke", params)
-    task = bag_io.read_task(bag_io.write_task(result.task, tmp_path / "coke"))
+    task = bags.read_task(bags.write_task(result.task, tmp_path / "coke"))
     assert (task.parameters.roll_axis, task.parameters.put_back_reference) == (0, False)
 
 
 def test_a_task_bag_written_before_those_fields_still_reads():
     """``data/task_bag_without_roll_axis`` was written by the version before ``roll_axis`` and
     ``put_back_reference`` were in SegmentationParameters: read with the bag's own definitions."""
-    task = bag_io.read_task(os.path.join(os.path.dirname(__file__), "data",
+    task = bags.read_task(os.path.join(os.path.dirname(__file__), "data",
                                          "task_bag_without_roll_axis"))
     assert [s.reference_object for s in task.segments] == ["can", "cup", "can", "cup", ""]
     assert task.parameters.roll_axis == SegmentationParameters.roll_axis

@@ -3,10 +3,10 @@ import numpy as np
 import pytest
 from dmp_core import CartesianDMP
 
-from dmp_lfd.execution import (ExecuteErrorCode, ExecutionError, ExecutionSegment,
+from dmp_lfd.execution.task_execution import (ExecuteErrorCode, ExecutionError, ExecutionSegment,
                                ExecutionSettings, ExecutionState, TaskExecution)
-from dmp_lfd.segmentation import GripperAction
-from dmp_lfd.synthetic_demos import minimum_jerk_path
+from dmp_lfd.learning.segmentation import GripperAction
+from dmp_lfd.learning.synthetic_demos import minimum_jerk_path
 
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])
 UNIT = np.array([1.0, 0.0, 0.0, 0.0])

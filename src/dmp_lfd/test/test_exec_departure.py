@@ -3,10 +3,10 @@ reference object; a segment that starts free adapts at once."""
 import numpy as np
 from dmp_core import CartesianDMP
 
-from dmp_lfd.execution import (ExecutionSegment, ExecutionSettings, ExecutionState,
+from dmp_lfd.execution.task_execution import (ExecutionSegment, ExecutionSettings, ExecutionState,
                                TaskExecution, departure_profile)
-from dmp_lfd.segmentation import GripperAction
-from dmp_lfd.synthetic_demos import minimum_jerk_path
+from dmp_lfd.learning.segmentation import GripperAction
+from dmp_lfd.learning.synthetic_demos import minimum_jerk_path
 
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z down (wxyz)
 START = np.array([0.4, -0.1, 0.1])

@@ -1,4 +1,4 @@
-"""Task execution (dmp_lfd.execution) in-process on sim_bridge's Simulation, without ROS.
+"""Task execution (dmp_lfd.execution.task_execution) in-process on sim_bridge's Simulation, without ROS.
 
 The tasks here are built by hand from minimum-jerk paths, so these tests do not depend on the
 learning pipeline (tests/test_end_to_end.py covers learn + execute).
@@ -10,7 +10,7 @@ pytest.importorskip("mujoco")
 sim_mod = pytest.importorskip("sim_bridge.simulation")
 from dmp_core import CartesianDMP  # noqa: E402
 
-from dmp_lfd.execution import (  # noqa: E402
+from dmp_lfd.execution.task_execution import (  # noqa: E402
     ExecuteErrorCode,
     ExecutionError,
     ExecutionSegment,
@@ -20,7 +20,7 @@ from dmp_lfd.execution import (  # noqa: E402
     TaskExecution,
     run_in_simulation,
 )
-from dmp_lfd.segmentation import GripperAction  # noqa: E402
+from dmp_lfd.learning.segmentation import GripperAction  # noqa: E402
 
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z down, fingers closing along world y (wxyz)
 GRASP_Z = 0.07   # tcp above the can's base when grasping [m]

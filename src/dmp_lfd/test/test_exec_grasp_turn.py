@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 from dmp_core import CartesianDMP
 
-from dmp_lfd.execution import (ExecutionSegment, ExecutionSettings, TaskExecution, _compose,
+from dmp_lfd.execution.task_execution import (ExecutionSegment, ExecutionSettings, TaskExecution, _compose,
                                grasp_turn)
-from dmp_lfd.segmentation import GripperAction
-from dmp_lfd.synthetic_demos import minimum_jerk_path
+from dmp_lfd.learning.segmentation import GripperAction
+from dmp_lfd.learning.synthetic_demos import minimum_jerk_path
 
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z down; its y axis (the fingers) along world -y
 UNIT = np.array([1.0, 0.0, 0.0, 0.0])

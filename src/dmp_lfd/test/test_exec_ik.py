@@ -1,4 +1,4 @@
-"""Cartesian IK (dmp_lfd.ik) on the Panda and UR5e models, without ROS."""
+"""Cartesian IK (dmp_lfd.kinematics.ik) on the Panda and UR5e models, without ROS."""
 import importlib.util
 import os
 
@@ -7,8 +7,8 @@ import pytest
 
 pin = pytest.importorskip("pinocchio")
 
-from dmp_lfd.ik import CartesianIK, IKSettings  # noqa: E402
-from dmp_lfd.ik_exceptions import (  # noqa: E402
+from dmp_lfd.kinematics.ik import CartesianIK, IKSettings  # noqa: E402
+from dmp_lfd.kinematics.ik_exceptions import (  # noqa: E402
     FrameNotFound,
     IKError,
     InvalidTarget,

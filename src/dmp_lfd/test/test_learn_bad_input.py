@@ -8,17 +8,17 @@ import time
 import numpy as np
 import pytest
 
-from dmp_lfd import bag_io
-from dmp_lfd import synthetic_demos as sd
-from dmp_lfd.bag_io import lfd_typestore
-from dmp_lfd.conversions import RosbagsTypes, demonstration_from_msg, demonstration_to_msg
-from dmp_lfd.demonstration import validate_demonstration
+from dmp_lfd.io import bags
+from dmp_lfd.learning import synthetic_demos as sd
+from dmp_lfd.io.bags import lfd_typestore
+from dmp_lfd.io.conversions import RosbagsTypes, demonstration_from_msg, demonstration_to_msg
+from dmp_lfd.learning.demonstration import validate_demonstration
 from dmp_lfd.errors import ErrorCode, LearningError
 from dmp_lfd.learn_cli import run as learn_cli
-from dmp_lfd.parameters import LearningLimits, SegmentationParameters
-from dmp_lfd.robot_model import RobotModel
-from dmp_lfd.segmentation import detect_gripper_events, smooth
-from dmp_lfd.task_learning import learn_task, validate_task_name
+from dmp_lfd.learning.parameters import LearningLimits, SegmentationParameters
+from dmp_lfd.kinematics.robot_model import RobotModel
+from dmp_lfd.learning.segmentation import detect_gripper_events, smooth
+from dmp_lfd.learning.task_learning import learn_task, validate_task_name
 
 URDF = sd.TWO_JOINT_URDF
 
@@ -294,7 +294,7 @@ def test_description_paths_only_under_model_directories(joint_demo, types, tmp_p
 def _demo_bag(tmp_path, seed):
     robot = RobotModel.from_description("panda", "right_hand")
     demo = sd.joint_space_demo(robot, duration=12.0, rate=100.0, seed=seed).demonstration
-    return bag_io.write_demonstration(demo, tmp_path / f"demo{seed}"), robot.description_path
+    return bags.write_demonstration(demo, tmp_path / f"demo{seed}"), robot.description_path
 
 
 def _tree_digest(path):

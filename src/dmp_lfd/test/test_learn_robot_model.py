@@ -4,9 +4,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from dmp_lfd import robot_model as rm_module
+from dmp_lfd.kinematics import robot_model as rm_module
 from dmp_lfd.errors import ErrorCode, FrameNotFound, InvalidRobotDescription, UnknownJoint
-from dmp_lfd.robot_model import RobotModel
+from dmp_lfd.kinematics.robot_model import RobotModel
 from dmp_lfd.transforms import quaternion_from_matrix
 
 URDF = """<?xml version="1.0"?>

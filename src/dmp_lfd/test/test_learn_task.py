@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from dmp_lfd import synthetic_demos as sd
-from dmp_lfd.robot_model import RobotModel
-from dmp_lfd.segmentation import EventKind, GripperAction
-from dmp_lfd.task_learning import learn_task
+from dmp_lfd.learning import synthetic_demos as sd
+from dmp_lfd.kinematics.robot_model import RobotModel
+from dmp_lfd.learning.segmentation import EventKind, GripperAction
+from dmp_lfd.learning.task_learning import learn_task
 from dmp_lfd.transforms import pose_compose
 
 
@@ -83,8 +83,8 @@ def test_core_does_not_import_rclpy():
     import subprocess
     import sys
 
-    code = ("import sys; import dmp_lfd.task_learning, dmp_lfd.segmentation, dmp_lfd.bag_io, "
-            "dmp_lfd.conversions, dmp_lfd.figures, dmp_lfd.learn_cli, dmp_lfd.robot_model; "
+    code = ("import sys; import dmp_lfd.learning.task_learning, dmp_lfd.learning.segmentation, dmp_lfd.io.bags, "
+            "dmp_lfd.io.conversions, dmp_lfd.learning.figures, dmp_lfd.learn_cli, dmp_lfd.kinematics.robot_model; "
             "print('rclpy' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from dmp_lfd.object_estimate import StillObjectEstimate
+from dmp_lfd.execution.object_estimate import StillObjectEstimate
 
 CAN = np.array([0.45, -0.15, 0.0])
 

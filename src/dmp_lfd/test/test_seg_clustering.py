@@ -5,8 +5,8 @@ import pytest
 from scipy.cluster.hierarchy import fcluster, linkage
 from scipy.ndimage import gaussian_filter1d
 
-from dmp_lfd.clustering import cluster_band_exceedances, single_linkage_1d
-from dmp_lfd.segmentation import smooth
+from dmp_lfd.learning.clustering import cluster_band_exceedances, single_linkage_1d
+from dmp_lfd.learning.segmentation import smooth
 
 
 def _same_partition(a, b):

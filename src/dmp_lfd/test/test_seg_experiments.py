@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from dmp_lfd import synthetic_demos as sd
-from dmp_lfd.parameters import SegmentationParameters
-from dmp_lfd.segmentation import CandidateStatus, EventKind, segment_demonstration
+from dmp_lfd.learning import synthetic_demos as sd
+from dmp_lfd.learning.parameters import SegmentationParameters
+from dmp_lfd.learning.segmentation import CandidateStatus, EventKind, segment_demonstration
 
 TOLERANCE = 0.05  # [s]
 
@@ -159,8 +159,8 @@ def test_a_put_down_where_it_was_grasped_puts_it_back():
 
 
 def test_the_trajectory_figure_says_why_each_reference_was_chosen():
-    from dmp_lfd.figures import _trajectory_figure
-    from dmp_lfd.task_learning import learn_task
+    from dmp_lfd.learning.figures import _trajectory_figure
+    from dmp_lfd.learning.task_learning import learn_task
 
     figure = _trajectory_figure(learn_task(sd.coke_in_cup(rate=200.0).demonstration, "coke"))
     legend = [t.get_text() for t in figure.axes[0].get_legend().get_texts()]

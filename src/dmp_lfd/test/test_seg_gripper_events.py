@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from dmp_lfd.parameters import SegmentationParameters
-from dmp_lfd.segmentation import GripperAction, detect_gripper_events
+from dmp_lfd.learning.parameters import SegmentationParameters
+from dmp_lfd.learning.segmentation import GripperAction, detect_gripper_events
 
 RATE = 500.0  # [Hz], the teacher's joint-state rate
 CLOSED, OPEN = 0.06, 0.10  # [m]

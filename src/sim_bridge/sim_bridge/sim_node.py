@@ -16,7 +16,7 @@ and publishes ``/clock``, so every node with ``use_sim_time`` follows it. The pu
 are kept serialized and patched per sample (:mod:`sim_bridge.serialized`): at 500 Hz, building
 and serializing message objects would cost more than the physics. The pacing timer and the
 command subscriptions run on a companion node ``sim_node_loop`` served by
-:class:`dmp_lfd.wait_loop.WaitLoop` in a thread of its own; the services take the same lock.
+:class:`dmp_lfd.ros.wait_loop.WaitLoop` in a thread of its own; the services take the same lock.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from dmp_lfd.wait_loop import WaitLoop, loop_node
+from dmp_lfd.ros.wait_loop import WaitLoop, loop_node
 
 from .conversions import pose_from_pose_msg, quaternion_xyzw_from_wxyz, stamp_fields_from_seconds
 from .robots import ROBOTS
@@ -158,7 +158,7 @@ class SimNode(Node):
         self.pub_clock = self.create_publisher(ClockMsg, "/clock", reliable)
         self.pub_objects = self.create_publisher(TrackedObjects, "/sim/object_poses", reliable)
         # The pacing timer and the command subscriptions (500 Hz each) run on a companion node
-        # served by a WaitLoop in a thread of its own (dmp_lfd.wait_loop: a fifth of rclpy's
+        # served by a WaitLoop in a thread of its own (dmp_lfd.ros.wait_loop: a fifth of rclpy's
         # executor cost a callback); the services stay here and share the simulation under a lock.
         self._loop_node = loop_node(self)
         self._sim_lock = threading.Lock()

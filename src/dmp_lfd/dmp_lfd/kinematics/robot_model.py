@@ -29,9 +29,9 @@ from typing import Sequence
 import numpy as np
 from dmp_core import HAVE_NUMBA, jit
 
-from .errors import (DescriptionNotAllowed, DescriptionTooLarge, FrameNotFound,
+from dmp_lfd.errors import (DescriptionNotAllowed, DescriptionTooLarge, FrameNotFound,
                      InvalidRobotDescription, UnknownJoint)
-from .transforms import quaternion_from_matrix
+from dmp_lfd.transforms import quaternion_from_matrix
 
 __all__ = ["RobotModel", "resolve_description", "description_format", "MAX_XML_DEPTH"]
 

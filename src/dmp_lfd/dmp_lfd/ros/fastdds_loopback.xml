@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
   Fast DDS participant profile: every DDS socket of a ROS process on loopback.
-  Loaded through FASTRTPS_DEFAULT_PROFILES_FILE (scripts/env.sh, dmp_lfd.ros_isolation).
+  Loaded through FASTRTPS_DEFAULT_PROFILES_FILE (scripts/env.sh, dmp_lfd.ros.ros_isolation).
   Transports and locators only: no QoS, so every endpoint keeps the QoS its node codes.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">

@@ -23,11 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .conversions import RclpyTypes, RosbagsTypes, pose_to_msg, task_from_msg, task_to_msg
-from .demonstration import Demonstration
-from .errors import ErrorCode, LearningError
-from .task_learning import Task
-from .transforms import make_quaternions_continuous
+from dmp_lfd.io.conversions import RclpyTypes, RosbagsTypes, pose_to_msg, task_from_msg, task_to_msg
+from dmp_lfd.learning.demonstration import Demonstration
+from dmp_lfd.errors import ErrorCode, LearningError
+from dmp_lfd.learning.task_learning import Task
+from dmp_lfd.transforms import make_quaternions_continuous
 
 __all__ = [
     "TASK_TOPIC", "TASK_TYPE", "DemonstrationTopics", "lfd_typestore", "lfd_msgs_directory",

@@ -1,15 +1,15 @@
 """The ``learn_dmp_lfd`` node: the ``/learn_dmp_lfd`` service (``lfd_msgs/srv/LearnDMPLfD``).
 
 A thin adapter (thesis section 4.1.2, ``learn_dmp_lfd_srv``): the request's demonstration becomes
-numpy (:mod:`dmp_lfd.conversions`), :func:`dmp_lfd.task_learning.learn_task` learns the task, and
+numpy (:mod:`dmp_lfd.io.conversions`), :func:`dmp_lfd.learning.task_learning.learn_task` learns the task, and
 the task goes back in the response and, when asked, into a rosbag2 bag (MCAP) in the
 ``output_directory`` parameter (an existing bag only with ``overwrite``). Bad input gets
 ``success = false``, an error code and a message naming the problem; the node keeps serving.
 
-Parameters: every entry of thesis Table 4.1 (see :mod:`dmp_lfd.parameters`, read at each request,
+Parameters: every entry of thesis Table 4.1 (see :mod:`dmp_lfd.learning.parameters`, read at each request,
 so ``ros2 param set`` applies to the next one), ``roll_axis``, ``put_back_reference``,
 ``n_basis``, ``formulation``, ``output_directory``; and, read-only (a client able to change them
-could lift them), the request limits of :data:`dmp_lfd.parameters.LIMIT_SPECS` (``max_samples``,
+could lift them), the request limits of :data:`dmp_lfd.learning.parameters.LIMIT_SPECS` (``max_samples``,
 ``max_message_samples``, ``min_sample_spacing``, ``max_duration``, ``max_joints``,
 ``max_objects``, ``max_gripper_width``, ``max_description_size``, ``max_description_joints``)
 and ``model_directories``, the only directories a ``robot_description`` file may be read from
@@ -29,13 +29,13 @@ from rclpy.parameter import Parameter
 
 from lfd_msgs.srv import LearnDMPLfD
 
-from . import bag_io
-from .conversions import RclpyTypes, demonstration_from_msg, task_to_msg
-from .demonstration import check_sizes
-from .errors import ErrorCode, LearningError
-from .parameters import (LIMIT_SPECS, PARAMETER_SPECS, DmpSettings, LearningLimits,
+from dmp_lfd.io import bags
+from dmp_lfd.io.conversions import RclpyTypes, demonstration_from_msg, task_to_msg
+from dmp_lfd.learning.demonstration import check_sizes
+from dmp_lfd.errors import ErrorCode, LearningError
+from dmp_lfd.learning.parameters import (LIMIT_SPECS, PARAMETER_SPECS, DmpSettings, LearningLimits,
                          SegmentationParameters)
-from .task_learning import check_task_bag_free, learn_task, validate_task_name
+from dmp_lfd.learning.task_learning import check_task_bag_free, learn_task, validate_task_name
 
 NODE_NAME = "learn_dmp_lfd"
 SERVICE_NAME = "learn_dmp_lfd"
@@ -136,7 +136,7 @@ class LearnNode(Node):
             if request.save:
                 try:
                     out_dir.mkdir(parents=True, exist_ok=True)
-                    response.bag_path = bag_io.write_task(result.task, bag_path,
+                    response.bag_path = bags.write_task(result.task, bag_path,
                                                           overwrite=request.overwrite)
                 except FileExistsError as exc:  # appeared while learning, or not a bag
                     code = ErrorCode.SAVE_FAILED if request.overwrite else ErrorCode.TASK_EXISTS
@@ -175,12 +175,12 @@ def _bag_path(out_dir: Path, name: str) -> Path:
 
 def _warm_up() -> None:
     """Load the compiled kernels once so the first request is as fast as the others."""
-    from .robot_model import warm_up as warm_up_kinematics
-    from .synthetic_demos import touch
+    from dmp_lfd.kinematics.robot_model import warm_up as warm_up_kinematics
+    from dmp_lfd.learning.synthetic_demos import touch
 
     warm_up_kinematics()
     learn_task(touch(rate=50.0, noise=False).demonstration, "warm_up")
-    bag_io.lfd_typestore()
+    bags.lfd_typestore()
 
 
 def main(args=None):

@@ -8,7 +8,7 @@ Publishes
     ``joint_names`` order; ``/cartesian_controller/status`` (std_msgs/String): a message each time a
     target cannot be followed (unreachable, invalid), empty strings are never sent.
 
-One IK step (:class:`dmp_lfd.ik.CartesianIK`) runs per target message, warm-started from the last
+One IK step (:class:`dmp_lfd.kinematics.ik.CartesianIK`) runs per target message, warm-started from the last
 solution; after a pause of ``reseed_after`` without targets, or when the targets' stamps go back,
 the solver restarts from the measured joint positions. Without targets the last command stays, so
 the arm holds still.
@@ -18,15 +18,15 @@ states whose stamps go back. Then the controller commands the measured joints at
 commands still in flight from before the reset) and reseeds; for ``reseed_after`` of wall time it
 ignores targets not stamped before the last one it had (computed in the old world, still in
 flight), so the first target it follows is one of the new world's (its clock restarted too). Every command is within the joint velocity limits times the time since the last
-target (:class:`~dmp_lfd.ik.CartesianIK` scales the whole step down).
+target (:class:`~dmp_lfd.kinematics.ik.CartesianIK` scales the whole step down).
 
 The step's time comes from the targets' header stamps (the execution node stamps each with its
 own, possibly simulated, clock), or from the node's clock for unstamped targets. So the node needs
-no simulated time: :func:`dmp_lfd.pipeline.start_pipeline` runs it without ``use_sim_time``,
+no simulated time: :func:`dmp_lfd.ros.pipeline.start_pipeline` runs it without ``use_sim_time``,
 which spares it a /clock callback every 2 ms.
 
 The two subscriptions belong to a companion node ``<name>_loop`` served by a
-:class:`~dmp_lfd.wait_loop.WaitLoop` in a thread of its own (a fifth of rclpy's executor cost a
+:class:`~dmp_lfd.ros.wait_loop.WaitLoop` in a thread of its own (a fifth of rclpy's executor cost a
 message); the parameters stay on this node.
 """
 
@@ -43,11 +43,11 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
-from .conversions import wxyz_from_xyzw
-from .ik import CartesianIK, IKSettings
-from .ik_exceptions import IKError
-from .lean_topics import lean_publisher, lean_subscription
-from .wait_loop import WaitLoop, loop_node
+from dmp_lfd.io.conversions import wxyz_from_xyzw
+from dmp_lfd.kinematics.ik import CartesianIK, IKSettings
+from dmp_lfd.kinematics.ik_exceptions import IKError
+from dmp_lfd.ros.lean_topics import lean_publisher, lean_subscription
+from dmp_lfd.ros.wait_loop import WaitLoop, loop_node
 
 __all__ = ["CartesianControllerNode", "main", "declare_float", "default_joint_names"]
 
@@ -85,7 +85,7 @@ def default_posture(description: str) -> list[float]:
 
 
 def default_velocity_limits(description: str, n: int) -> list[float]:
-    from .ik import PANDA_VELOCITY_LIMITS, UR5E_VELOCITY_LIMITS
+    from dmp_lfd.kinematics.ik import PANDA_VELOCITY_LIMITS, UR5E_VELOCITY_LIMITS
 
     table = {"panda": PANDA_VELOCITY_LIMITS, "ur5e": UR5E_VELOCITY_LIMITS}
     limits = table.get(description)

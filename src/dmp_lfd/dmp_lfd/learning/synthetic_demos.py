@@ -24,9 +24,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .demonstration import Demonstration
-from .segmentation import EventKind, GripperAction
-from .transforms import quaternion_multiply
+from dmp_lfd.learning.demonstration import Demonstration
+from dmp_lfd.learning.segmentation import EventKind, GripperAction
+from dmp_lfd.transforms import quaternion_multiply
 
 __all__ = ["TWO_JOINT_URDF", "two_samples", "TrueEvent", "SyntheticDemo", "coke_in_cup", "pouring", "touch", "joint_space_demo",
            "minimum_jerk", "minimum_jerk_path", "CAN", "CUP", "GRASP_OFFSET", "OPEN", "CLOSED"]

@@ -9,17 +9,17 @@ Subscribes
     ``/cartesian_controller/status`` (std_msgs/String: the controller could not follow).
 Publishes
     ``target_topic`` (geometry_msgs/PoseStamped, default ``/cartesian_controller/target``): the
-    DMP's end-effector pose every control period, for :mod:`dmp_lfd.cartesian_controller_node`;
+    DMP's end-effector pose every control period, for :mod:`dmp_lfd.ros.cartesian_controller_node`;
     ``/<gripper_controller>/commands`` (std_msgs/Float64MultiArray, [opening m]);
     ``/execute_dmp_lfd/goal`` (geometry_msgs/PoseStamped): the running segment's goal each time it
     changes (segment start, moved reference object), stamped with the object observation.
 
-The node is a thin adapter around :class:`dmp_lfd.execution.TaskExecution`. A timer on the node's
+The node is a thin adapter around :class:`dmp_lfd.execution.task_execution.TaskExecution`. A timer on the node's
 clock (simulated time with ``use_sim_time``) steps it at ``control_rate`` while a goal runs, and a
 tracked-object message for the running segment's reference object steps it at once, so a moved
 object reaches the target without waiting for the next tick. The subscriptions and the control
 timer belong to a companion node ``<name>_loop`` (no parameter services) that a
-:class:`~dmp_lfd.wait_loop.WaitLoop` serves in a thread of its own: rclpy's executors cost about
+:class:`~dmp_lfd.ros.wait_loop.WaitLoop` serves in a thread of its own: rclpy's executors cost about
 five times as much CPU a message (``bench/bench_execution.py``). The action server and the
 parameters stay on this node, spun by an rclpy executor; its execute callback is a coroutine that
 reads the task in a worker thread and waits for the control loop to end the goal.
@@ -65,13 +65,13 @@ from rclpy.task import Future
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
-from .cartesian_controller_node import declare_float, default_joint_names
-from .conversions import (RclpyTypes, pose_to_msg, poses_to_arrays, seconds_from_time,
+from dmp_lfd.ros.cartesian_controller_node import declare_float, default_joint_names
+from dmp_lfd.io.conversions import (RclpyTypes, pose_to_msg, poses_to_arrays, seconds_from_time,
                           task_from_msg)
-from .execution import (ExecuteErrorCode, ExecutionError, ExecutionSettings, ExecutionState,
+from dmp_lfd.execution.task_execution import (ExecuteErrorCode, ExecutionError, ExecutionSettings, ExecutionState,
                         TaskExecution, observation_fault, segments_from_task)
-from .lean_topics import lean_publisher, lean_subscription
-from .wait_loop import WaitLoop, loop_node
+from dmp_lfd.ros.lean_topics import lean_publisher, lean_subscription
+from dmp_lfd.ros.wait_loop import WaitLoop, loop_node
 
 __all__ = ["ExecuteNode", "main", "load_task"]
 
@@ -129,7 +129,7 @@ SETTING_PARAMETERS = {
 
 
 def load_task(goal, task_directories=None) -> object:
-    """The :class:`~dmp_lfd.task_learning.Task` of an ExecuteTask goal.
+    """The :class:`~dmp_lfd.learning.task_learning.Task` of an ExecuteTask goal.
 
     Parameters
     ----------
@@ -168,7 +168,7 @@ def load_task(goal, task_directories=None) -> object:
     if not os.path.exists(path):
         raise ExecutionError(ExecuteErrorCode.TASK_BAG_NOT_FOUND, f"task_bag_path {path!r} does not exist")
     try:
-        from .bag_io import read_task
+        from dmp_lfd.io.bags import read_task
 
         return read_task(path)
     except Exception as exc:  # rosbags raises many types on a damaged bag
@@ -269,7 +269,7 @@ class ExecuteNode(Node):
             **{name: declare_float(self, name, getattr(d, name), text, lo, hi)
                for name, (text, lo, hi) in SETTING_PARAMETERS.items()})
 
-        from .ik import CartesianIK
+        from dmp_lfd.kinematics.ik import CartesianIK
         self.kinematics = CartesianIK.from_description(description, frame,
                                                        [j for j in joints if j] or None)
         self.joint_names = self.kinematics.joint_names

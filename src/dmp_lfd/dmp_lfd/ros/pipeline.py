@@ -1,15 +1,15 @@
 """Start the LfD nodes without ``ros2 launch``: learning, execution and the Cartesian controller.
 
-``lfd_pipeline`` (console script, or ``python -m dmp_lfd.pipeline``) runs ``learn_dmp_lfd``,
+``lfd_pipeline`` (console script, or ``python -m dmp_lfd.ros.pipeline``) runs ``learn_dmp_lfd``,
 ``execute_dmp_lfd`` and ``cartesian_controller`` in one process on a MultiThreadedExecutor.
 Parameters go the usual way, per node or for all::
 
-    python -m dmp_lfd.pipeline --ros-args -p use_sim_time:=true \\
+    python -m dmp_lfd.ros.pipeline --ros-args -p use_sim_time:=true \\
         -p execute_dmp_lfd:robot_description:=panda -p cartesian_controller:robot_description:=panda
 
 :func:`start_pipeline` starts the same nodes as subprocesses, one a node, for scripts and tests,
 with the environment of the caller (keep it DDS-isolated:
-:func:`dmp_lfd.ros_isolation.isolate_ros_environment`).
+:func:`dmp_lfd.ros.ros_isolation.isolate_ros_environment`).
 """
 
 from __future__ import annotations
@@ -22,9 +22,9 @@ __all__ = ["build_nodes", "main", "start_pipeline", "ros_args"]
 
 
 def _learn_node_class():
-    """:class:`dmp_lfd.learn_node.LearnNode`, or None if the learning node is not installed."""
+    """:class:`dmp_lfd.ros.learn_node.LearnNode`, or None if the learning node is not installed."""
     try:
-        from .learn_node import LearnNode
+        from dmp_lfd.ros.learn_node import LearnNode
     except ImportError:
         return None
     return LearnNode
@@ -32,14 +32,14 @@ def _learn_node_class():
 
 def build_nodes(learn: bool = True, execute: bool = True, controller: bool = True, **node_kwargs):
     """Create the pipeline's nodes on the current default context; returns a list of nodes."""
-    from .cartesian_controller_node import CartesianControllerNode
-    from .execute_node import ExecuteNode
+    from dmp_lfd.ros.cartesian_controller_node import CartesianControllerNode
+    from dmp_lfd.ros.execute_node import ExecuteNode
 
     nodes = []
     if learn:
         cls = _learn_node_class()
         if cls is None:
-            raise RuntimeError("dmp_lfd.learn_node is not available")
+            raise RuntimeError("dmp_lfd.ros.learn_node is not available")
         nodes.append(cls(**node_kwargs))
     if controller:
         nodes.append(CartesianControllerNode(**node_kwargs))
@@ -95,9 +95,9 @@ def ros_args(parameters: dict, node: str | None = None) -> list[str]:
     return out
 
 
-_NODE_MODULES = (("--no-learn", "dmp_lfd.learn_node", ".learn"),
-                 ("--no-controller", "dmp_lfd.cartesian_controller_node", ".controller"),
-                 ("--no-execute", "dmp_lfd.execute_node", ".execute"))
+_NODE_MODULES = (("--no-learn", "dmp_lfd.ros.learn_node", ".learn"),
+                 ("--no-controller", "dmp_lfd.ros.cartesian_controller_node", ".controller"),
+                 ("--no-execute", "dmp_lfd.ros.execute_node", ".execute"))
 
 
 def start_pipeline(parameters: dict | None = None, flags=(), log_path: str | None = None,
@@ -113,10 +113,10 @@ def start_pipeline(parameters: dict | None = None, flags=(), log_path: str | Non
     """
     procs = []
     for flag, module, suffix in _NODE_MODULES:
-        if flag in flags or (module == "dmp_lfd.learn_node" and _learn_node_class() is None):
+        if flag in flags or (module == "dmp_lfd.ros.learn_node" and _learn_node_class() is None):
             continue
         node_parameters = dict(parameters or {})
-        if module == "dmp_lfd.cartesian_controller_node":
+        if module == "dmp_lfd.ros.cartesian_controller_node":
             node_parameters.pop("use_sim_time", None)  # it steps by the targets' stamps
         out = open(log_path + suffix, "w") if log_path else subprocess.DEVNULL
         procs.append(subprocess.Popen(

@@ -19,11 +19,11 @@ import importlib
 import numpy as np
 from dmp_core import quaternion_wxyz_from_xyzw, quaternion_xyzw_from_wxyz
 
-from .demonstration import Demonstration
-from .errors import ErrorCode, LearningError
-from .parameters import SegmentationParameters
-from .segmentation import EventKind, GripperAction
-from .task_learning import Task, TaskSegment
+from dmp_lfd.learning.demonstration import Demonstration
+from dmp_lfd.errors import ErrorCode, LearningError
+from dmp_lfd.learning.parameters import SegmentationParameters
+from dmp_lfd.learning.segmentation import EventKind, GripperAction
+from dmp_lfd.learning.task_learning import Task, TaskSegment
 
 __all__ = [
     "MessageFactory", "RclpyTypes", "RosbagsTypes",

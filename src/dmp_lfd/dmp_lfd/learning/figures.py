@@ -18,8 +18,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from .segmentation import CandidateStatus, EventKind, GripperAction
-from .task_learning import LearningResult
+from dmp_lfd.learning.segmentation import CandidateStatus, EventKind, GripperAction
+from dmp_lfd.learning.task_learning import LearningResult
 
 __all__ = ["render_segmentation_figures"]
 

@@ -2,7 +2,7 @@
 
 :func:`validate_demonstration` checks everything the service must reject before any math runs, and
 raises :class:`~dmp_lfd.errors.LearningError` with the error code and the offending field. The
-limits of a request (:class:`~dmp_lfd.parameters.LearningLimits`) come first, so a request too
+limits of a request (:class:`~dmp_lfd.learning.parameters.LearningLimits`) come first, so a request too
 large for the node is refused in milliseconds; :func:`check_sizes` is the part a node can run on
 a message's array lengths before converting it.
 """
@@ -13,8 +13,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .errors import DescriptionTooLarge, ErrorCode, LearningError
-from .parameters import LearningLimits
+from dmp_lfd.errors import DescriptionTooLarge, ErrorCode, LearningError
+from dmp_lfd.learning.parameters import LearningLimits
 
 __all__ = ["Demonstration", "validate_demonstration", "check_sizes", "QUATERNION_TOLERANCE",
            "DEFAULT_MAX_SAMPLES", "MIN_SEGMENT_SAMPLES"]
@@ -209,7 +209,7 @@ def validate_demonstration(
     max_samples : int, optional
         Overrides ``limits.max_samples``.
     limits : LearningLimits, optional
-        Bounds on the request; default :class:`~dmp_lfd.parameters.LearningLimits` ().
+        Bounds on the request; default :class:`~dmp_lfd.learning.parameters.LearningLimits` ().
 
     Raises
     ------

@@ -3,8 +3,8 @@
 :func:`learn_task` validates the demonstration (within the request limits), computes the
 end-effector path by forward kinematics when only joints are given, segments it at task-critical
 events
-(:func:`~dmp_lfd.segmentation.segment_demonstration`) and learns one Cartesian DMP per segment
-(dmp_core ``CartesianDMP``). The result is a :class:`Task` (ROS-free); :mod:`dmp_lfd.conversions`
+(:func:`~dmp_lfd.learning.segmentation.segment_demonstration`) and learns one Cartesian DMP per segment
+(dmp_core ``CartesianDMP``). The result is a :class:`Task` (ROS-free); :mod:`dmp_lfd.io.conversions`
 turns it into ``lfd_msgs/msg/DMPLfDTask``.
 
 Segment ``k`` runs from event ``k - 1`` (or the first sample) to event ``k`` (the last one to the
@@ -20,12 +20,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .demonstration import MIN_SEGMENT_SAMPLES, Demonstration, validate_demonstration
-from .errors import ErrorCode, LearningError, MissingJoint
-from .parameters import DmpSettings, LearningLimits, SegmentationParameters
-from .robot_model import RobotModel
-from .segmentation import EventKind, GripperAction, Segmentation, segment_demonstration
-from .transforms import make_quaternions_continuous
+from dmp_lfd.learning.demonstration import MIN_SEGMENT_SAMPLES, Demonstration, validate_demonstration
+from dmp_lfd.errors import ErrorCode, LearningError, MissingJoint
+from dmp_lfd.learning.parameters import DmpSettings, LearningLimits, SegmentationParameters
+from dmp_lfd.kinematics.robot_model import RobotModel
+from dmp_lfd.learning.segmentation import EventKind, GripperAction, Segmentation, segment_demonstration
+from dmp_lfd.transforms import make_quaternions_continuous
 
 __all__ = ["TaskSegment", "Task", "LearningResult", "learn_task", "validate_task_name",
            "check_task_bag_free", "chain_joint_names", "end_effector_path", "MIN_SEGMENT_SAMPLES"]
@@ -215,7 +215,7 @@ def learn_task(
     name : str
         Task name (checked by :func:`validate_task_name`).
     parameters : SegmentationParameters, optional
-        Thesis Table 4.1 parameters; defaults as documented in :mod:`dmp_lfd.parameters`.
+        Thesis Table 4.1 parameters; defaults as documented in :mod:`dmp_lfd.learning.parameters`.
     dmp_settings : DmpSettings, optional
     max_samples : int, optional
         Overrides ``limits.max_samples``: larger demonstrations are rejected

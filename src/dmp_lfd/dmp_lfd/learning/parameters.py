@@ -21,7 +21,7 @@ Defaults, and where they differ from Table 4.1
 - ``smoothing_sigma`` 0.05 s: the thesis does not give its Gaussian's width.
 - ``put_back_reference`` True (not in the thesis, whose rule is ``False``): a release may refer to
   the place the released object was grasped from (see
-  :func:`dmp_lfd.segmentation.assign_reference_objects`). Putting a can back where it stood then
+  :func:`dmp_lfd.learning.segmentation.assign_reference_objects`). Putting a can back where it stood then
   does not follow the cup it was poured into when someone moves the cup.
 - ``put_back_radius`` 0.05 m (not in the thesis): how close to its grasp place a released object
   must be set down to count as put back; the teacher's pouring put-backs land 0.9-1.4 cm from it
@@ -30,7 +30,7 @@ Defaults, and where they differ from Table 4.1
 Limits of one learning request
 ------------------------------
 :data:`LIMIT_SPECS` bounds what one request may cost; :class:`LearningLimits` carries them to
-:func:`dmp_lfd.demonstration.validate_demonstration` and the robot model loader, which refuse a
+:func:`dmp_lfd.learning.demonstration.validate_demonstration` and the robot model loader, which refuse a
 request outside them with its own error code before any work. At the defaults, a request of the
 largest size they allow stays below 1 GB of the learning node's memory (at most 670 MiB) and 2 s
 of service time (at most 1.7 s; measured with a learn_node process and an rclpy client, see the

@@ -23,7 +23,7 @@ The numerical part runs in one numba kernel; Pinocchio computes the pose and Jac
 about 10 us on a 7-DoF arm (see ``bench/bench_execution.py``).
 
 Targets the arm cannot follow (out of reach, blocked by joint limits) show as a residual error
-that does not vanish; :meth:`CartesianIK.step` raises :class:`~dmp_lfd.ik_exceptions.TargetUnreachable`
+that does not vanish; :meth:`CartesianIK.step` raises :class:`~dmp_lfd.kinematics.ik_exceptions.TargetUnreachable`
 once it has persisted for ``unreachable_timeout`` seconds.
 
 Quaternions are **wxyz** (scalar first) everywhere in this module.
@@ -38,7 +38,7 @@ from typing import Sequence
 import numpy as np
 from dmp_core import jit
 
-from .ik_exceptions import (
+from dmp_lfd.kinematics.ik_exceptions import (
     FrameNotFound,
     InvalidConfiguration,
     InvalidTarget,
@@ -432,7 +432,7 @@ class CartesianIK:
     @classmethod
     def from_description(cls, description: str, frame: str,
                          joint_names: Sequence[str] | None = None, **kwargs) -> "CartesianIK":
-        """Load a URDF/MJCF file or a built-in robot name through :class:`dmp_lfd.robot_model.RobotModel`.
+        """Load a URDF/MJCF file or a built-in robot name through :class:`dmp_lfd.kinematics.robot_model.RobotModel`.
 
         Raises
         ------
@@ -441,8 +441,8 @@ class CartesianIK:
         FrameNotFound
             ``frame`` is not in the model.
         """
-        from . import errors
-        from .robot_model import RobotModel
+        from dmp_lfd import errors
+        from dmp_lfd.kinematics.robot_model import RobotModel
 
         try:
             robot = RobotModel.from_description(description, frame)

@@ -39,10 +39,10 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 from scipy.signal import oaconvolve
 
-from .clustering import cluster_band_exceedances
-from .errors import ErrorCode, LearningError
-from .parameters import SegmentationParameters
-from .transforms import body_angular_velocity, pose_compose, pose_inverse
+from dmp_lfd.learning.clustering import cluster_band_exceedances
+from dmp_lfd.errors import ErrorCode, LearningError
+from dmp_lfd.learning.parameters import SegmentationParameters
+from dmp_lfd.transforms import body_angular_velocity, pose_compose, pose_inverse
 
 __all__ = [
     "EventKind",

@@ -14,7 +14,7 @@ machine that the caller ticks at the control rate (the ROS node from a timer, th
    reference object keep the learned goal (task frame). A segment whose reference object is the
    object it holds puts that object back: its goal refers to where the object was when it was
    grasped (recorded when the grasp closed; see ``put_back_reference`` in
-   :mod:`dmp_lfd.parameters`), so it does not follow the tracked object in the hand.
+   :mod:`dmp_lfd.learning.parameters`), so it does not follow the tracked object in the hand.
    A segment that starts right after a grasp or a release waits for its departure before it
    adapts: until the demonstrated motion has left its start by ``departure_distance``, the DMP's
    goal is the start plus the demonstrated displacement, so the segment begins exactly as
@@ -34,7 +34,7 @@ machine that the caller ticks at the control rate (the ROS node from a timer, th
    the gripper has finished (its opening stopped changing).
 4. A reference object that is not seen keeps its last pose (the goal holds); if it stays unseen for
    longer than ``object_timeout`` the execution aborts with ``OBJECT_LOST``.
-5. A still object's tracked positions are averaged (:mod:`dmp_lfd.object_estimate`), so a
+5. A still object's tracked positions are averaged (:mod:`dmp_lfd.execution.object_estimate`), so a
    camera's noise does not keep moving the goal; the descent guard and the grasp act on that
    estimate. A grasp of a symmetric object next to another one, and the release of a held
    symmetric object beside one, turn about the object's axis so that the fingers close and open
@@ -59,8 +59,8 @@ from typing import Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from .object_estimate import StillObjectEstimate
-from .segmentation import GripperAction
+from dmp_lfd.execution.object_estimate import StillObjectEstimate
+from dmp_lfd.learning.segmentation import GripperAction
 
 __all__ = [
     "ExecuteErrorCode",
@@ -258,12 +258,12 @@ class ExecutionSettings:
     reach_radius : float
         [m] a goal derived from an object farther than this from ``reach_center`` is out of the
         arm's reach: ``OBJECT_IMPLAUSIBLE``; 0 = off. The ROS node sets it from the kinematic
-        chain (:meth:`dmp_lfd.ik.CartesianIK.reach`).
+        chain (:meth:`dmp_lfd.kinematics.ik.CartesianIK.reach`).
     reach_center : tuple of float
         [m] centre of the reachable sphere (the arm's first joint) in the task frame.
     tracking_gate : float
         [m] tracked positions of an object are averaged while it stands still
-        (:class:`~dmp_lfd.object_estimate.StillObjectEstimate`); an observation farther than this
+        (:class:`~dmp_lfd.execution.object_estimate.StillObjectEstimate`); an observation farther than this
         from the average means it moved, and the average restarts from it. 0 uses every
         observation as it comes.
     tracking_window : float
@@ -358,7 +358,7 @@ class ExecutionSegment:
 
 
 def segments_from_task(task) -> list[ExecutionSegment]:
-    """Execution segments of a learned :class:`dmp_lfd.task_learning.Task` (DMPs are copied).
+    """Execution segments of a learned :class:`dmp_lfd.learning.task_learning.Task` (DMPs are copied).
 
     Raises
     ------
@@ -1119,7 +1119,7 @@ def run_in_simulation(sim, segments: Sequence[ExecutionSegment], *, ik=None,
     sim : sim_bridge.simulation.Simulation
         The world, already reset to the start state.
     segments : sequence of ExecutionSegment
-    ik : dmp_lfd.ik.CartesianIK, optional
+    ik : dmp_lfd.kinematics.ik.CartesianIK, optional
         Default: built from ``sim_bridge.robots.model_path(sim.robot)`` (posture = home).
     settings : ExecutionSettings, optional
     control_period : float
@@ -1145,8 +1145,8 @@ def run_in_simulation(sim, segments: Sequence[ExecutionSegment], *, ik=None,
     """
     import time
 
-    from .ik import CartesianIK
-    from .ik_exceptions import IKError
+    from dmp_lfd.kinematics.ik import CartesianIK
+    from dmp_lfd.kinematics.ik_exceptions import IKError
 
     if ik is None:
         import pinocchio as pin

@@ -24,7 +24,7 @@ from lfd_msgs.srv import LearnDMPLfD
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 
-from .execution import ExecuteErrorCode
+from dmp_lfd.execution.task_execution import ExecuteErrorCode
 
 __all__ = ["LfdClient", "TaskResult", "LearnFailed"]
 
@@ -114,7 +114,7 @@ class LfdClient:
         ----------
         demonstration : lfd_msgs.msg.LfDDemonstration or str
             A message, or the path of a recorded demonstration bag (read with
-            :func:`dmp_lfd.bag_io.read_demonstration`).
+            :func:`dmp_lfd.io.bags.read_demonstration`).
         robot_description, end_effector_frame, joint_names
             For a bag: the demonstrating robot, its frame and the arm joints to keep.
         overwrite : bool
@@ -129,11 +129,11 @@ class LfdClient:
             No answer within ``timeout`` [s].
         """
         if isinstance(demonstration, str):
-            from .bag_io import read_demonstration
-            from .conversions import RclpyTypes, demonstration_to_msg
+            from dmp_lfd.io.bags import read_demonstration
+            from dmp_lfd.io.conversions import RclpyTypes, demonstration_to_msg
 
             if joint_names is None and robot_description:
-                from .cartesian_controller_node import default_joint_names
+                from dmp_lfd.ros.cartesian_controller_node import default_joint_names
                 joint_names = default_joint_names(robot_description) or None
             demo = read_demonstration(demonstration, robot_description, end_effector_frame,
                                       joint_names=joint_names)

@@ -1,4 +1,4 @@
-"""Exceptions of the Cartesian inverse kinematics (:mod:`dmp_lfd.ik`).
+"""Exceptions of the Cartesian inverse kinematics (:mod:`dmp_lfd.kinematics.ik`).
 
 Every error keeps the context needed to act on it: the valid names for a wrong frame or joint, the
 target, the remaining error and the last configuration for a target the arm cannot reach. Nodes catch
@@ -71,8 +71,8 @@ class InvalidConfiguration(IKError):
 class TargetUnreachable(IKError):
     """The frame did not reach the target within the tolerances.
 
-    Raised by :meth:`dmp_lfd.ik.CartesianIK.solve` after its iteration limit, and by
-    :meth:`dmp_lfd.ik.CartesianIK.step` when the tracking error stayed above the tolerances for
+    Raised by :meth:`dmp_lfd.kinematics.ik.CartesianIK.solve` after its iteration limit, and by
+    :meth:`dmp_lfd.kinematics.ik.CartesianIK.step` when the tracking error stayed above the tolerances for
     longer than the solver's ``unreachable_timeout``.
 
     Attributes

@@ -1,0 +1,1 @@
+"""Bags and message conversions (rclpy and rosbags messages <-> numpy)."""

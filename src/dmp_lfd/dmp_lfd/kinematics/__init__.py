@@ -1,0 +1,1 @@
+"""Robot models, forward kinematics and the Cartesian IK (Pinocchio)."""

@@ -1,0 +1,1 @@
+"""Demonstration -> task: segmentation, clustering, DMP learning, parameters."""

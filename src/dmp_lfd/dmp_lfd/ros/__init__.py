@@ -1,0 +1,1 @@
+"""The ROS 2 layer: nodes, the client facade, the pipeline, wait loops. Only this subpackage imports rclpy."""
