@@ -27,7 +27,8 @@ for sub in ("src/dmp_lfd", "src/dmp_core", "src/sim_bridge"):
 import numpy as np  # noqa: E402
 import pinocchio as pin  # noqa: E402
 from dmp_core import CartesianDMP  # noqa: E402
-from sim_bridge.robots import ROBOTS, model_path  # noqa: E402
+from dmp_lfd.kinematics.robots import ROBOTS
+from sim_bridge.robots import model_path  # noqa: E402
 
 from dmp_lfd.execution.task_execution import ExecutionSegment, TaskExecution  # noqa: E402
 from dmp_lfd.kinematics.ik import CartesianIK  # noqa: E402

@@ -39,7 +39,7 @@ def rss_mib(pid: int) -> float:
 
 def learn_task_bag(task_dir: str) -> str:
     """The teacher's demonstration learned into a task bag under ``task_dir``; its path."""
-    from sim_bridge.robots import ROBOTS
+    from dmp_lfd.kinematics.robots import ROBOTS
     from sim_bridge.teacher import ROLL_AXIS, record_demonstration
 
     from dmp_lfd.io.bags import read_demonstration, write_task

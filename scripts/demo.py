@@ -200,7 +200,7 @@ def _figures(bag, task_name, output):
     except ImportError:
         say("dmp_lfd.learning.figures is not installed: no segmentation figure")
         return
-    from sim_bridge.robots import ROBOTS
+    from dmp_lfd.kinematics.robots import ROBOTS
     from sim_bridge.teacher import ROLL_AXIS
 
     from dmp_lfd.io.bags import read_demonstration

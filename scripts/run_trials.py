@@ -23,8 +23,8 @@ from a single demonstration); then N trials per (task, executing arm), each with
 Success (from the simulator state, ``sim_bridge.judge``): coke_in_cup - the can ends inside the
 cup; pouring - the can poured into the cup (tilted past 60 deg with its mouth above the rim, within
 3 cm of the opening) and ends upright on the table. The execution runs in this process
-(the ROS-free core :func:`dmp_lfd.execution.task_execution.run_in_simulation` on sim_bridge's Simulation, the
-same code the ``/execute_task`` node steps), so hundreds of trials are feasible on two cores.
+(the ROS-free core :func:`sim_bridge.in_process.run_in_simulation` on sim_bridge's Simulation, driving the
+:class:`~dmp_lfd.execution.control_loop.ControlLoop` the ``/execute_task`` node drives), so hundreds of trials are feasible on two cores.
 
     python scripts/run_trials.py --trials 100            # writes output/trials/summary.json + plot
 """
@@ -48,7 +48,7 @@ _worker = {}
 
 
 def learn(task: str, out_dir: str, seed: int = 0):
-    from sim_bridge.robots import ROBOTS
+    from dmp_lfd.kinematics.robots import ROBOTS
     from sim_bridge.teacher import ROLL_AXIS, record_demonstration
 
     from dmp_lfd.io.bags import read_demonstration
@@ -100,13 +100,13 @@ def _in_workspace(xy):
 def run_trial(args):
     """One trial: (task, robot, index, seed, task dict) -> result dict."""
     task_name, robot, index, seed = args
-    from sim_bridge.robots import ROBOTS
+    from dmp_lfd.kinematics.robots import ROBOTS
     from sim_bridge.simulation import Simulation
     from sim_bridge.judge import TaskJudge
 
     from dmp_lfd.learning.segmentation import GripperAction
-    from dmp_lfd.execution.task_execution import (ExecutionSettings, SimulatedTracker, run_in_simulation,
-                                    segments_from_task)
+    from dmp_lfd.execution.task_execution import ExecutionSettings, segments_from_task
+    from sim_bridge.in_process import SimulatedTracker, run_in_simulation
 
     key = (robot,)
     if key not in _worker:

@@ -11,7 +11,7 @@ import numpy as np
 from dmp_core import DMP, CartesianDMP
 from dmp_lfd.kinematics.ik import CartesianIK
 from dmp_lfd.kinematics.robot_model import RobotModel
-from sim_bridge.robots import ROBOTS
+from dmp_lfd.kinematics.robots import ROBOTS
 
 
 def exercise_dmps() -> None:

@@ -24,7 +24,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 
 from dmp_lfd.ros.client import LfdClient, TaskResult  # noqa: E402
 from dmp_lfd.execution.task_execution import ExecuteErrorCode  # noqa: E402
-from dmp_lfd.kinematics.ik import PANDA_VELOCITY_LIMITS  # noqa: E402
+from dmp_lfd.kinematics.robots import ROBOTS  # noqa: E402
 
 ABOVE_CAN = np.array([0.0, 0.0, 0.25])  # goal offset in the can's frame [m]
 
@@ -211,7 +211,7 @@ def test_an_object_jumping_away_holds_the_arm(cell):
         _spin_for(client, 1.0)
         during = [s for s in cell["joints"] if s[0] <= ended]
         after = [s for s in cell["joints"] if s[0] > ended + 0.5]
-        assert np.all(_max_speed(during) <= np.asarray(PANDA_VELOCITY_LIMITS)), _max_speed(during)
+        assert np.all(_max_speed(during) <= np.asarray(ROBOTS["panda"].velocity_limits)), _max_speed(during)
         assert _max_speed(after).max() < 0.01  # it holds still
     finally:
         node.destroy_publisher(publisher)

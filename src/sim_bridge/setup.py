@@ -24,5 +24,7 @@ setup(
             "record_demo = sim_bridge.teacher:main",
             "render_run = sim_bridge.render:main",
         ],
+        # The model files of dmp_lfd's built-in robot names (dmp_lfd.kinematics.robots).
+        "dmp_lfd.robot_models": ["mjcf = sim_bridge.robots:model_path"],
     },
 )

@@ -147,7 +147,8 @@ def test_invalid_targets(panda):
 
 def test_ur5e_tracks_without_posture_bias():
     try:
-        from sim_bridge.robots import ROBOTS, model_path
+        from dmp_lfd.kinematics.robots import ROBOTS
+        from sim_bridge.robots import model_path
     except ImportError:
         pytest.skip("sim_bridge not available")
     model = pin.buildModelFromMJCF(model_path("ur5e"))

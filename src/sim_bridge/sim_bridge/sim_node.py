@@ -42,7 +42,7 @@ from std_msgs.msg import Float64MultiArray
 from dmp_lfd.ros.wait_loop import WaitLoop, loop_node
 
 from .conversions import pose_from_pose_msg, quaternion_xyzw_from_wxyz, stamp_fields_from_seconds
-from .robots import ROBOTS
+from dmp_lfd.kinematics.robots import ROBOTS
 from .scene import SceneConfig
 from .serialized import SerializedMessage, marker_doubles
 from .simulation import Simulation

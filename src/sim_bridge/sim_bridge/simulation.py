@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .robots import ROBOTS, RobotInfo
+from dmp_lfd.kinematics.robots import ROBOTS, RobotInfo
 from . import judge
 from .scene import SceneConfig, build_scene_spec
 

@@ -34,7 +34,7 @@ from . import judge
 from .bag import BagRecorder
 from .ik import pose_matrix
 from .motion import CartesianDriver
-from .robots import TOOL_DOWN
+from dmp_lfd.kinematics.robots import TOOL_DOWN
 from .scene import SceneConfig
 from .simulation import Simulation
 from .tracking import ObjectTracker, TrackerConfig

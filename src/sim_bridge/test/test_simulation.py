@@ -5,7 +5,7 @@ import pytest
 
 from sim_bridge.ik import IkSolver, pose_matrix
 from sim_bridge.motion import CartesianDriver
-from sim_bridge.robots import TOOL_DOWN
+from dmp_lfd.kinematics.robots import TOOL_DOWN
 from sim_bridge.simulation import Simulation
 
 GRASP_HEIGHT = 0.09  # tool frame above the can's base [m]

@@ -1,8 +1,8 @@
 """Reproduction of a learned task with reference objects (thesis section 3.2.2), without ROS.
 
 A task is a sequence of Cartesian DMP segments. :class:`TaskExecution` runs them in order as a state
-machine that the caller ticks at the control rate (the ROS node from a timer, the in-process runner
-:func:`run_in_simulation` from the simulation loop):
+machine that :class:`dmp_lfd.execution.control_loop.ControlLoop` ticks at the control rate (for
+``execute_node`` and for the in-process runner :func:`sim_bridge.in_process.run_in_simulation`):
 
 1. A segment starts from the robot's current commanded pose and velocity (the previous segment's
    final DMP state, so the hand-over is smooth; the first segment starts from the measured pose at
@@ -71,8 +71,6 @@ __all__ = [
     "ExecutionCommand",
     "ExecutionResult",
     "TaskExecution",
-    "SimulatedTracker",
-    "run_in_simulation",
     "rotation_angle",
     "segments_from_task",
     "observation_fault",
@@ -765,6 +763,12 @@ class TaskExecution:
         self.error = error
         return error
 
+    def abort(self, code: ExecuteErrorCode, message: str) -> None:
+        """End from outside (cancel, stale sensors, the IK): FAILED with ``code`` unless the
+        execution already ended."""
+        if self.state not in (ExecutionState.SUCCEEDED, ExecutionState.FAILED):
+            self._fail(ExecutionError(code, message))
+
     # -- running --------------------------------------------------------------------------------
 
     def start(self, now: float, position, quaternion, velocity=None, angular_velocity=None) -> None:
@@ -1037,186 +1041,3 @@ class TaskExecution:
             goal_updates=self.goal_updates,
             duration=float(now - self._start_time),
         )
-
-
-# ---------------------------------------------------------------------------------------------
-# In-process execution on sim_bridge's Simulation (no ROS): the fast tests and the trials.
-
-
-class SimulatedTracker:
-    """Object observations from the simulator's ground truth, like ``track_object`` would give.
-
-    Parameters
-    ----------
-    rate : float
-        Observations per second [Hz].
-    noise : float
-        Standard deviation [m] of Gaussian position noise.
-    latency : float
-        [s] between the observation and its delivery.
-    dropout : float
-        Probability that an observation is lost.
-    hidden : dict, optional
-        name -> (t_from, t_to) [s]: the object is not seen in that interval (tracking loss).
-    seed : int
-    """
-
-    def __init__(self, rate: float = 30.0, noise: float = 0.0, latency: float = 0.0,
-                 dropout: float = 0.0, hidden: Mapping[str, tuple[float, float]] | None = None,
-                 seed: int = 0):
-        self.period = 1.0 / float(rate)
-        self.noise = float(noise)
-        self.latency = float(latency)
-        self.dropout = float(dropout)
-        self.hidden = dict(hidden or {})
-        self.rng = np.random.default_rng(seed)
-        self._next = 0.0
-        self._queue: list[tuple[float, float, dict]] = []
-
-    def poll(self, now: float, ground_truth: Callable[[], dict]) -> list[tuple[float, dict]]:
-        """Deliveries due at ``now``: list of (stamp, {name: (position, quaternion)})."""
-        if now + 1e-12 >= self._next:
-            self._next = now + self.period
-            if self.rng.random() >= self.dropout:
-                seen = {}
-                for name, (p, q) in ground_truth().items():
-                    window = self.hidden.get(name)
-                    if window is not None and window[0] <= now < window[1]:
-                        continue
-                    if self.noise > 0.0:
-                        p = p + self.rng.normal(0.0, self.noise, 3)
-                    seen[name] = (p, q)
-                self._queue.append((now + self.latency, now, seen))
-        due = [(stamp, poses) for t, stamp, poses in self._queue if t <= now + 1e-12]
-        self._queue = [item for item in self._queue if item[0] > now + 1e-12]
-        return due
-
-
-@dataclass
-class SimulationRun:
-    """Outcome of :func:`run_in_simulation`: the result and what happened along the way."""
-
-    result: ExecutionResult
-    frames: list = field(default_factory=list)
-    log: list = field(default_factory=list)
-    tick_times: np.ndarray | None = None
-
-
-def run_in_simulation(sim, segments: Sequence[ExecutionSegment], *, ik=None,
-                      settings: ExecutionSettings | None = None, control_period: float = 0.002,
-                      tracker: SimulatedTracker | None = None,
-                      events: Iterable[tuple[float, Callable]] = (), max_time: float = 120.0,
-                      settle_after: float = 0.5, frame_every: float = 0.0,
-                      frame_size: tuple[int, int] = (320, 240), measure_ticks: bool = False,
-                      on_tick: Callable | None = None) -> SimulationRun:
-    """Run a task on a ``sim_bridge.simulation.Simulation`` in this process, faster than real time.
-
-    Each control period: object observations from ``tracker`` go to the execution, one execution
-    step gives the target pose, one IK step the joint command, then the physics advances.
-
-    Parameters
-    ----------
-    sim : sim_bridge.simulation.Simulation
-        The world, already reset to the start state.
-    segments : sequence of ExecutionSegment
-    ik : dmp_lfd.kinematics.ik.CartesianIK, optional
-        Default: built from ``sim_bridge.robots.model_path(sim.robot)`` (posture = home).
-    settings : ExecutionSettings, optional
-    control_period : float
-        [s], a multiple of the simulation timestep.
-    tracker : SimulatedTracker, optional
-        Default: perfect observations at 30 Hz.
-    events : iterable of (time [s], callable(sim))
-        Disturbances, e.g. pushing the cup aside, run once when the simulated time reaches them.
-    max_time : float
-        [s] of simulated time before giving up (``INTERNAL_ERROR``).
-    settle_after : float
-        [s] simulated after the end, so that a released object comes to rest before judging.
-    frame_every : float
-        [s] between rendered frames (0 = none).
-    measure_ticks : bool
-        Record the wall time of DMP + IK of every tick (``tick_times`` [s]).
-    on_tick : callable(sim, execution, command), optional
-        Called after every control tick.
-
-    Returns
-    -------
-    SimulationRun
-    """
-    import time
-
-    from dmp_lfd.kinematics.ik import CartesianIK
-    from dmp_lfd.kinematics.ik_exceptions import IKError
-
-    if ik is None:
-        import pinocchio as pin
-        from sim_bridge.robots import ROBOTS, model_path
-
-        info = ROBOTS[sim.robot]
-        model = pin.buildModelFromMJCF(model_path(sim.robot))
-        ik = CartesianIK(model, info.end_effector_frame, info.arm_joint_names,
-                         posture=info.home_configuration)
-    tracker = tracker or SimulatedTracker()
-    n_sub = max(1, int(round(control_period / sim.timestep)))
-    dt = n_sub * sim.timestep
-    execution = TaskExecution(segments, sim.gripper_open_width, sim.gripper_closed_width, settings)
-    pending = sorted(events, key=lambda e: e[0])
-    run = SimulationRun(result=None)
-    ticks = []
-    ik.reset(sim.arm_joint_positions())
-    next_frame = 0.0
-
-    def feed(now):
-        for stamp, poses in tracker.poll(now, sim.object_poses):
-            execution.update_objects(poses, stamp, now)
-
-    feed(sim.time)
-    p, q = sim.end_effector_pose()
-    try:
-        execution.start(sim.time, p, q)
-    except ExecutionError:
-        pass
-    t0 = sim.time
-    while execution.state not in (ExecutionState.SUCCEEDED, ExecutionState.FAILED):
-        now = sim.time
-        if now - t0 > max_time:
-            execution._fail(ExecutionError(ExecuteErrorCode.INTERNAL_ERROR,
-                                           f"not finished after {max_time:.0f} s"))
-            break
-        while pending and pending[0][0] <= now - t0:
-            _, action = pending.pop(0)
-            action(sim)
-            run.log.append((now, "event"))
-        feed(now)
-        p, q = sim.end_effector_pose()
-        try:
-            start = time.perf_counter()
-            cmd = execution.step(now, dt, p, q, sim.gripper_width())
-            q_cmd = ik.step(cmd.position, cmd.quaternion, dt)
-            if measure_ticks:
-                ticks.append(time.perf_counter() - start)
-        except ExecutionError:
-            break
-        except IKError as exc:
-            execution._fail(ExecutionError(ExecuteErrorCode.IK_FAILED, str(exc)))
-            break
-        sim.set_arm_command(q_cmd)
-        if cmd.gripper_width is not None:
-            sim.set_gripper_command(cmd.gripper_width)
-        if on_tick is not None:
-            on_tick(sim, execution, cmd)
-        if frame_every > 0 and now >= next_frame:
-            run.frames.append(sim.render(*frame_size))
-            next_frame = now + frame_every
-        sim.step(n_sub)
-    # Hold still and let things come to rest.
-    end = sim.time + settle_after
-    while sim.time < end:
-        if frame_every > 0 and sim.time >= next_frame:
-            run.frames.append(sim.render(*frame_size))
-            next_frame = sim.time + frame_every
-        sim.step(n_sub)
-    p, q = sim.end_effector_pose()
-    run.result = execution.result(sim.time, p, q)
-    run.tick_times = np.array(ticks) if measure_ticks else None
-    return run

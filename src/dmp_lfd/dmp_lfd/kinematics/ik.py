@@ -47,12 +47,7 @@ from dmp_lfd.kinematics.ik_exceptions import (
 )
 
 
-__all__ = ["CartesianIK", "IKStatus", "IKSettings", "PANDA_VELOCITY_LIMITS", "UR5E_VELOCITY_LIMITS"]
-
-#: Franka Panda joint velocity limits [rad/s] (Franka datasheet).
-PANDA_VELOCITY_LIMITS = (2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61)
-#: UR5e joint velocity limits [rad/s] (UR datasheet: 180 deg/s on every joint).
-UR5E_VELOCITY_LIMITS = (3.14, 3.14, 3.14, 3.14, 3.14, 3.14)
+__all__ = ["CartesianIK", "IKStatus", "IKSettings"]
 
 _STATUS_OK = 0
 _STATUS_BAD_QUATERNION = 1

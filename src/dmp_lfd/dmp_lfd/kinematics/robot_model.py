@@ -1,7 +1,7 @@
 """Kinematic model of the demonstration robot on Pinocchio (thesis section 3.2.2, first step).
 
 :class:`RobotModel` loads a URDF or MJCF file, URDF/MJCF text, or a built-in robot name (through
-``sim_bridge.robots.model_path``) and computes the end-effector pose of many joint samples at once.
+the registered model provider, :mod:`dmp_lfd.kinematics.robots`) and computes the end-effector pose of many joint samples at once.
 The Pinocchio ``model``/``data`` and the end-effector ``frame_id`` stay public so inverse kinematics
 can reuse the same model.
 
@@ -191,26 +191,21 @@ def _resolve(description: str, allowed_directories: Sequence[str] | None) -> tup
         if not os.path.isfile(path):
             raise InvalidRobotDescription(description, "no such file")
         return os.path.abspath(path), True
+    from dmp_lfd.kinematics.robots import ROBOTS, builtin_model_path
+
     reason = "not a file and not a known robot name"
     try:
-        from sim_bridge import robots  # optional: the simulation package's robot registry
-    except ImportError:
-        robots = None
-    if robots is not None:
-        try:
-            return os.path.abspath(str(robots.model_path(description))), False
-        except (KeyError, ValueError, FileNotFoundError) as exc:
-            known = sorted(getattr(robots, "ROBOTS", {}))
-            reason = f"unknown robot name ({exc}); known: {known}"
-    else:
-        spec = importlib.util.find_spec("robosuite")
-        if spec is not None and spec.submodule_search_locations:
-            asset = os.path.join(
-                spec.submodule_search_locations[0], "models", "assets", "robots", description,
-                "robot.xml",
-            )
-            if os.path.isfile(asset):
-                return asset, False
+        path = builtin_model_path(description)
+    except (KeyError, ValueError, FileNotFoundError) as exc:
+        path, reason = None, f"unknown robot name ({exc}); known: {sorted(ROBOTS)}"
+    if path is not None:
+        return os.path.abspath(path), False
+    spec = importlib.util.find_spec("robosuite")
+    if spec is not None and spec.submodule_search_locations:
+        asset = os.path.join(spec.submodule_search_locations[0], "models", "assets", "robots",
+                             description, "robot.xml")
+        if os.path.isfile(asset):
+            return asset, False
     raise InvalidRobotDescription(description, reason)
 
 
@@ -222,8 +217,9 @@ def resolve_description(description: str,
     ----------
     description : str
         A URDF (``.urdf``) or MJCF (``.xml``, ``.mjcf``) file path, or a robot name that
-        ``sim_bridge.robots.model_path(name)`` knows (e.g. ``"ur5e"``, ``"panda"``). Without
-        sim_bridge, robosuite's ``robots/<name>/robot.xml`` asset is used when installed.
+        registered robot-model provider knows (:func:`dmp_lfd.kinematics.robots.builtin_model_path`:
+        ``"ur5e"``, ``"panda"`` with sim_bridge installed). Without a provider, robosuite's
+        ``robots/<name>/robot.xml`` asset is used when installed.
     allowed_directories : sequence of str, optional
         When given, a path must lead (links and ``..`` resolved) to a file under one of these; a
         relative path is looked up in each. None (the default) accepts any existing file, for

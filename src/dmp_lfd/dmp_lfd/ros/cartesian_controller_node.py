@@ -45,6 +45,7 @@ from std_msgs.msg import Float64MultiArray, String
 
 from dmp_lfd.io.conversions import wxyz_from_xyzw
 from dmp_lfd.kinematics.ik import CartesianIK, IKSettings
+from dmp_lfd.kinematics.robots import builtin_robot
 from dmp_lfd.kinematics.ik_exceptions import IKError
 from dmp_lfd.ros.lean_topics import lean_publisher, lean_subscription
 from dmp_lfd.ros.wait_loop import WaitLoop, loop_node
@@ -61,35 +62,23 @@ def declare_float(node: Node, name: str, value: float, description: str, lo: flo
     return float(node.get_parameter(name).value)
 
 
-def _builtin_robot(description: str):
-    """sim_bridge's catalog entry of a built-in robot name, or None. The one place this module
-    reads the simulation package's robot catalog (optional: a real arm has no entry)."""
-    try:
-        from sim_bridge.robots import ROBOTS
-    except ImportError:  # pragma: no cover
-        return None
-    return ROBOTS.get(description)
-
-
 def default_joint_names(description: str) -> list[str]:
     """Arm joint names of a built-in robot, or [] (= the solver's frame chain)."""
-    info = _builtin_robot(description)
+    info = builtin_robot(description)
     return list(info.arm_joint_names) if info else []
 
 
 def default_posture(description: str) -> list[float]:
     """Home configuration of a built-in robot, or [] (= the middle of each joint's range). The
     trials' in-process IK uses the same posture, so node and trials agree."""
-    info = _builtin_robot(description)
+    info = builtin_robot(description)
     return list(info.home_configuration) if info else []
 
 
 def default_velocity_limits(description: str, n: int) -> list[float]:
-    from dmp_lfd.kinematics.ik import PANDA_VELOCITY_LIMITS, UR5E_VELOCITY_LIMITS
-
-    table = {"panda": PANDA_VELOCITY_LIMITS, "ur5e": UR5E_VELOCITY_LIMITS}
-    limits = table.get(description)
-    return list(limits) if limits and len(limits) == n else []
+    """Joint speed limits [rad/s] of a built-in robot with ``n`` joints, or [] (no bound)."""
+    info = builtin_robot(description)
+    return list(info.velocity_limits) if info and len(info.velocity_limits) == n else []
 
 
 class CartesianControllerNode(Node):

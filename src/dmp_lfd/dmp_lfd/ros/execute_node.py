@@ -68,15 +68,16 @@ from std_msgs.msg import Float64MultiArray, String
 from dmp_lfd.ros.cartesian_controller_node import declare_float, default_joint_names
 from dmp_lfd.io.conversions import (RclpyTypes, pose_to_msg, poses_to_arrays, seconds_from_time,
                           task_from_msg)
-from dmp_lfd.execution.task_execution import (ExecuteErrorCode, ExecutionError, ExecutionSettings, ExecutionState,
-                        TaskExecution, observation_fault, segments_from_task)
+from dmp_lfd.execution.control_loop import ControlLoop, LoopSettings
+from dmp_lfd.execution.task_execution import (ExecuteErrorCode, ExecutionError, ExecutionSettings,
+                                              TaskExecution, segments_from_task)
+from dmp_lfd.kinematics.robots import builtin_robot
 from dmp_lfd.ros.lean_topics import lean_publisher, lean_subscription
 from dmp_lfd.ros.wait_loop import WaitLoop, loop_node
 
 __all__ = ["ExecuteNode", "main", "load_task"]
 
-MAX_TICK_GAP = 0.1  # longest time [s] one control tick integrates
-WATCHDOG_PERIOD = 0.05  # [s] of wall time between checks of the joint states and the clock
+WATCHDOG_PERIOD = LoopSettings.watchdog_period  # [s] of wall time between two watchdog checks
 DEFAULT_TASK_DIRECTORY = "~/.ros/dmp_lfd/tasks"  # where learn_node saves by default
 
 # Every number of ExecutionSettings (but the per-goal time_scale) as a read-only parameter:
@@ -177,24 +178,15 @@ def load_task(goal, task_directories=None) -> object:
 
 
 class _Run:
-    """One goal being executed (touched by the control timer and the execute callback)."""
+    """One goal being executed: its handle and the future its execute callback waits for."""
 
-    def __init__(self, goal_handle, execution: TaskExecution, segment_count: int):
+    def __init__(self, goal_handle, segment_count: int):
         self.goal_handle = goal_handle
-        self.execution = execution
         self.segment_count = segment_count
         self.finished = Future()  # done when the control loop has ended the run
-        self.summary = None  # ExecutionResult, taken by the control loop when the run ends
+        self.summary = None  # ExecutionResult, taken from the control loop when the run ends
         self.code = ExecuteErrorCode.INTERNAL_ERROR
         self.message = ""
-        self.last_tick = None
-        self.next_feedback = -math.inf
-        self.q_stamp_seen = None
-        self.stale_time = 0.0
-        self.wall_stale_time = 0.0  # [s] of on-time watchdog checks without a joint state
-        self.last_watchdog = None   # steady time [s] of the previous watchdog check
-        self.goal_key = None
-        self.started = False
 
 
 class ExecuteNode(Node):
@@ -242,14 +234,9 @@ class ExecuteNode(Node):
             "task_directories", [DEFAULT_TASK_DIRECTORY],
             pd(description="Directories task_bag_path may point into (links and '..' resolved)",
                read_only=True)).value if d]
-        default_open, default_closed = 0.08, 0.0
-        try:
-            from sim_bridge.robots import ROBOTS
-            if description in ROBOTS:
-                default_open = ROBOTS[description].gripper_open_width
-                default_closed = ROBOTS[description].gripper_closed_width
-        except ImportError:  # pragma: no cover
-            pass
+        info = builtin_robot(description)
+        default_open, default_closed = ((info.gripper_open_width, info.gripper_closed_width)
+                                        if info else (0.08, 0.0))
         self.gripper_open = declare_float(self, "gripper_open_width", default_open,
                                           "Opening commanded to release [m]", 0.0, 0.5)
         self.gripper_closed = declare_float(self, "gripper_closed_width", default_closed,
@@ -280,19 +267,18 @@ class ExecuteNode(Node):
                                "chain's bound, 0 = off", -1.0, 100.0)
         self.settings_template.reach_radius = chain_radius if radius < 0.0 else radius
         self.settings_template.reach_center = tuple(float(c) for c in center)
+        self.loop = ControlLoop(self.kinematics.forward_kinematics, LoopSettings(
+            control_rate=self.control_rate, feedback_rate=self.feedback_rate,
+            joint_state_timeout=self.joint_state_timeout,
+            joint_state_wall_timeout=self.joint_state_wall_timeout,
+            future_stamp_tolerance=self.settings_template.future_stamp_tolerance))
         self._types = RclpyTypes()
         self._lock = threading.Lock()
         self._run: _Run | None = None
         self._goal_handle = None
         self._joint_index = None
         self._joint_names_seen = None
-        self._q = None
-        self._q_stamp = None       # node clock [s] when the last joint state arrived
-        self._q_wall = None        # steady clock [s] when the last joint state arrived
         self._first_joint_state = Future()
-        self._width = None
-        self._controller_error = None
-        self._objects_seen: dict = {}
 
         # Sensors and the control timer live on the loop node (see the module docstring). Only the
         # newest joint state matters: depth 1, so a busy process skips old ones instead of working
@@ -324,7 +310,6 @@ class ExecuteNode(Node):
                                                             clock=self._steady)
         self._target_msg = PoseStamped()
         self._target_msg.header.frame_id = self.frame_id
-        self._gripper_sent = None
         self._wait_loop = WaitLoop(self._loop_node).start()
         self.get_logger().info(
             f"/execute_task ready: {description}:{frame} at {self.control_rate:g} Hz, "
@@ -342,45 +327,30 @@ class ExecuteNode(Node):
                 return
             self._joint_names_seen = names
             self._joint_index = np.array([names.index(n) for n in self.joint_names])
-        self._q = np.asarray(msg.position, dtype=float)[self._joint_index]
-        self._q_stamp = self._now()
-        self._q_wall = time.monotonic()
+        self.loop.on_joint_state(np.asarray(msg.position, dtype=float)[self._joint_index],
+                                 self._now(), time.monotonic())
         if not self._first_joint_state.done():
             self._resolve(self._first_joint_state, True)
 
     def _on_width(self, msg: JointState) -> None:
         if msg.position:
-            self._width = float(msg.position[0])
+            self.loop.on_gripper_width(msg.position[0])
 
     def _on_objects(self, msg: TrackedObjects) -> None:
-        stamp = seconds_from_time(msg.header.stamp)
         if not msg.objects:
             return
         p, q = poses_to_arrays([o.pose for o in msg.objects])
-        now = self._now()
-        tolerance = self.settings_template.future_stamp_tolerance
-        run = self._run
-        for i, o in enumerate(msg.objects):
-            fault = observation_fault(p[i], q[i], stamp, now, tolerance)
-            if fault:  # a running execution also counts it (feedback object_poses_dropped)
-                self.get_logger().warn(f"pose of {o.name!r} dropped: {fault}",
-                                       throttle_duration_sec=1.0)
-            else:
-                self._objects_seen[o.name] = (p[i], q[i], stamp)
-            if run is not None:
-                run.execution.update_object(o.name, p[i], q[i], stamp, now)
-        if run is None:
-            return
-        # React at once rather than at the next tick: a moved reference object reaches the
-        # target within this callback. On simulated time the clock may not have moved since the
-        # last tick; then the tick returns at once and the next one takes the new pose.
-        reference = run.execution.current_segment.reference_object
-        if run.started and any(o.name == reference for o in msg.objects):
+        faults, react = self.loop.on_objects([o.name for o in msg.objects], p, q,
+                                             seconds_from_time(msg.header.stamp), self._now())
+        for name, fault in faults:
+            self.get_logger().warn(f"pose of {name!r} dropped: {fault}", throttle_duration_sec=1.0)
+        if react:
+            # On simulated time the clock may not have moved since the last tick; then the tick
+            # returns at once and the next one takes the new pose.
             self._tick()
 
     def _on_controller_status(self, msg: String) -> None:
-        if msg.data:
-            self._controller_error = msg.data
+        self.loop.on_controller_error(msg.data)
 
     # -- action callbacks -------------------------------------------------------------------------
 
@@ -464,7 +434,7 @@ class ExecuteNode(Node):
             # Reading a bag takes a second or more: in a worker thread, so that the executor keeps
             # taking /clock, joint states and object poses meanwhile.
             execution, segment_count = await self._in_thread(self._load_execution, goal)
-            if self._q is None or self._now() - self._q_stamp > self.joint_state_timeout:
+            if not self.loop.joint_states_fresh(self._now()):
                 raise ExecutionError(ExecuteErrorCode.JOINT_STATES_STALE,
                                      "no recent /joint_states with the arm joints "
                                      f"{self.joint_names}")
@@ -474,11 +444,12 @@ class ExecuteNode(Node):
             return self._result(exc.code, str(exc))
         if not goal_handle.is_active:
             return self._result(ExecuteErrorCode.PREEMPTED, "preempted before it started")
-        now = self._now()
-        for name, (p, q, stamp) in list(self._objects_seen.items()):  # the loop thread adds to it
-            execution.update_object(name, p, q, stamp, now)
-        self._controller_error = None
-        run = _Run(goal_handle, execution, segment_count)  # the first tick starts it
+        try:
+            self.loop.begin(execution, self._now())  # the first tick starts it
+        except ExecutionError as exc:
+            goal_handle.abort()
+            return self._result(exc.code, str(exc))
+        run = _Run(goal_handle, segment_count)
         self._run = run
         self._timer.reset()
         self._wait_loop.wake()  # it may be waiting with no timer running
@@ -502,9 +473,7 @@ class ExecuteNode(Node):
         if self._run is run:
             self._run = None
             self._timer.cancel()  # before the waiting goal (or a preempting one) resumes
-        if run.started and self._q is not None:
-            p, q = self.kinematics.forward_kinematics(self._q)
-            run.summary = run.execution.result(self._now(), p, q)
+        run.summary = self.loop.summary()
         if not run.finished.done():
             self._resolve(run.finished, code)
 
@@ -521,104 +490,33 @@ class ExecuteNode(Node):
         gh = run.goal_handle
         now = self._now()
         if not gh.is_active:
-            self._end(run, ExecuteErrorCode.PREEMPTED, "preempted by a newer goal")
+            self._end(run, *self.loop.stop(ExecuteErrorCode.PREEMPTED, "preempted by a newer goal", now))
             return
         if gh.is_cancel_requested:
-            self._end(run, ExecuteErrorCode.CANCELED, "canceled")
+            self._end(run, *self.loop.stop(ExecuteErrorCode.CANCELED, "canceled", now))
             return
-        execution = run.execution
-        if execution.state == ExecutionState.FAILED:
-            err = execution.error
-            self._end(run, err.code, str(err))
+        out = self.loop.tick(now)
+        if out is None:
             return
-        if self._controller_error is not None:
-            self._end(run, ExecuteErrorCode.IK_FAILED, self._controller_error)
-            return
-        nominal = 1.0 / self.control_rate
-        if run.last_tick is not None and now < run.last_tick:
-            self._end_time_went_back(run, now)
-            return
-        if run.last_tick is not None and now == run.last_tick:
-            return  # the (simulated) clock has not moved
-        # The DMP integrates the time that passed, late ticks included (a busy machine): segment
-        # ends are judged on the clock, so a DMP stepped by less would fall behind it. Only a stall
-        # beyond MAX_TICK_GAP is cut short, so that the target does not leap.
-        dt = nominal if run.last_tick is None else min(now - run.last_tick, MAX_TICK_GAP)
-        run.last_tick = now
-        # Staleness counts only time in which this node ticked: when the process itself was held
-        # up (a busy machine), the clock jumps but the joint states are waiting in the queue.
-        if self._q_stamp != run.q_stamp_seen:
-            run.q_stamp_seen = self._q_stamp
-            run.stale_time = 0.0
-        else:
-            run.stale_time += min(dt, 2 * nominal)
-        if self._q is None or run.stale_time > self.joint_state_timeout:
-            self._end(run, ExecuteErrorCode.JOINT_STATES_STALE,
-                      f"/joint_states not received for {run.stale_time:.3f} s of control ticks "
-                      f"(timeout {self.joint_state_timeout:g} s)")
-            return
-        p, q = self.kinematics.forward_kinematics(self._q)
-        if not run.started:
-            # Started here, not when the goal arrived: the segment's clock and the start pose are
-            # those of the first tick however long the goal took to load.
-            run.started = True
-            try:
-                execution.start(now, p, q)
-            except ExecutionError as exc:
-                self._end(run, exc.code, str(exc))
-                return
-        try:
-            cmd = execution.step(now, dt, p, q, self._width)
-        except ExecutionError as exc:
-            self._end(run, exc.code, str(exc))
-            return
-        except Exception as exc:  # a bug must not leave the goal hanging
-            self._end(run, ExecuteErrorCode.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
-            return
-        self._publish_target(cmd, now)
-        key = (execution.index, execution.goal_updates, execution.state == ExecutionState.WAITING)
-        if key != run.goal_key and execution.state != ExecutionState.WAITING:
-            run.goal_key = key
-            self._publish_goal(execution)
-        if cmd.gripper_width is not None and cmd.gripper_width != self._gripper_sent:
-            self.pub_gripper.publish(Float64MultiArray(data=[float(cmd.gripper_width)]))
-            self._gripper_sent = cmd.gripper_width
-        if now >= run.next_feedback:
-            run.next_feedback = now + 1.0 / self.feedback_rate
-            self._publish_feedback(run, cmd, now)
-        if execution.state == ExecutionState.SUCCEEDED:
-            self._end(run, ExecuteErrorCode.SUCCESS, "")
-
-    def _end_time_went_back(self, run: _Run, now: float) -> None:
-        self._end(run, ExecuteErrorCode.TIME_WENT_BACKWARDS,
-                  f"the clock went back from {run.last_tick:.3f} s to {now:.3f} s: the simulator "
-                  "or the robot restarted under the goal; it does not resume in the new world")
+        if out.command is not None:
+            self._publish_target(out.command, now)
+        if out.goal is not None:
+            self._publish_goal(*out.goal)
+        if out.gripper_width is not None:
+            self.pub_gripper.publish(Float64MultiArray(data=[float(out.gripper_width)]))
+        if out.feedback:
+            self._publish_feedback(run, out.command, now)
+        if out.ended is not None:
+            self._end(run, *out.ended)
 
     def _watchdog(self) -> None:
-        """Wall-clock checks of the running goal: joint states still coming, clock not gone back.
-
-        Like the tick's staleness count, only on-time checks count towards
-        ``joint_state_wall_timeout``: after this process was held up, the joint states that came
-        meanwhile are still in the queue.
-        """
+        """Wall-clock checks of the running goal (:meth:`ControlLoop.watchdog`)."""
         run = self._run
         if run is None or run.finished.done():
             return
-        wall = time.monotonic()
-        if run.last_tick is not None and self._now() < run.last_tick:
-            self._end_time_went_back(run, self._now())
-            return
-        if run.last_watchdog is not None:
-            if self._q_wall is not None and self._q_wall > run.last_watchdog:
-                run.wall_stale_time = 0.0
-            else:
-                run.wall_stale_time += min(wall - run.last_watchdog, 2 * WATCHDOG_PERIOD)
-        run.last_watchdog = wall
-        if run.wall_stale_time > self.joint_state_wall_timeout:
-            self._end(run, ExecuteErrorCode.JOINT_STATES_STALE,
-                      f"/joint_states not received for {run.wall_stale_time:.2f} s of wall time "
-                      f"(joint_state_wall_timeout {self.joint_state_wall_timeout:g} s): is the "
-                      "simulator or the robot driver running?")
+        ended = self.loop.watchdog(time.monotonic(), self._now())
+        if ended is not None:
+            self._end(run, *ended)
 
     def _publish_target(self, cmd, now: float) -> None:
         msg = self._target_msg
@@ -626,17 +524,15 @@ class ExecuteNode(Node):
         msg.pose = pose_to_msg(self._types, cmd.position, cmd.quaternion)
         self.pub_target.publish(msg)
 
-    def _publish_goal(self, execution) -> None:
-        gp, gq = execution.goal
+    def _publish_goal(self, position, quaternion, stamp: float) -> None:
         msg = PoseStamped()
         msg.header.frame_id = self.frame_id
-        ref = execution.reference_pose()
-        if ref is not None and math.isfinite(ref[2]):
-            ns = int(round(ref[2] * 1e9))
+        if math.isfinite(stamp):
+            ns = int(round(stamp * 1e9))
             msg.header.stamp.sec, msg.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
         else:
             msg.header.stamp = self._clock.now().to_msg()
-        msg.pose = pose_to_msg(self._types, gp, gq)
+        msg.pose = pose_to_msg(self._types, position, quaternion)
         self.pub_goal.publish(msg)
 
     def _publish_feedback(self, run: _Run, cmd, now: float) -> None:
@@ -645,12 +541,13 @@ class ExecuteNode(Node):
         fb.segment_count = int(run.segment_count)
         fb.phase = float(cmd.phase)
         fb.target_pose = self._target_msg
-        ref = run.execution.reference_pose()
+        execution = self.loop.execution
+        ref = execution.reference_pose()
         if ref is not None:
             fb.reference_object_pose.header.frame_id = self.frame_id
             fb.reference_object_pose.pose = pose_to_msg(self._types, ref[0], ref[1])
-        fb.goal_updates = int(run.execution.goal_updates)
-        fb.object_poses_dropped = int(run.execution.poses_dropped)
+        fb.goal_updates = int(execution.goal_updates)
+        fb.object_poses_dropped = int(execution.poses_dropped)
         run.goal_handle.publish_feedback(fb)
 
     def destroy_node(self):

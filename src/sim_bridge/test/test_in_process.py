@@ -1,4 +1,4 @@
-"""Task execution (dmp_lfd.execution.task_execution) in-process on sim_bridge's Simulation, without ROS.
+"""Task execution in-process on sim_bridge's Simulation (sim_bridge.in_process), without ROS.
 
 The tasks here are built by hand from minimum-jerk paths, so these tests do not depend on the
 learning pipeline (tests/test_end_to_end.py covers learn + execute).
@@ -16,11 +16,10 @@ from dmp_lfd.execution.task_execution import (  # noqa: E402
     ExecutionSegment,
     ExecutionSettings,
     ExecutionState,
-    SimulatedTracker,
     TaskExecution,
-    run_in_simulation,
 )
 from dmp_lfd.learning.segmentation import GripperAction  # noqa: E402
+from sim_bridge.in_process import SimulatedTracker, run_in_simulation  # noqa: E402
 
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z down, fingers closing along world y (wxyz)
 GRASP_Z = 0.07   # tcp above the can's base when grasping [m]
