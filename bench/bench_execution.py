@@ -132,7 +132,7 @@ def ros_latency(sim_time: bool, samples: int = 100):
     from rclpy.parameter import Parameter
 
     from dmp_lfd.ros.client import LfdClient
-    from dmp_lfd.io.conversions import RclpyTypes, pose_to_msg, task_to_msg
+    from dmp_lfd.io.conversions import RclpyTypes, pose_msg_from_pose, task_msg_from_task
     from dmp_lfd.ros.pipeline import ros_args, start_pipeline
     from dmp_lfd.learning.segmentation import EventKind, GripperAction
     from dmp_lfd.learning.task_learning import Task, TaskSegment
@@ -157,7 +157,8 @@ def ros_latency(sim_time: bool, samples: int = 100):
         msg = TrackedObjects()
         msg.header.stamp = node.get_clock().now().to_msg()
         msg.header.frame_id = "world"
-        msg.objects = [SceneObject(name="cup", pose=pose_to_msg(types, state["cup"], [1.0, 0, 0, 0]))]
+        msg.objects = [SceneObject(name="cup",
+                                   pose=pose_msg_from_pose(types, state["cup"], [1.0, 0, 0, 0]))]
         t_pub = time.time_ns()
         pub.publish(msg)
         return t_pub
@@ -185,7 +186,7 @@ def ros_latency(sim_time: bool, samples: int = 100):
                     frame_id="world", stamp=(0, 0), object_names=["cup"],
                     object_positions=cup[None], object_quaternions=np.array([[1.0, 0, 0, 0]]),
                     segments=[seg])
-        assert client.execute(task=task_to_msg(task, types))
+        assert client.execute(task=task_msg_from_task(task, types))
         end = time.monotonic() + 3.0
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.01)

@@ -53,7 +53,7 @@ def bench_service(durations, repeats):
     from lfd_msgs.srv import LearnDMPLfD
 
     from dmp_lfd.learning import synthetic_demos as sd
-    from dmp_lfd.io.conversions import RclpyTypes, demonstration_to_msg
+    from dmp_lfd.io.conversions import RclpyTypes, demonstration_msg_from_demonstration
     from dmp_lfd.kinematics.robot_model import RobotModel
 
     from dmp_lfd.ros.ros_isolation import isolate_ros_environment
@@ -80,8 +80,9 @@ def bench_service(durations, repeats):
             demo = sd.joint_space_demo(robot, duration=duration, rate=1000.0, seed=0).demonstration
             demo.robot_description = "panda"
             t0 = time.perf_counter()
-            request = LearnDMPLfD.Request(demonstration=demonstration_to_msg(demo, types),
-                                          task_name="bench", save=False)
+            request = LearnDMPLfD.Request(
+                demonstration=demonstration_msg_from_demonstration(demo, types),
+                task_name="bench", save=False)
             build = time.perf_counter() - t0
             ts = []
             for k in range(repeats + 1):

@@ -72,7 +72,7 @@ def main(argv=None) -> int:
     from sim_bridge.scene import SceneConfig
 
     from dmp_lfd.ros.client import LfdClient, TaskResult
-    from dmp_lfd.io.conversions import RclpyTypes, pose_to_msg, poses_to_arrays
+    from dmp_lfd.io.conversions import RclpyTypes, pose_msg_from_pose, arrays_from_poses
     from dmp_lfd.ros.pipeline import ros_args, start_pipeline
 
     os.makedirs(args.output, exist_ok=True)
@@ -118,7 +118,8 @@ def main(argv=None) -> int:
             for name, (x, y) in (("can", scene.can_position), ("cup", scene.cup_position)):
                 dx, dy = rng.uniform(-args.displacement, args.displacement, 2)
                 request.objects.append(SceneObject(
-                    name=name, pose=pose_to_msg(types, [x + dx, y + dy, 0.0], [1.0, 0, 0, 0])))
+                    name=name,
+                    pose=pose_msg_from_pose(types, [x + dx, y + dy, 0.0], [1.0, 0, 0, 0])))
             future = reset.call_async(request)
             client.executor.spin_until_future_complete(future, timeout_sec=10.0)
             assert future.done() and future.result().success, "reset_scene failed"
@@ -130,13 +131,13 @@ def main(argv=None) -> int:
             assert client.execute(task_bag_path=bag)
             while not client.is_task_complete(spin_time=0.1):
                 if "objects" in latest:
-                    judge.observe(_poses(latest["objects"], poses_to_arrays))
+                    judge.observe(_poses(latest["objects"], arrays_from_poses))
                 if time.monotonic() - t0 > 120.0:
                     client.cancel()
             end = time.monotonic() + 1.0  # the released can settles
             while time.monotonic() < end:
                 client.executor.spin_once(timeout_sec=0.05)
-            judged, _ = judge.verdict(_poses(latest["objects"], poses_to_arrays))
+            judged, _ = judge.verdict(_poses(latest["objects"], arrays_from_poses))
             ok = client.result == TaskResult.SUCCEEDED and judged
             runs.append(dict(goal=k, success=bool(ok), code=client.result_code.name,
                              judged=bool(judged), wall_s=round(time.monotonic() - t0, 2),
@@ -171,8 +172,8 @@ def main(argv=None) -> int:
     return 0 if successes == len(runs) else 1
 
 
-def _poses(msg, poses_to_arrays):
-    p, q = poses_to_arrays([o.pose for o in msg.objects])
+def _poses(msg, arrays_from_poses):
+    p, q = arrays_from_poses([o.pose for o in msg.objects])
     return {o.name: (p[i], q[i]) for i, o in enumerate(msg.objects)}
 
 

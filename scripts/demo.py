@@ -64,7 +64,8 @@ def main(argv=None) -> int:
     from sim_bridge.teacher import ROLL_AXIS, record_demonstration
 
     from dmp_lfd.ros.client import LfdClient, TaskResult
-    from dmp_lfd.io.conversions import RclpyTypes, pose_to_msg, poses_to_arrays, task_from_msg
+    from dmp_lfd.io.conversions import (RclpyTypes, arrays_from_poses, pose_msg_from_pose,
+                                        task_from_msg)
     from dmp_lfd.ros.learn_node import NODE_NAME as LEARN_NODE
     from dmp_lfd.ros.pipeline import ros_args, start_pipeline
 
@@ -138,10 +139,10 @@ def main(argv=None) -> int:
             if (args.push > 0 and not pushed and fb is not None and push_segment is not None
                     and fb.segment_index == push_segment and fb.phase < 0.8):
                 cup = next(o for o in latest["objects"].objects if o.name == "cup")
-                p, q = poses_to_arrays([cup.pose])
+                p, q = arrays_from_poses([cup.pose])
                 request = MoveObject.Request()
                 request.name = "cup"
-                request.pose = pose_to_msg(RclpyTypes(), p[0] + [0.0, args.push, 0.0], q[0])
+                request.pose = pose_msg_from_pose(RclpyTypes(), p[0] + [0.0, args.push, 0.0], q[0])
                 request.duration = 1.0
                 mover.call_async(request)
                 pushed = True
@@ -217,9 +218,9 @@ def _figures(bag, task_name, output):
 
 
 def _object_poses(msg):
-    from dmp_lfd.io.conversions import poses_to_arrays
+    from dmp_lfd.io.conversions import arrays_from_poses
 
-    p, q = poses_to_arrays([o.pose for o in msg.objects])
+    p, q = arrays_from_poses([o.pose for o in msg.objects])
     return {o.name: (p[i], q[i]) for i, o in enumerate(msg.objects)}
 
 

@@ -27,7 +27,7 @@ def line_task(goal, duration, reference="", offset=(0.0, 0.0, 0.0), start=HOME):
     pointing down.
     """
     from dmp_core import CartesianDMP
-    from dmp_lfd.io.conversions import RclpyTypes, task_to_msg
+    from dmp_lfd.io.conversions import RclpyTypes, task_msg_from_task
     from dmp_lfd.learning.segmentation import EventKind, GripperAction
     from dmp_lfd.learning.task_learning import Task, TaskSegment
 
@@ -45,7 +45,7 @@ def line_task(goal, duration, reference="", offset=(0.0, 0.0, 0.0), start=HOME):
     task = Task(name="t", source="test", robot_description="panda", end_effector_frame="tcp",
                 frame_id="world", stamp=(0, 0), object_names=[], object_positions=np.zeros((0, 3)),
                 object_quaternions=np.zeros((0, 4)), segments=[seg])
-    return task_to_msg(task, RclpyTypes())
+    return task_msg_from_task(task, RclpyTypes())
 
 
 def panda_world_commands(execute_parameters=None):

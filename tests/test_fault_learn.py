@@ -22,7 +22,7 @@ from ros_testing import PYTHON, spin_until, start_logged, stop_all  # noqa: E402
 
 from dmp_lfd.learning import synthetic_demos as sd  # noqa: E402
 from dmp_lfd.ros.client import LearnFailed, LfdClient  # noqa: E402
-from dmp_lfd.io.conversions import RclpyTypes, demonstration_to_msg  # noqa: E402
+from dmp_lfd.io.conversions import RclpyTypes, demonstration_msg_from_demonstration  # noqa: E402
 from dmp_lfd.ros.pipeline import ros_args  # noqa: E402
 from dmp_lfd.kinematics.robot_model import RobotModel  # noqa: E402
 
@@ -53,8 +53,9 @@ def learn(service, ros_node):
     types = RclpyTypes()
 
     def call(demo, name="t", save=False, overwrite=False):
-        request = LearnDMPLfD.Request(demonstration=demonstration_to_msg(demo, types),
-                                      task_name=name, save=save, overwrite=overwrite)
+        request = LearnDMPLfD.Request(
+            demonstration=demonstration_msg_from_demonstration(demo, types),
+            task_name=name, save=save, overwrite=overwrite)
         t0 = time.monotonic()
         response = spin_until(ros_node, client.call_async(request), timeout_sec=60.0)
         return response, time.monotonic() - t0
@@ -139,12 +140,13 @@ def test_existing_task_bag_is_kept(service, learn, small, ros_node):
     try:
         t0 = time.monotonic()
         with pytest.raises(LearnFailed) as info:
-            client.learn(demonstration_to_msg(other, learn.types), "kept", save=True)
+            client.learn(demonstration_msg_from_demonstration(other, learn.types), "kept",
+                         save=True)
         assert info.value.code == R.TASK_EXISTS, str(info.value)
         assert time.monotonic() - t0 < FAST
         assert _digest(first.bag_path) == before  # byte for byte
-        _, bag = client.learn(demonstration_to_msg(other, learn.types), "kept", save=True,
-                              overwrite=True)  # still serving, and replaces when asked
+        _, bag = client.learn(demonstration_msg_from_demonstration(other, learn.types), "kept",
+                              save=True, overwrite=True)  # still serving, and replaces when asked
         assert bag == first.bag_path and _digest(bag) != before
     finally:
         client.close()

@@ -7,7 +7,7 @@ from lfd_msgs.srv import LearnDMPLfD
 
 from dmp_lfd.io import bags
 from dmp_lfd.learning import synthetic_demos as sd
-from dmp_lfd.io.conversions import RclpyTypes, demonstration_to_msg
+from dmp_lfd.io.conversions import RclpyTypes, demonstration_msg_from_demonstration
 from ros_testing import PYTHON, spin_until
 
 
@@ -24,7 +24,7 @@ def test_learn_service_good_and_bad_requests(ros_node, start_process, tmp_path):
     assert client.wait_for_service(timeout_sec=60.0), "learn_node did not come up"
     types = RclpyTypes()
     good = sd.coke_in_cup(rate=200.0).demonstration
-    good_msg = demonstration_to_msg(good, types)
+    good_msg = demonstration_msg_from_demonstration(good, types)
 
     response = _call(ros_node, client, good_msg, "coke", save=True)
     assert response.success, response.error_msg
@@ -39,27 +39,31 @@ def test_learn_service_good_and_bad_requests(ros_node, start_process, tmp_path):
     empty.t, empty.joint_positions, empty.gripper_width = empty.t[:1], empty.joint_positions[:1], \
         empty.gripper_width[:1]
     empty.positions, empty.quaternions = empty.positions[:1], empty.quaternions[:1]
-    bad.append((demonstration_to_msg(empty, types), "e", False, LearnDMPLfD.Response.EMPTY_DEMONSTRATION))
+    bad.append((demonstration_msg_from_demonstration(empty, types), "e", False,
+                LearnDMPLfD.Response.EMPTY_DEMONSTRATION))
     nan = copy.deepcopy(good)
     nan.gripper_width[100] = np.nan
-    bad.append((demonstration_to_msg(nan, types), "n", False, LearnDMPLfD.Response.NON_FINITE_VALUES))
+    bad.append((demonstration_msg_from_demonstration(nan, types), "n", False,
+                LearnDMPLfD.Response.NON_FINITE_VALUES))
     dup = copy.deepcopy(good)
     dup.object_names = ["can", "can"]
-    bad.append((demonstration_to_msg(dup, types), "d", False,
+    bad.append((demonstration_msg_from_demonstration(dup, types), "d", False,
                 LearnDMPLfD.Response.DUPLICATE_OBJECT_NAME))
     still = copy.deepcopy(good)
     still.gripper_width[:] = sd.OPEN
-    bad.append((demonstration_to_msg(still, types), "s", False, LearnDMPLfD.Response.NO_GRIPPER_EVENT))
+    bad.append((demonstration_msg_from_demonstration(still, types), "s", False,
+                LearnDMPLfD.Response.NO_GRIPPER_EVENT))
     bad.append((good_msg, "../outside", True, LearnDMPLfD.Response.INVALID_TASK_NAME))
     big = sd.coke_in_cup(rate=2000.0, noise=False).demonstration  # 63,000 > max_samples
-    bad.append((demonstration_to_msg(big, types), "big", False,
+    bad.append((demonstration_msg_from_demonstration(big, types), "big", False,
                 LearnDMPLfD.Response.DEMONSTRATION_TOO_LARGE))
     joints = copy.deepcopy(good)
     joints.positions = joints.quaternions = None
     joints.joint_names = ["joint1", "nonexistent_joint"]
     joints.joint_positions = np.zeros((joints.n_samples, 2))
     joints.robot_description, joints.end_effector_frame = "panda", "right_hand"
-    bad.append((demonstration_to_msg(joints, types), "j", False, LearnDMPLfD.Response.UNKNOWN_JOINT))
+    bad.append((demonstration_msg_from_demonstration(joints, types), "j", False,
+                LearnDMPLfD.Response.UNKNOWN_JOINT))
     for msg, name, save, code in bad:
         response = _call(ros_node, client, msg, name, save)
         assert not response.success

@@ -49,6 +49,53 @@ def test_demonstration_bag_round_trip(tmp_path, robot, joint_demo, storage):
         assert abs(ea.time - eb.time) <= 0.05
 
 
+def test_demonstration_bag_writer_records_message_by_message(tmp_path, robot):
+    """What the teacher records while simulating: sim-time stamps from 0, velocities and efforts,
+    objects stamped when observed and logged when published, quaternions xyzw in the messages."""
+    from rosbags.rosbag2 import Reader
+
+    names = robot.joint_names
+    q_can = np.array([0.5, 0.5, 0.5, 0.5])  # wxyz
+    with bags.DemonstrationBagWriter(tmp_path / "rec") as writer:
+        for k in range(50):
+            t = 0.01 * k
+            writer.joint_state(t, names, np.full(len(names), t), np.ones(len(names)),
+                               np.zeros(len(names)))
+            writer.gripper_width(t, 0.08 - 0.001 * k)
+            if k % 5 == 0:
+                writer.tracked_objects(t, {"can": ([0.4, 0.0, t], q_can),
+                                           "cup": ([0.5, 0.2, 0.0], [1.0, 0, 0, 0])},
+                                       stamp=max(t - 0.02, 0.0))
+    meta = yaml.safe_load(open(writer.path / "metadata.yaml"))["rosbag2_bagfile_information"]
+    assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"
+    store = bags.lfd_typestore()
+    with Reader(writer.path) as reader:
+        assert {c.topic: (c.msgtype, c.msgcount) for c in reader.connections} == {
+            "/joint_states": ("sensor_msgs/msg/JointState", 50),
+            "/gripper_width": ("sensor_msgs/msg/JointState", 50),
+            "/tracked_objects": ("lfd_msgs/msg/TrackedObjects", 10),
+        }
+        for conn, log_ns, raw in reader.messages():
+            msg = store.deserialize_cdr(raw, conn.msgtype)
+            stamp_ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+            if conn.topic == "/tracked_objects":
+                assert msg.header.frame_id == "world"
+                assert stamp_ns == max(log_ns - 20_000_000, 0)
+                o = msg.objects[0].pose.orientation
+                assert msg.objects[0].name == "can" and [o.x, o.y, o.z, o.w] == [0.5] * 4
+            else:
+                assert stamp_ns == log_ns and msg.header.frame_id == ""
+            if conn.topic == "/gripper_width":
+                assert list(msg.name) == ["gripper_width"] and len(msg.velocity) == 0
+            if conn.topic == "/joint_states":
+                assert list(msg.name) == names and list(msg.velocity) == [1.0] * len(names)
+    read = bags.read_demonstration(writer.path)
+    np.testing.assert_allclose(read.t, 0.01 * np.arange(50), atol=1e-9)
+    np.testing.assert_allclose(read.gripper_width, 0.08 - 0.001 * np.arange(50), atol=1e-12)
+    assert read.object_names == ["can", "cup"] and read.frame_id == "world"
+    np.testing.assert_allclose(read.object_quaternions[0], q_can)
+
+
 def test_task_bag_round_trip(tmp_path):
     result = learn_task(sd.pouring(rate=200.0).demonstration, "pouring")
     path = bags.write_task(result.task, tmp_path / "pouring")

@@ -122,6 +122,24 @@ def test_solve_reaches_random_reachable_poses(panda):
         assert abs(abs(np.dot(q2, q)) - 1.0) < 1e-6
 
 
+def test_solve_without_posture_reaches_the_pose_exactly(panda):
+    """The posture term biases a damped solve on the redundant Panda; without it, any tolerance."""
+    rng = np.random.default_rng(5)
+    gain = panda.settings.posture_gain
+    for _ in range(3):
+        q_goal = PANDA_HOME + rng.uniform(-0.4, 0.4, 7)
+        p, q = panda.forward_kinematics(q_goal)
+        with pytest.raises(TargetUnreachable):
+            panda.solve(p, q, PANDA_HOME, position_tolerance=1e-8, orientation_tolerance=1e-8)
+        assert panda.settings.posture_gain == gain > 0.0  # restored after the solve
+        panda.solve(p, q, PANDA_HOME, position_tolerance=1e-8, orientation_tolerance=1e-8,
+                    posture_gain=0.0)
+        p2, q2 = panda.forward_kinematics(panda.q)
+        assert np.linalg.norm(p2 - p) < 1e-8
+        assert abs(abs(np.dot(q2, q)) - 1.0) < 1e-12
+        assert panda.settings.posture_gain == gain
+
+
 def test_null_space_posture_keeps_the_end_effector(panda_model):
     model, frame = panda_model
     ik = CartesianIK(model, frame, posture=PANDA_HOME, settings=IKSettings(posture_gain=5.0))

@@ -11,7 +11,8 @@ import pytest
 from dmp_lfd.io import bags
 from dmp_lfd.learning import synthetic_demos as sd
 from dmp_lfd.io.bags import lfd_typestore
-from dmp_lfd.io.conversions import RosbagsTypes, demonstration_from_msg, demonstration_to_msg
+from dmp_lfd.io.conversions import (RosbagsTypes, demonstration_from_msg,
+                                   demonstration_msg_from_demonstration)
 from dmp_lfd.learning.demonstration import validate_demonstration
 from dmp_lfd.errors import ErrorCode, LearningError
 from dmp_lfd.learn_cli import run as learn_cli
@@ -34,7 +35,7 @@ def good(types):
 
 
 def _learn_from(demo, types, compact=True, **kwargs):
-    msg = demonstration_to_msg(demo, types, compact=compact)
+    msg = demonstration_msg_from_demonstration(demo, types, compact=compact)
     return learn_task(demonstration_from_msg(msg), **kwargs)
 
 
@@ -75,10 +76,10 @@ def test_point_with_wrong_joint_count(types):
     demo = sd.touch(rate=20.0, noise=False).demonstration
     demo.joint_names = ["j1", "j2"]
     demo.joint_positions = np.zeros((demo.n_samples, 2))
-    msg = demonstration_to_msg(demo, types, compact=False)
+    msg = demonstration_msg_from_demonstration(demo, types, compact=False)
     msg.joint_trajectory.points[5].positions = np.zeros(3)
     _expect(ErrorCode.INCONSISTENT_LENGTHS, lambda: demonstration_from_msg(msg), "points[5]")
-    msg = demonstration_to_msg(demo, types, compact=True)
+    msg = demonstration_msg_from_demonstration(demo, types, compact=True)
     msg.joint_positions = np.zeros(7)
     _expect(ErrorCode.INCONSISTENT_LENGTHS, lambda: demonstration_from_msg(msg), "joint_positions")
     assert store is not None

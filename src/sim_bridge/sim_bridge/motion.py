@@ -1,6 +1,8 @@
 """Minimum-jerk Cartesian motions executed on the simulation through IK.
 
-Poses are (4, 4) homogeneous transforms of the end-effector frame in the world frame.
+Poses of the end-effector frame in the world frame are pairs (position (3,) [m], quaternion (4,)
+**wxyz**), as in :mod:`dmp_lfd.transforms`. The IK is the controller's
+(:class:`dmp_lfd.kinematics.ik.CartesianIK` built by :func:`sim_bridge.in_process.arm_ik`).
 """
 
 from __future__ import annotations
@@ -10,7 +12,7 @@ from typing import Callable
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
-from .ik import IkSolver
+from sim_bridge.in_process import arm_ik
 
 __all__ = ["minimum_jerk", "pose_path", "CartesianDriver"]
 
@@ -22,16 +24,25 @@ def minimum_jerk(s):
     return s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
 
 
-def pose_path(start: np.ndarray, goal: np.ndarray) -> Callable[[float], np.ndarray]:
-    """The straight line / slerp from ``start`` to ``goal``: a function of the fraction s in [0, 1]."""
-    start, goal = np.array(start, dtype=float), np.array(goal, dtype=float)
-    slerp = Slerp([0.0, 1.0], Rotation.from_matrix(np.stack([start[:3, :3], goal[:3, :3]])))
+def pose_path(start, goal) -> Callable[[float], tuple[np.ndarray, np.ndarray]]:
+    """The straight line and slerp from ``start`` to ``goal``, a function of s in [0, 1].
 
-    def pose(s: float) -> np.ndarray:
-        out = np.eye(4)
-        out[:3, 3] = (1 - s) * start[:3, 3] + s * goal[:3, 3]
-        out[:3, :3] = slerp([s]).as_matrix()[0]
-        return out
+    Parameters
+    ----------
+    start, goal : tuple of numpy.ndarray
+        Poses (position (3,) [m], quaternion (4,) wxyz).
+
+    Returns
+    -------
+    callable
+        ``pose(s)`` -> (position (3,) [m], quaternion (4,) wxyz) at the fraction ``s``.
+    """
+    p0, p1 = (np.array(pose[0], dtype=float) for pose in (start, goal))
+    rotations = Rotation.from_quat(np.stack([start[1], goal[1]]), scalar_first=True)
+    slerp = Slerp([0.0, 1.0], rotations)
+
+    def pose(s: float) -> tuple[np.ndarray, np.ndarray]:
+        return (1 - s) * p0 + s * p1, slerp([s]).as_quat(scalar_first=True)[0]
 
     return pose
 
@@ -39,8 +50,10 @@ def pose_path(start: np.ndarray, goal: np.ndarray) -> Callable[[float], np.ndarr
 class CartesianDriver:
     """Drive a :class:`~sim_bridge.simulation.Simulation` arm along Cartesian motions.
 
-    IK is solved every ``ik_period``; the joint command in between is interpolated linearly and
-    sent every ``control_period``.
+    IK is solved to convergence every ``ik_period`` (:meth:`CartesianIK.solve
+    <dmp_lfd.kinematics.ik.CartesianIK.solve>` without the posture term, warm-started from the
+    last solution); the joint command in between is interpolated linearly and sent every
+    ``control_period``. The commanded pose is :attr:`position` [m] and :attr:`quaternion` (wxyz).
 
     Parameters
     ----------
@@ -69,7 +82,7 @@ class CartesianDriver:
         rng: np.random.Generator | None = None,
     ):
         self.sim = sim
-        self.ik = IkSolver(sim.robot)
+        self.ik = arm_ik(sim.robot)
         self.steps_per_control = max(1, int(round(control_period / sim.timestep)))
         self.control_period = self.steps_per_control * sim.timestep
         self.controls_per_ik = max(1, int(round(ik_period / self.control_period)))
@@ -79,7 +92,7 @@ class CartesianDriver:
         self.rng = rng or np.random.default_rng(0)
         self._tremor_state = np.zeros(3)
         self.q = sim.arm_command()
-        self.pose = self.ik.forward(self.q)
+        self.position, self.quaternion = self.ik.forward_kinematics(self.q)
 
     def _tremor(self) -> np.ndarray:
         if self.tremor <= 0:
@@ -89,9 +102,13 @@ class CartesianDriver:
         self._tremor_state = a * self._tremor_state + np.sqrt(1 - a * a) * self.rng.normal(0, self.tremor, 3)
         return self._tremor_state
 
-    def _go(self, target: np.ndarray, gripper_width: float | None = None) -> None:
-        """Solve IK for ``target`` and ramp the command there over one IK period."""
-        q_new = self.ik.solve(target, self.q, max_iterations=100, tolerance=1e-8)
+    def _go(self, position: np.ndarray, quaternion: np.ndarray,
+            gripper_width: float | None = None) -> None:
+        """Solve IK for the pose (position [m], quaternion wxyz) and ramp the command there over
+        one IK period."""
+        q_new = self.ik.solve(position, quaternion, self.q, max_iterations=100,
+                              position_tolerance=1e-8, orientation_tolerance=1e-8,
+                              posture_gain=0.0)
         q_old = self.q
         for k in range(1, self.controls_per_ik + 1):
             self.sim.set_arm_command(q_old + (k / self.controls_per_ik) * (q_new - q_old))
@@ -102,23 +119,22 @@ class CartesianDriver:
                 self.on_step(self.sim)
         self.q = q_new
 
-    def move_to(self, goal: np.ndarray, duration: float) -> None:
-        """Minimum-jerk motion from the current commanded pose to ``goal`` in ``duration`` [s]."""
-        path = pose_path(self.pose, goal)
+    def move_to(self, position, quaternion, duration: float) -> None:
+        """Minimum-jerk motion from the commanded pose to ``position`` (3,) [m] and ``quaternion``
+        (4,) wxyz in ``duration`` [s]."""
+        goal = np.array(position, dtype=float), np.array(quaternion, dtype=float)
+        path = pose_path((self.position, self.quaternion), goal)
         n = max(1, int(round(duration / self.ik_period)))
         for i in range(1, n + 1):
-            target = path(float(minimum_jerk(i / n)))
-            target[:3, 3] += self._tremor()
-            self._go(target)
-        self.pose = np.array(goal, dtype=float)
+            p, q = path(float(minimum_jerk(i / n)))
+            self._go(p + self._tremor(), q)
+        self.position, self.quaternion = goal
 
     def wait(self, duration: float) -> None:
         """Hold the current pose for ``duration`` [s] (with tremor, if enabled)."""
         n = max(0, int(round(duration / self.ik_period)))
         for _ in range(n):
-            target = self.pose.copy()
-            target[:3, 3] += self._tremor()
-            self._go(target)
+            self._go(self.position + self._tremor(), self.quaternion)
 
     def gripper_to(self, width: float, duration: float) -> None:
         """Move the gripper target to ``width`` [m] with a minimum-jerk profile, holding the pose."""
@@ -126,6 +142,4 @@ class CartesianDriver:
         n = max(1, int(round(duration / self.ik_period)))
         for i in range(1, n + 1):
             s = float(minimum_jerk(i / n))
-            target = self.pose.copy()
-            target[:3, 3] += self._tremor()
-            self._go(target, w0 + s * (width - w0))
+            self._go(self.position + self._tremor(), self.quaternion, w0 + s * (width - w0))

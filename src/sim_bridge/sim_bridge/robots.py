@@ -19,7 +19,7 @@ import tempfile
 
 from dmp_lfd.kinematics.robots import ROBOTS, RobotInfo
 
-__all__ = ["assets_dir", "model_path", "build_robot_spec", "cache_dir", "pinocchio_arm_model"]
+__all__ = ["assets_dir", "model_path", "build_robot_spec", "cache_dir"]
 
 #: Bump when the generated model changes, so cached files are rebuilt.
 _MODEL_VERSION = "7"
@@ -159,23 +159,4 @@ def model_path(robot: str) -> str:
             handle.write(xml)
         os.replace(tmp, path)
     return path
-
-
-def pinocchio_arm_model(robot: str):
-    """Pinocchio model of the arm alone (gripper joints locked open) and its end-effector frame id.
-
-    Returns
-    -------
-    model : pinocchio.Model
-        ``nq == len(arm_joint_names)``, joints in ``arm_joint_names`` order.
-    frame_id : int
-        Id of :attr:`RobotInfo.end_effector_frame` in ``model``.
-    """
-    import pinocchio as pin
-
-    info = _robot(robot)
-    full = pin.buildModelFromMJCF(model_path(robot))
-    lock = [full.getJointId(name) for name in info.gripper_joint_names if full.existJointName(name)]
-    model = pin.buildReducedModel(full, lock, pin.neutral(full))
-    return model, model.getFrameId(info.end_effector_frame)
 

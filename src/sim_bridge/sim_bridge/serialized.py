@@ -4,8 +4,7 @@ Publishing a message object makes rclpy convert it to C and serialize it, every 
 simulation's 500 Hz that costs more than the DDS write itself. A :class:`SerializedMessage` is
 serialized once; what changes per sample (the stamp, float64 values whose count never changes)
 is written straight into those bytes through numpy views, and ``publisher.publish(bytes)`` sends
-them as they are. Subscribers receive exactly the message the object would have given. The bag
-recorder does the same with messages serialized by ``rosbags``.
+them as they are. Subscribers receive exactly the message the object would have given.
 
 The patched fields are found by serializing distinct marker values in them (:data:`STAMP_MARKER`,
 :func:`marker_doubles`) and looking those bytes up in the result. Needs no ROS installation

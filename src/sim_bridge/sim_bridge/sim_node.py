@@ -39,9 +39,9 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from dmp_lfd.io.conversions import pose_from_msg, stamp_fields_from_seconds, xyzw_from_wxyz
 from dmp_lfd.ros.wait_loop import WaitLoop, loop_node
 
-from .conversions import pose_from_pose_msg, quaternion_xyzw_from_wxyz, stamp_fields_from_seconds
 from dmp_lfd.kinematics.robots import ROBOTS
 from .scene import SceneConfig
 from .serialized import SerializedMessage, marker_doubles
@@ -220,7 +220,7 @@ class SimNode(Node):
     @_holding_sim_lock
     def _on_reset(self, request, response):
         try:
-            poses = {o.name: pose_from_pose_msg(o.pose) for o in request.objects}
+            poses = {o.name: pose_from_msg(o.pose) for o in request.objects}
             q = list(request.joint_positions) or None
             self.sim.reset(object_poses=poses or None, arm_configuration=q)
         except ValueError as err:
@@ -236,7 +236,7 @@ class SimNode(Node):
     @_holding_sim_lock
     def _on_move(self, request, response):
         try:
-            p, q = pose_from_pose_msg(request.pose)
+            p, q = pose_from_msg(request.pose)
             self.sim.move_object(request.name, p, q, float(request.duration))
         except ValueError as err:
             response.success, response.message = False, str(err)
@@ -326,7 +326,7 @@ class SimNode(Node):
             for pose, name in zip(samples.object_poses[i], sim.object_names):
                 p, q = poses[name]
                 pose[:3] = p
-                pose[3:] = quaternion_xyzw_from_wxyz(q)
+                pose[3:] = xyzw_from_wxyz(q)
         samples.count += 1
 
     def _publish_samples(self) -> None:

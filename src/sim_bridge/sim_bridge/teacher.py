@@ -31,10 +31,10 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from . import judge
-from .bag import BagRecorder
-from .ik import pose_matrix
 from .motion import CartesianDriver
+from dmp_lfd.io.bags import DemonstrationBagWriter
 from dmp_lfd.kinematics.robots import TOOL_DOWN
+from dmp_lfd.transforms import quaternion_from_matrix
 from .scene import SceneConfig
 from .simulation import Simulation
 from .tracking import ObjectTracker, TrackerConfig
@@ -127,7 +127,8 @@ class _Script:
         self.events.append(dict(kind=kind, object=obj, t_sim=self.t() if t is None else t, **extra))
 
     def move(self, position, duration, rotation=TOOL_DOWN):
-        self.drv.move_to(pose_matrix(position, rotation), duration * self.speed)
+        """Move the tool to ``position`` (3,) [m] with the orientation ``rotation`` (3, 3)."""
+        self.drv.move_to(position, quaternion_from_matrix(rotation), duration * self.speed)
 
     def pause(self, duration):
         self.drv.wait(duration * self.speed)
@@ -174,7 +175,7 @@ def _coke_in_cup(s: _Script, home: np.ndarray) -> None:
     s.move(s.above(cup, drop), 1.6)
     s.release()
     s.move(s.above(cup, drop + 0.08), 0.8)
-    s.move(home[:3, 3], 2.0)
+    s.move(home, 2.0)
     s.pause(0.8)
 
 
@@ -207,7 +208,7 @@ def _pouring(s: _Script, home: np.ndarray) -> None:
     s.move(s.above(can, gh + 0.005), 1.2)
     s.release()
     s.move(s.above(can, gh + 0.12), 0.8)
-    s.move(home[:3, 3], 1.8)
+    s.move(home, 1.8)
     s.pause(0.8)
 
 
@@ -262,7 +263,7 @@ def perform(
 
     driver = CartesianDriver(sim, on_step=on_step, tremor=config.tremor, rng=rng)
     recorder(sim)
-    home = driver.pose.copy()
+    home = driver.position.copy()
     script = _Script(sim, driver, config, speed, recorder)
     script.pause(0.5)
     (_coke_in_cup if task == "coke_in_cup" else _pouring)(script, home)
@@ -300,17 +301,14 @@ def record_demonstration(task: str, seed: int, out_dir: str, config: TeacherConf
     if os.path.exists(bag_path):
         shutil.rmtree(bag_path)
     t0 = rec.joints[0][0]
-    bag = BagRecorder(bag_path)
-    try:
+    with DemonstrationBagWriter(bag_path) as bag:
         names = sim.joint_names
         for t, q, dq, eff in rec.joints:
             bag.joint_state(t, names, q, dq, eff)
         for t, w in rec.widths:
             bag.gripper_width(t, w)
         for t, stamp, poses in rec.objects:
-            bag.tracked_objects(t, stamp, poses)
-    finally:
-        bag.close()
+            bag.tracked_objects(t, poses, stamp)
 
     def rel(t):
         return round(float(t) - t0, 6)

@@ -18,7 +18,9 @@ from rclpy.node import Node
 
 from lfd_msgs.msg import SceneObject, TrackedObjects
 
-from .conversions import pose_from_pose_msg, pose_msg_from_pose, seconds_from_stamp, stamp_fields_from_seconds
+from dmp_lfd.io.conversions import (RclpyTypes, pose_from_msg, pose_msg_from_pose,
+                                   seconds_from_time, stamp_fields_from_seconds)
+
 from .tracking import ObjectTracker, TrackerConfig, parse_hidden_windows
 
 __all__ = ["TrackObjectNode", "main"]
@@ -92,13 +94,13 @@ class TrackObjectNode(Node):
         self.create_timer(1.0 / rate, self._on_timer)
 
     def _on_truth(self, msg: TrackedObjects) -> None:
-        t = seconds_from_stamp(msg.header.stamp)
+        t = seconds_from_time(msg.header.stamp)
         if self._latest is not None and t < self._latest:
             # The simulation was reset: time went backwards, start over.
             self.tracker = ObjectTracker(self.tracker.config)
         self._latest = t
         self.frame_id = msg.header.frame_id or self.frame_id
-        self.tracker.observe(t, {o.name: pose_from_pose_msg(o.pose) for o in msg.objects})
+        self.tracker.observe(t, {o.name: pose_from_msg(o.pose) for o in msg.objects})
 
     def _on_timer(self) -> None:
         if self._latest is None:
@@ -113,7 +115,7 @@ class TrackObjectNode(Node):
         for name, (p, q) in poses.items():
             obj = SceneObject()
             obj.name = name
-            pose_msg_from_pose(obj.pose, p, q)
+            obj.pose = pose_msg_from_pose(RclpyTypes(), p, q)
             out.objects.append(obj)
         self.pub.publish(out)
 

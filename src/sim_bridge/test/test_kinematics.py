@@ -6,6 +6,7 @@ import pinocchio as pin
 import pytest
 
 from sim_bridge import robots
+from sim_bridge.in_process import arm_ik
 from sim_bridge.simulation import ROBOT_PREFIX, Simulation
 
 
@@ -35,24 +36,22 @@ def test_model_file_kinematics_match_pinocchio(robot):
 
 
 @pytest.mark.parametrize("robot", ["ur5e", "panda"])
-def test_simulation_end_effector_matches_pinocchio_arm_model(robot):
-    """The scene's robot (attached at the world origin) has the kinematics of the robot file."""
+def test_simulation_end_effector_matches_the_controller_ik(robot):
+    """The scene's robot (attached at the world origin) has the kinematics of the IK the teacher
+    and the trials use (the robot file, gripper joints locked)."""
     sim = Simulation(robot)
-    model, frame = robots.pinocchio_arm_model(robot)
-    data = model.createData()
-    assert model.nq == len(robots.ROBOTS[robot].arm_joint_names)
+    ik = arm_ik(robot)
+    assert ik.joint_names == robots.ROBOTS[robot].arm_joint_names
     rng = np.random.default_rng(1)
     for _ in range(10):
-        q = rng.uniform(-1.5, 1.5, model.nq)
-        q = np.clip(q, model.lowerPositionLimit, model.upperPositionLimit)
+        q = rng.uniform(-1.5, 1.5, ik.nq)
+        q = np.clip(q, ik.lower_limits, ik.upper_limits)
         sim.data.qpos[sim._arm_qadr] = q
         mujoco.mj_kinematics(sim.model, sim.data)
-        pin.framesForwardKinematics(model, data, q)
+        p_ik, quat_ik = ik.forward_kinematics(q)  # wxyz, w >= 0
         position, quat_wxyz = sim.end_effector_pose()
-        np.testing.assert_allclose(data.oMf[frame].translation, position, atol=1e-9)
-        rot = np.empty(9)
-        mujoco.mju_quat2Mat(rot, quat_wxyz)
-        np.testing.assert_allclose(data.oMf[frame].rotation, rot.reshape(3, 3), atol=1e-9)
+        np.testing.assert_allclose(p_ik, position, atol=1e-9)
+        assert abs(abs(np.dot(quat_ik, quat_wxyz)) - 1.0) < 1e-12  # q and -q: one rotation
     assert sim.model.body(ROBOT_PREFIX + "tcp").id >= 0
 
 

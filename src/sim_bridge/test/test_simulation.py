@@ -3,12 +3,14 @@
 import numpy as np
 import pytest
 
-from sim_bridge.ik import IkSolver, pose_matrix
+from sim_bridge.in_process import arm_ik
 from sim_bridge.motion import CartesianDriver
 from dmp_lfd.kinematics.robots import TOOL_DOWN
+from dmp_lfd.transforms import quaternion_from_matrix
 from sim_bridge.simulation import Simulation
 
 GRASP_HEIGHT = 0.09  # tool frame above the can's base [m]
+DOWN = quaternion_from_matrix(TOOL_DOWN)  # wxyz
 
 
 def _grasp_and_lift(robot: str, offset_x: float) -> tuple:
@@ -16,14 +18,13 @@ def _grasp_and_lift(robot: str, offset_x: float) -> tuple:
     sim = Simulation(robot)
     can = sim.object_poses()["can"][0]
     grasp = can + np.array([offset_x, 0.0, GRASP_HEIGHT])
-    ik = IkSolver(robot)
-    q = ik.solve(pose_matrix(grasp + [0, 0, 0.06], TOOL_DOWN), sim.arm_joint_positions())
+    q = arm_ik(robot).solve(grasp + [0, 0, 0.06], DOWN, sim.arm_joint_positions())
     sim.reset(arm_configuration=q)
     drv = CartesianDriver(sim, control_period=0.004, ik_period=0.02)
-    drv.move_to(pose_matrix(grasp, TOOL_DOWN), 0.5)
+    drv.move_to(grasp, DOWN, 0.5)
     drv.gripper_to(0.0, 0.5)
     drv.wait(0.2)
-    drv.move_to(pose_matrix(grasp + [0, 0, 0.15], TOOL_DOWN), 0.6)
+    drv.move_to(grasp + [0, 0, 0.15], DOWN, 0.6)
     drv.wait(0.3)
     return sim.object_poses()["can"][0][2], sim.gripper_width()
 

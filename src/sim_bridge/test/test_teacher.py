@@ -6,7 +6,7 @@ import os
 import numpy as np
 from rosbags.rosbag2 import Reader
 
-from sim_bridge.bag import typestore
+from dmp_lfd.io.bags import lfd_typestore
 from sim_bridge.teacher import record_demonstration
 
 
@@ -18,7 +18,7 @@ def test_recorded_coke_in_cup_demo_is_a_readable_bag_with_true_events(tmp_path):
     assert [e["kind"] for e in truth["events"]] == ["grasp", "release", "grasp", "release"]
     assert os.path.isfile(os.path.join(bag_path, "metadata.yaml"))
 
-    store = typestore()
+    store = lfd_typestore()
     joints, widths, objects = [], [], []
     with Reader(bag_path) as reader:
         assert {c.topic: c.msgtype for c in reader.connections} == {

@@ -5,7 +5,6 @@ import os
 import numpy as np
 import pytest
 
-from sim_bridge.conversions import quaternion_wxyz_from_xyzw, quaternion_xyzw_from_wxyz
 from sim_bridge.tracking import ObjectTracker, TrackerConfig, parse_hidden_windows
 
 
@@ -40,14 +39,6 @@ def test_tracker_latency_noise_dropouts_and_hidden_windows():
     again = ObjectTracker(TrackerConfig(dropout_probability=0.5, seed=1))
     _feed(again)
     assert seen == [len(again.sample(1.99)[1]) for _ in range(200)], "seeded: the same drop-outs"
-
-
-def test_quaternion_order_conversions_round_trip():
-    q_wxyz = np.array([0.9, 0.1, -0.2, 0.3])
-    np.testing.assert_array_equal(quaternion_xyzw_from_wxyz(q_wxyz), [0.1, -0.2, 0.3, 0.9])
-    np.testing.assert_array_equal(quaternion_wxyz_from_xyzw(quaternion_xyzw_from_wxyz(q_wxyz)), q_wxyz)
-    with pytest.raises(ValueError):
-        quaternion_xyzw_from_wxyz([1, 0, 0])
 
 
 def test_render_frames_to_png_and_gif(tmp_path):

@@ -8,7 +8,9 @@
   the first ones seen.
 - :func:`write_task` writes a ``lfd_msgs/DMPLfDTask`` bag (MCAP storage, metadata version 9, like
   Jazzy's ``ros2 bag record -s mcap``) that rosbag2 and :func:`read_task` read back.
-- :func:`write_demonstration` writes a demonstration the way ``ros2 bag record`` would (tests, tools).
+- :class:`DemonstrationBagWriter` writes those three topics message by message, the way
+  ``ros2 bag record`` would (the scripted teacher records its simulated runs with it);
+  :func:`write_demonstration` writes a whole :class:`Demonstration` through it (tests, tools).
 
 The lfd_msgs types are registered in a rosbags typestore from their ``.msg`` files, found through
 ament_index (an installed workspace) or the source tree next to this package.
@@ -23,7 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from dmp_lfd.io.conversions import RclpyTypes, RosbagsTypes, pose_to_msg, task_from_msg, task_to_msg
+from dmp_lfd.io.conversions import (RclpyTypes, RosbagsTypes, pose_msg_from_pose, task_from_msg,
+                                   task_msg_from_task, time_from_seconds)
 from dmp_lfd.learning.demonstration import Demonstration
 from dmp_lfd.errors import ErrorCode, LearningError
 from dmp_lfd.learning.task_learning import Task
@@ -31,7 +34,8 @@ from dmp_lfd.transforms import make_quaternions_continuous
 
 __all__ = [
     "TASK_TOPIC", "TASK_TYPE", "DemonstrationTopics", "lfd_typestore", "lfd_msgs_directory",
-    "read_demonstration", "write_demonstration", "write_task", "read_task", "read_task_msg",
+    "read_demonstration", "DemonstrationBagWriter", "write_demonstration", "write_task",
+    "read_task", "read_task_msg",
 ]
 
 TASK_TOPIC = "/dmp_lfd_task"
@@ -113,7 +117,7 @@ def write_task(task: Task, path: str | os.PathLike, overwrite: bool = True) -> s
         if not (overwrite and (path / "metadata.yaml").is_file()):
             raise FileExistsError(f"{path} exists and is not a bag to replace")
         shutil.rmtree(path)
-    msg = task_to_msg(task, RosbagsTypes(store))
+    msg = task_msg_from_task(task, RosbagsTypes(store))
     data = store.serialize_cdr(msg, TASK_TYPE)
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         conn = writer.add_connection(TASK_TOPIC, TASK_TYPE, typestore=store)
@@ -140,7 +144,7 @@ def read_task(path: str | os.PathLike) -> Task:
 
 def read_task_msg(path: str | os.PathLike):
     """The task of a bag as an rclpy ``lfd_msgs.msg.DMPLfDTask`` (needs the built interfaces)."""
-    return task_to_msg(read_task(path), RclpyTypes())
+    return task_msg_from_task(read_task(path), RclpyTypes())
 
 
 # -- demonstrations -----------------------------------------------------------------------------------
@@ -275,6 +279,115 @@ def read_demonstration(
     return demo
 
 
+class DemonstrationBagWriter:
+    """Write a demonstration bag message by message, as ``ros2 bag record`` records it.
+
+    The topics are those :func:`read_demonstration` reads: ``/joint_states`` and
+    ``/gripper_width`` (``sensor_msgs/msg/JointState``, the latter with the single name
+    ``gripper_width``) and ``/tracked_objects`` (``lfd_msgs/msg/TrackedObjects``), CDR-serialized,
+    in a rosbag2 bag (metadata version 9). Every message is logged at the time it is given, e.g.
+    the simulated time (``ros2 bag record --use-sim-time``). Use it as a context manager, or call
+    :meth:`close`.
+
+    Parameters
+    ----------
+    path : path-like
+        The bag directory to create (it must not exist).
+    storage : {"mcap", "sqlite3"}
+        Storage plugin.
+    topics : DemonstrationTopics, optional
+        Topic names (default: the three above).
+    frame_id : str
+        ``header.frame_id`` of the object poses (the joint states have none).
+    """
+
+    def __init__(self, path: str | os.PathLike, storage: str = "mcap",
+                 topics: DemonstrationTopics | None = None, frame_id: str = "world"):
+        from rosbags.rosbag2 import StoragePlugin, Writer
+
+        plugin = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}[storage]
+        topics = topics or DemonstrationTopics()
+        self.path = Path(path).absolute()
+        self.frame_id = frame_id
+        self._store = lfd_typestore()
+        self._types = RosbagsTypes(self._store)
+        self._writer = Writer(self.path, version=9, storage_plugin=plugin)
+        self._writer.open()
+        self._connections = {
+            kind: (self._writer.add_connection(topic, msgtype, typestore=self._store), msgtype)
+            for kind, topic, msgtype in (
+                ("joints", topics.joint_states, "sensor_msgs/msg/JointState"),
+                ("gripper", topics.gripper, "sensor_msgs/msg/JointState"),
+                ("objects", topics.objects, "lfd_msgs/msg/TrackedObjects"))
+        }
+
+    def __enter__(self) -> "DemonstrationBagWriter":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _header(self, stamp: float, frame_id: str):
+        return self._types("std_msgs/msg/Header", stamp=time_from_seconds(self._types, stamp),
+                           frame_id=frame_id)
+
+    def _write(self, kind: str, t: float, msg) -> None:
+        connection, msgtype = self._connections[kind]
+        self._writer.write(connection, int(round(t * 1e9)),
+                           self._store.serialize_cdr(msg, msgtype))
+
+    def joint_state(self, t: float, names, position, velocity=(), effort=()) -> None:
+        """Write one joint state, stamped and logged at ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time [s], >= 0.
+        names : sequence of str
+            Joint names (n,).
+        position : array_like, shape (n,)
+            Joint positions [rad or m].
+        velocity, effort : array_like, shape (n,) or (0,)
+            Joint velocities [rad/s or m/s] and efforts [N m or N]; empty by default.
+        """
+        f = self._types.float_array
+        self._write("joints", t, self._types(
+            "sensor_msgs/msg/JointState", header=self._header(t, ""), name=list(names),
+            position=f(position), velocity=f(velocity), effort=f(effort)))
+
+    def gripper_width(self, t: float, width: float) -> None:
+        """Write one gripper opening ``width`` [m], stamped and logged at ``t`` [s]."""
+        self._write("gripper", t, self._types(
+            "sensor_msgs/msg/JointState", header=self._header(t, ""), name=[GRIPPER_JOINT],
+            position=self._types.float_array([width]), velocity=self._types.float_array([]),
+            effort=self._types.float_array([])))
+
+    def tracked_objects(self, t: float, poses, stamp: float | None = None) -> None:
+        """Write one ``TrackedObjects`` message, logged at ``t`` and stamped ``stamp``.
+
+        Parameters
+        ----------
+        t : float
+            Time [s] the message is logged at (its publication).
+        poses : mapping
+            Object name -> (position (3,) [m], quaternion (4,) **wxyz**) in :attr:`frame_id`;
+            the message stores the quaternions xyzw.
+        stamp : float, optional
+            Time [s] the poses were observed (default ``t``).
+        """
+        types = self._types
+        objects = [types("lfd_msgs/msg/SceneObject", name=name,
+                         pose=pose_msg_from_pose(types, p, q))
+                   for name, (p, q) in poses.items()]
+        self._write("objects", t, types(
+            "lfd_msgs/msg/TrackedObjects",
+            header=self._header(t if stamp is None else stamp, self.frame_id), objects=objects))
+
+    def close(self) -> None:
+        """Finish the bag (writes ``metadata.yaml``)."""
+        self._writer.close()
+
+
 def write_demonstration(
     demo: Demonstration,
     path: str | os.PathLike,
@@ -287,51 +400,32 @@ def write_demonstration(
     """Write a joint-space demonstration as ``ros2 bag record`` records it.
 
     Joint states at every sample, the gripper width at ``gripper_rate`` [Hz] (default every
-    sample), the objects (static, at their initial poses) at ``objects_rate`` [Hz]. Stamps are
-    ``start_time`` [s, epoch] plus the sample time; log times equal the stamps.
+    sample), the objects (static, at their initial poses) at ``objects_rate`` [Hz], in time order
+    through a :class:`DemonstrationBagWriter`. Stamps are ``start_time`` [s, epoch] plus the
+    sample time; log times equal the stamps.
+
+    Returns
+    -------
+    str
+        The absolute bag path.
     """
-    from rosbags.rosbag2 import StoragePlugin, Writer
-
-    topics = topics or DemonstrationTopics()
-    store = lfd_typestore()
-    T = RosbagsTypes(store)
-    plugin = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}[storage]
-    msgs = []  # (time [s], topic, type, message)
-
-    def header(ts):
-        ns = int(round(ts * 1e9))
-        return T("std_msgs/msg/Header",
-                 stamp=T("builtin_interfaces/msg/Time", sec=ns // 10**9, nanosec=ns % 10**9),
-                 frame_id=demo.frame_id)
-
-    empty = np.zeros(0)
-    for i in range(demo.n_samples):
-        ts = start_time + float(demo.t[i])
-        msgs.append((ts, topics.joint_states, "sensor_msgs/msg/JointState", T(
-            "sensor_msgs/msg/JointState", header=header(ts), name=list(demo.joint_names),
-            position=np.asarray(demo.joint_positions[i], dtype=float), velocity=empty, effort=empty)))
+    end = float(demo.t[-1])
     g_idx = range(demo.n_samples)
     if gripper_rate:
-        g_times = np.arange(0.0, float(demo.t[-1]), 1.0 / gripper_rate)
-        g_idx = np.searchsorted(demo.t, g_times)
-    for i in g_idx:
-        ts = start_time + float(demo.t[i])
-        msgs.append((ts, topics.gripper, "sensor_msgs/msg/JointState", T(
-            "sensor_msgs/msg/JointState", header=header(ts), name=[GRIPPER_JOINT],
-            position=np.array([demo.gripper_width[i]], dtype=float), velocity=empty, effort=empty)))
-    objects = [T("lfd_msgs/msg/SceneObject", name=n, pose=pose_to_msg(T, p, q))
-               for n, p, q in zip(demo.object_names, demo.object_positions, demo.object_quaternions)]
-    for tt in np.arange(0.0, float(demo.t[-1]), 1.0 / objects_rate):
-        ts = start_time + float(tt)
-        msgs.append((ts, topics.objects, "lfd_msgs/msg/TrackedObjects",
-                     T("lfd_msgs/msg/TrackedObjects", header=header(ts), objects=objects)))
-    msgs.sort(key=lambda m: m[0])
-    path = Path(path)
-    with Writer(path, version=9, storage_plugin=plugin) as writer:
-        conns = {}
-        for topic, msgtype in {(m[1], m[2]) for m in msgs}:
-            conns[topic] = writer.add_connection(topic, msgtype, typestore=store)
-        for ts, topic, msgtype, msg in msgs:
-            writer.write(conns[topic], int(round(ts * 1e9)), store.serialize_cdr(msg, msgtype))
-    return str(path.absolute())
-
+        g_idx = np.searchsorted(demo.t, np.arange(0.0, end, 1.0 / gripper_rate))
+    # (sample time [s], topic, sample index) in the order a recorder receives them.
+    samples = sorted([(float(demo.t[i]), 0, i) for i in range(demo.n_samples)]
+                     + [(float(demo.t[i]), 1, int(i)) for i in g_idx]
+                     + [(float(t), 2, 0) for t in np.arange(0.0, end, 1.0 / objects_rate)])
+    objects = {n: (p, q) for n, p, q in zip(demo.object_names, demo.object_positions,
+                                             demo.object_quaternions)}
+    with DemonstrationBagWriter(path, storage, topics, demo.frame_id) as writer:
+        for t, topic, i in samples:
+            ts = start_time + t
+            if topic == 0:
+                writer.joint_state(ts, demo.joint_names, demo.joint_positions[i])
+            elif topic == 1:
+                writer.gripper_width(ts, demo.gripper_width[i])
+            else:
+                writer.tracked_objects(ts, objects)
+    return str(writer.path)

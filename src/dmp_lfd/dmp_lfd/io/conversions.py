@@ -28,11 +28,11 @@ from dmp_lfd.learning.task_learning import Task, TaskSegment
 __all__ = [
     "MessageFactory", "RclpyTypes", "RosbagsTypes",
     "wxyz_from_xyzw", "xyzw_from_wxyz",
-    "demonstration_from_msg", "demonstration_to_msg",
-    "task_to_msg", "task_from_msg",
-    "dmp_to_msg", "dmp_from_msg", "pose_to_msg", "poses_to_arrays",
-    "parameters_to_msg", "parameters_from_msg",
-    "time_from_seconds", "seconds_from_time",
+    "demonstration_from_msg", "demonstration_msg_from_demonstration",
+    "task_msg_from_task", "task_from_msg",
+    "dmp_msg_from_dmp", "dmp_from_msg", "pose_msg_from_pose", "pose_from_msg", "arrays_from_poses",
+    "parameters_msg_from_parameters", "parameters_from_msg",
+    "time_from_seconds", "seconds_from_time", "stamp_fields_from_seconds",
 ]
 
 
@@ -92,14 +92,36 @@ class RosbagsTypes(MessageFactory):
 
 # -- small types -------------------------------------------------------------------------------------
 
-def time_from_seconds(types: MessageFactory, seconds: float, kind: str = "Time"):
-    """``builtin_interfaces/Time`` (or ``Duration``) of ``seconds`` >= 0."""
+def stamp_fields_from_seconds(seconds: float) -> tuple[int, int]:
+    """The ``(sec, nanosec)`` fields of a ``builtin_interfaces/Time`` for a time in seconds.
+
+    Fills a stamp in place (``stamp.sec, stamp.nanosec = stamp_fields_from_seconds(t)``) or a
+    serialized message's stamp.
+
+    Parameters
+    ----------
+    seconds : float
+        Time [s], >= 0 (rounded to the nearest nanosecond).
+
+    Returns
+    -------
+    sec : int
+        Whole seconds.
+    nanosec : int
+        Nanoseconds, in [0, 1e9).
+    """
     ns = int(round(float(seconds) * 1e9))
-    return types(f"builtin_interfaces/msg/{kind}", sec=ns // 1_000_000_000,
-                 nanosec=ns % 1_000_000_000)
+    return ns // 1_000_000_000, ns % 1_000_000_000
+
+
+def time_from_seconds(types: MessageFactory, seconds: float, kind: str = "Time"):
+    """``builtin_interfaces/Time`` (or ``Duration``) of ``seconds`` >= 0 [s]."""
+    sec, nanosec = stamp_fields_from_seconds(seconds)
+    return types(f"builtin_interfaces/msg/{kind}", sec=sec, nanosec=nanosec)
 
 
 def seconds_from_time(stamp) -> float:
+    """Seconds [s] of a ``builtin_interfaces/Time`` or ``Duration`` (``sec`` + ``nanosec``)."""
     return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
 
 
@@ -109,7 +131,7 @@ def _header(types, stamp, frame_id):
                  frame_id=frame_id)
 
 
-def pose_to_msg(types, position, quaternion_wxyz):
+def pose_msg_from_pose(types, position, quaternion_wxyz):
     """``geometry_msgs/Pose`` from a position (3,) [m] and a quaternion (4,) wxyz."""
     x, y, z, w = (float(v) for v in xyzw_from_wxyz(quaternion_wxyz))
     return types(
@@ -124,7 +146,7 @@ def _vector3(types, v):
     return types("geometry_msgs/msg/Vector3", x=float(v[0]), y=float(v[1]), z=float(v[2]))
 
 
-def poses_to_arrays(poses) -> tuple[np.ndarray, np.ndarray]:
+def arrays_from_poses(poses) -> tuple[np.ndarray, np.ndarray]:
     """Positions (n, 3) [m] and quaternions (n, 4) wxyz of a sequence of ``geometry_msgs/Pose``."""
     n = len(poses)
     out = np.empty((n, 7))
@@ -132,6 +154,12 @@ def poses_to_arrays(poses) -> tuple[np.ndarray, np.ndarray]:
         a, o = p.position, p.orientation
         out[i] = (a.x, a.y, a.z, o.w, o.x, o.y, o.z)
     return out[:, :3], out[:, 3:]
+
+
+def pose_from_msg(msg) -> tuple[np.ndarray, np.ndarray]:
+    """Position (3,) [m] and quaternion (4,) **wxyz** of one ``geometry_msgs/Pose`` (xyzw)."""
+    positions, quaternions = arrays_from_poses([msg])
+    return positions[0], quaternions[0]
 
 
 # -- demonstration -----------------------------------------------------------------------------------
@@ -197,9 +225,9 @@ def demonstration_from_msg(msg, source: str = "service request") -> Demonstratio
         t = t - t[0]
     positions = quaternions = None
     if len(msg.end_effector_poses):
-        positions, quaternions = poses_to_arrays(msg.end_effector_poses)
+        positions, quaternions = arrays_from_poses(msg.end_effector_poses)
     names = [o.name for o in msg.objects]
-    op, oq = poses_to_arrays([o.pose for o in msg.objects])
+    op, oq = arrays_from_poses([o.pose for o in msg.objects])
     return Demonstration(
         t=t, joint_names=joint_names, joint_positions=jp,
         gripper_width=np.asarray(msg.gripper_width, dtype=float).reshape(-1),
@@ -211,7 +239,8 @@ def demonstration_from_msg(msg, source: str = "service request") -> Demonstratio
     )
 
 
-def demonstration_to_msg(demo: Demonstration, types: MessageFactory, compact: bool = True):
+def demonstration_msg_from_demonstration(demo: Demonstration, types: MessageFactory,
+                                          compact: bool = True):
     """:class:`Demonstration` -> ``lfd_msgs/msg/LfDDemonstration``.
 
     ``compact`` (default) fills ``sample_times``/``joint_positions`` instead of one
@@ -236,9 +265,9 @@ def demonstration_to_msg(demo: Demonstration, types: MessageFactory, compact: bo
                  joint_names=list(demo.joint_names), points=points)
     poses = []
     if demo.has_poses:
-        poses = [pose_to_msg(types, p, q) for p, q in zip(demo.positions, demo.quaternions)]
+        poses = [pose_msg_from_pose(types, p, q) for p, q in zip(demo.positions, demo.quaternions)]
     objects = [
-        types("lfd_msgs/msg/SceneObject", name=name, pose=pose_to_msg(types, p, q))
+        types("lfd_msgs/msg/SceneObject", name=name, pose=pose_msg_from_pose(types, p, q))
         for name, p, q in zip(demo.object_names, demo.object_positions, demo.object_quaternions)
     ]
     return types(
@@ -261,7 +290,8 @@ _MSG_PARAMETERS = (
 )
 
 
-def parameters_to_msg(params: SegmentationParameters, types: MessageFactory):
+def parameters_msg_from_parameters(params: SegmentationParameters, types: MessageFactory):
+    """:class:`SegmentationParameters` -> ``lfd_msgs/msg/SegmentationParameters``."""
     return types("lfd_msgs/msg/SegmentationParameters",
                  **{k: float(getattr(params, k)) for k in _MSG_PARAMETERS},
                  roll_axis=int(params.roll_axis), put_back_reference=bool(params.put_back_reference),
@@ -285,7 +315,7 @@ def parameters_from_msg(msg) -> SegmentationParameters:
 _FORMULATIONS = {"original": 0, "modified": 1}
 
 
-def dmp_to_msg(dmp, types: MessageFactory):
+def dmp_msg_from_dmp(dmp, types: MessageFactory):
     """dmp_core ``CartesianDMP`` (fitted) -> ``lfd_msgs/msg/DMP``."""
     d = dmp.to_dict()
     twist = types("geometry_msgs/msg/Twist", linear=_vector3(types, d["start_velocity"]),
@@ -297,8 +327,8 @@ def dmp_to_msg(dmp, types: MessageFactory):
         goal_filter_alpha=float(d["goal_filter_gain"]), phase_stop_alpha=float(d["phase_stop_gain"]),
         centers=types.float_array(d["centers"]), widths=types.float_array(d["widths"]),
         weights=types.float_array(np.asarray(d["weights"], dtype=float).reshape(-1)),
-        start=pose_to_msg(types, d["start_position"], d["start_quaternion"]),
-        goal=pose_to_msg(types, d["goal_position"], d["goal_quaternion"]),
+        start=pose_msg_from_pose(types, d["start_position"], d["start_quaternion"]),
+        goal=pose_msg_from_pose(types, d["goal_position"], d["goal_quaternion"]),
         start_velocity=twist,
     )
 
@@ -315,8 +345,8 @@ def dmp_from_msg(msg):
     formulation = {v: k for k, v in _FORMULATIONS.items()}.get(int(msg.formulation))
     if formulation is None:
         raise ValueError(f"DMP.formulation {msg.formulation} is not 0 or 1")
-    sp, sq = poses_to_arrays([msg.start])
-    gp, gq = poses_to_arrays([msg.goal])
+    sp, sq = arrays_from_poses([msg.start])
+    gp, gq = arrays_from_poses([msg.goal])
     v, w = msg.start_velocity.linear, msg.start_velocity.angular
     return CartesianDMP.from_dict({
         "type": "CartesianDMP", "quaternion_order": "wxyz", "formulation": formulation,
@@ -334,27 +364,28 @@ def dmp_from_msg(msg):
 
 # -- task ----------------------------------------------------------------------------------------------
 
-def task_to_msg(task: Task, types: MessageFactory):
+def task_msg_from_task(task: Task, types: MessageFactory):
     """:class:`Task` -> ``lfd_msgs/msg/DMPLfDTask``."""
     segments = [
         types(
             "lfd_msgs/msg/DMPLfDTaskSegment",
-            dmp=dmp_to_msg(s.dmp, types), reference_object=s.reference_object,
-            goal_offset=pose_to_msg(types, s.offset_position, s.offset_quaternion),
+            dmp=dmp_msg_from_dmp(s.dmp, types), reference_object=s.reference_object,
+            goal_offset=pose_msg_from_pose(types, s.offset_position, s.offset_quaternion),
             gripper_action=int(s.gripper_action), event_kind=int(s.event_kind),
             held_object=s.held_object, start_time=float(s.start_time), end_time=float(s.end_time),
         )
         for s in task.segments
     ]
     objects = [
-        types("lfd_msgs/msg/SceneObject", name=name, pose=pose_to_msg(types, p, q))
+        types("lfd_msgs/msg/SceneObject", name=name, pose=pose_msg_from_pose(types, p, q))
         for name, p, q in zip(task.object_names, task.object_positions, task.object_quaternions)
     ]
     return types(
         "lfd_msgs/msg/DMPLfDTask",
         header=_header(types, task.stamp, task.frame_id), name=task.name, source=task.source,
         robot_description=task.robot_description, end_effector_frame=task.end_effector_frame,
-        objects=objects, segments=segments, parameters=parameters_to_msg(task.parameters, types),
+        objects=objects, segments=segments,
+        parameters=parameters_msg_from_parameters(task.parameters, types),
     )
 
 
@@ -362,7 +393,7 @@ def task_from_msg(msg) -> Task:
     """``lfd_msgs/msg/DMPLfDTask`` (rclpy or rosbags) -> :class:`Task`."""
     segments = []
     for s in msg.segments:
-        op, oq = poses_to_arrays([s.goal_offset])
+        op, oq = arrays_from_poses([s.goal_offset])
         segments.append(TaskSegment(
             dmp=dmp_from_msg(s.dmp), reference_object=s.reference_object,
             offset_position=op[0], offset_quaternion=oq[0],
@@ -371,7 +402,7 @@ def task_from_msg(msg) -> Task:
             start_time=float(s.start_time), end_time=float(s.end_time),
         ))
     names = [o.name for o in msg.objects]
-    op, oq = poses_to_arrays([o.pose for o in msg.objects])
+    op, oq = arrays_from_poses([o.pose for o in msg.objects])
     return Task(
         name=msg.name, source=msg.source, robot_description=msg.robot_description,
         end_effector_frame=msg.end_effector_frame, frame_id=msg.header.frame_id,

@@ -571,7 +571,7 @@ class CartesianIK:
 
     def solve(self, position, quaternion, q0=None, max_iterations: int = 300,
               position_tolerance: float = 1e-4, orientation_tolerance: float = 1e-3,
-              dt: float = 0.05) -> np.ndarray:
+              dt: float = 0.05, posture_gain: float | None = None) -> np.ndarray:
         """Iterate :meth:`step` on a fixed target until it converges (e.g. a start configuration).
 
         Parameters
@@ -586,6 +586,12 @@ class CartesianIK:
             Convergence thresholds [m], [rad].
         dt : float
             Pseudo time step [s] of each iteration (bounds a step by ``velocity_limits * dt``).
+        posture_gain : float, optional
+            Rate [1/s] of the null-space posture term during the solve (default:
+            ``settings.posture_gain``). With damping that term leaves a residual error on a
+            redundant arm (of the order of 1e-5 m on the Panda at the default gain); 0 solves
+            the pose itself to any tolerance, the redundancy resolved from the start by the
+            least-squares steps (the scripted teacher's pose IK).
 
         Returns
         -------
@@ -598,8 +604,11 @@ class CartesianIK:
         """
         if q0 is not None:
             self.reset(q0)
-        saved = self.settings.unreachable_timeout
-        self.settings.unreachable_timeout = math.inf
+        s = self.settings
+        saved = s.unreachable_timeout, s.posture_gain
+        s.unreachable_timeout = math.inf
+        if posture_gain is not None:
+            s.posture_gain = float(posture_gain)
         try:
             for _ in range(max_iterations):
                 self.step(position, quaternion, dt)
@@ -608,7 +617,7 @@ class CartesianIK:
                     self.status.not_followed_time = 0.0
                     return self.q
         finally:
-            self.settings.unreachable_timeout = saved
+            s.unreachable_timeout, s.posture_gain = saved
         raise TargetUnreachable(position, quaternion, self.status.position_error,
                                 self.status.orientation_error, self.q,
                                 f"{max_iterations} iterations")

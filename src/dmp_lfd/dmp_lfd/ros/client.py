@@ -130,14 +130,14 @@ class LfdClient:
         """
         if isinstance(demonstration, str):
             from dmp_lfd.io.bags import read_demonstration
-            from dmp_lfd.io.conversions import RclpyTypes, demonstration_to_msg
+            from dmp_lfd.io.conversions import RclpyTypes, demonstration_msg_from_demonstration
 
             if joint_names is None and robot_description:
                 from dmp_lfd.ros.cartesian_controller_node import default_joint_names
                 joint_names = default_joint_names(robot_description) or None
             demo = read_demonstration(demonstration, robot_description, end_effector_frame,
                                       joint_names=joint_names)
-            demonstration = demonstration_to_msg(demo, RclpyTypes())
+            demonstration = demonstration_msg_from_demonstration(demo, RclpyTypes())
         request = LearnDMPLfD.Request()
         request.demonstration = demonstration
         request.task_name = task_name

@@ -66,8 +66,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
 from dmp_lfd.ros.cartesian_controller_node import declare_float, default_joint_names
-from dmp_lfd.io.conversions import (RclpyTypes, pose_to_msg, poses_to_arrays, seconds_from_time,
-                          task_from_msg)
+from dmp_lfd.io.conversions import (RclpyTypes, arrays_from_poses, pose_msg_from_pose,
+                                   seconds_from_time, task_from_msg)
 from dmp_lfd.execution.control_loop import ControlLoop, LoopSettings
 from dmp_lfd.execution.task_execution import (ExecuteErrorCode, ExecutionError, ExecutionSettings,
                                               TaskExecution, segments_from_task)
@@ -339,7 +339,7 @@ class ExecuteNode(Node):
     def _on_objects(self, msg: TrackedObjects) -> None:
         if not msg.objects:
             return
-        p, q = poses_to_arrays([o.pose for o in msg.objects])
+        p, q = arrays_from_poses([o.pose for o in msg.objects])
         faults, react = self.loop.on_objects([o.name for o in msg.objects], p, q,
                                              seconds_from_time(msg.header.stamp), self._now())
         for name, fault in faults:
@@ -521,7 +521,7 @@ class ExecuteNode(Node):
     def _publish_target(self, cmd, now: float) -> None:
         msg = self._target_msg
         msg.header.stamp = self._clock.now().to_msg()
-        msg.pose = pose_to_msg(self._types, cmd.position, cmd.quaternion)
+        msg.pose = pose_msg_from_pose(self._types, cmd.position, cmd.quaternion)
         self.pub_target.publish(msg)
 
     def _publish_goal(self, position, quaternion, stamp: float) -> None:
@@ -532,7 +532,7 @@ class ExecuteNode(Node):
             msg.header.stamp.sec, msg.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
         else:
             msg.header.stamp = self._clock.now().to_msg()
-        msg.pose = pose_to_msg(self._types, position, quaternion)
+        msg.pose = pose_msg_from_pose(self._types, position, quaternion)
         self.pub_goal.publish(msg)
 
     def _publish_feedback(self, run: _Run, cmd, now: float) -> None:
@@ -545,7 +545,7 @@ class ExecuteNode(Node):
         ref = execution.reference_pose()
         if ref is not None:
             fb.reference_object_pose.header.frame_id = self.frame_id
-            fb.reference_object_pose.pose = pose_to_msg(self._types, ref[0], ref[1])
+            fb.reference_object_pose.pose = pose_msg_from_pose(self._types, ref[0], ref[1])
         fb.goal_updates = int(execution.goal_updates)
         fb.object_poses_dropped = int(execution.poses_dropped)
         run.goal_handle.publish_feedback(fb)

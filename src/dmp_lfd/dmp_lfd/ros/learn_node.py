@@ -30,7 +30,7 @@ from rclpy.parameter import Parameter
 from lfd_msgs.srv import LearnDMPLfD
 
 from dmp_lfd.io import bags
-from dmp_lfd.io.conversions import RclpyTypes, demonstration_from_msg, task_to_msg
+from dmp_lfd.io.conversions import RclpyTypes, demonstration_from_msg, task_msg_from_task
 from dmp_lfd.learning.demonstration import check_sizes
 from dmp_lfd.errors import ErrorCode, LearningError
 from dmp_lfd.learning.parameters import (LIMIT_SPECS, PARAMETER_SPECS, DmpSettings, LearningLimits,
@@ -132,7 +132,7 @@ class LearnNode(Node):
             demo = demonstration_from_msg(msg, source="service request")
             result = learn_task(demo, name, params, dmp, robot_models=self._robot_models,
                                 limits=limits)
-            response.task = task_to_msg(result.task, self._types)
+            response.task = task_msg_from_task(result.task, self._types)
             if request.save:
                 try:
                     out_dir.mkdir(parents=True, exist_ok=True)
