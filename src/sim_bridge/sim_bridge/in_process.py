@@ -15,10 +15,11 @@ from typing import Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from dmp_lfd.execution.control_loop import ControlLoop, LoopSettings
+from dmp_lfd.execution.control_loop import ControlLoop, LoopOutput, LoopSettings
 from dmp_lfd.execution.task_execution import (ExecuteErrorCode, ExecutionResult, ExecutionSegment,
                                               ExecutionSettings, TaskExecution)
 from dmp_lfd.kinematics.robots import ROBOTS
+from sim_bridge.tracking import HiddenWindow, ObjectTracker, TrackerConfig
 
 __all__ = ["SimulatedTracker", "SimulationRun", "run_in_simulation", "arm_ik"]
 
@@ -37,7 +38,11 @@ def arm_ik(robot: str):
 
 
 class SimulatedTracker:
-    """Object observations from the simulator's ground truth, like ``track_object`` would give.
+    """``track_object``'s tracker (:class:`sim_bridge.tracking.ObjectTracker`) in this process.
+
+    The ground truth is observed every poll, and what the recognition reports is sampled every
+    ``1 / rate`` [s], as the node does with ``/sim/object_poses`` and its publishing timer: the
+    same noise, latency and per-object drop-outs.
 
     Parameters
     ----------
@@ -48,7 +53,7 @@ class SimulatedTracker:
     latency : float
         [s] between the observation and its delivery.
     dropout : float
-        Probability that an observation is lost.
+        Probability that an object is missing from one observation.
     hidden : dict, optional
         name -> (t_from, t_to) [s]: the object is not seen in that interval (tracking loss).
     seed : int
@@ -57,32 +62,21 @@ class SimulatedTracker:
     def __init__(self, rate: float = 30.0, noise: float = 0.0, latency: float = 0.0,
                  dropout: float = 0.0, hidden: Mapping[str, tuple[float, float]] | None = None,
                  seed: int = 0):
+        windows = [HiddenWindow(name, float(a), float(b)) for name, (a, b) in (hidden or {}).items()]
+        self.tracker = ObjectTracker(TrackerConfig(noise_std=noise, latency=latency,
+                                                   dropout_probability=dropout, hidden=windows,
+                                                   seed=seed))
         self.period = 1.0 / float(rate)
-        self.noise = float(noise)
-        self.latency = float(latency)
-        self.dropout = float(dropout)
-        self.hidden = dict(hidden or {})
-        self.rng = np.random.default_rng(seed)
         self._next = 0.0
-        self._queue: list[tuple[float, float, dict]] = []
 
     def poll(self, now: float, ground_truth: Callable[[], dict]) -> list[tuple[float, dict]]:
-        """Deliveries due at ``now``: list of (stamp, {name: (position, quaternion)})."""
-        if now + 1e-12 >= self._next:
-            self._next = now + self.period
-            if self.rng.random() >= self.dropout:
-                seen = {}
-                for name, (p, q) in ground_truth().items():
-                    window = self.hidden.get(name)
-                    if window is not None and window[0] <= now < window[1]:
-                        continue
-                    if self.noise > 0.0:
-                        p = p + self.rng.normal(0.0, self.noise, 3)
-                    seen[name] = (p, q)
-                self._queue.append((now + self.latency, now, seen))
-        due = [(stamp, poses) for t, stamp, poses in self._queue if t <= now + 1e-12]
-        self._queue = [item for item in self._queue if item[0] > now + 1e-12]
-        return due
+        """Deliveries due at ``now``: list of (stamp, {name: (position, quaternion wxyz)})."""
+        self.tracker.observe(now, ground_truth())
+        if now + 1e-12 < self._next:
+            return []
+        self._next = now + self.period
+        sample = self.tracker.sample(now)
+        return [sample] if sample is not None else []
 
 
 @dataclass
@@ -127,7 +121,7 @@ def run_in_simulation(sim, segments: Sequence[ExecutionSegment], *, ik=None,
     settle_after : float
         [s] simulated after the end, so that a released object comes to rest before judging.
     frame_every : float
-        [s] between rendered frames (0 = none).
+        [s] between rendered frames (0 = none), of ``frame_size`` (width, height) pixels.
     measure_ticks : bool
         Record the wall time of each loop tick (DMP + IK) (``tick_times`` [s]).
     on_tick : callable(sim, execution, command), optional
@@ -140,62 +134,66 @@ def run_in_simulation(sim, segments: Sequence[ExecutionSegment], *, ik=None,
     ik = ik if ik is not None else arm_ik(sim.robot)
     tracker = tracker or SimulatedTracker()
     n_sub = max(1, int(round(control_period / sim.timestep)))
-    dt = n_sub * sim.timestep
     execution = TaskExecution(segments, sim.gripper_open_width, sim.gripper_closed_width, settings)
-    loop = ControlLoop(ik.forward_kinematics, LoopSettings(control_rate=1.0 / dt), ik=ik)
+    loop = ControlLoop(ik.forward_kinematics, LoopSettings(
+        control_rate=1.0 / (n_sub * sim.timestep),
+        future_stamp_tolerance=execution.settings.future_stamp_tolerance), ik=ik)
     pending = sorted(events, key=lambda e: e[0])
-    run = SimulationRun(result=None)
-    ticks = []
+    run, ticks = SimulationRun(result=None), [] if measure_ticks else None
     frames = _Frames(sim, frame_every, frame_size, run.frames)
-
-    def sense(now):
-        loop.on_joint_state(sim.arm_joint_positions(), now, now)
-        loop.on_gripper_width(sim.gripper_width())
-        for stamp, poses in tracker.poll(now, sim.object_poses):
-            names = list(poses)
-            if names:
-                loop.on_objects(names, np.array([poses[n][0] for n in names]),
-                                np.array([poses[n][1] for n in names]), stamp, now)
-
-    sense(sim.time)
+    _sense(loop, sim, tracker, sim.time)
     loop.begin(execution, sim.time)
     t0 = sim.time
-    ended = None
-    while ended is None:
+    while True:
         now = sim.time
         if now - t0 > max_time:
-            ended = loop.stop(ExecuteErrorCode.INTERNAL_ERROR, f"not finished after {max_time:.0f} s",
-                              now)
+            loop.stop(ExecuteErrorCode.INTERNAL_ERROR, f"not finished after {max_time:.0f} s", now)
             break
         while pending and pending[0][0] <= now - t0:
-            _, action = pending.pop(0)
-            action(sim)
+            pending.pop(0)[1](sim)
             run.log.append((now, "event"))
-        sense(now)
-        start = time.perf_counter()
-        out = loop.tick(now)
-        if measure_ticks:
-            ticks.append(time.perf_counter() - start)
-        ended = out.ended
-        if out.joint_command is not None and ended in (None, (ExecuteErrorCode.SUCCESS, "")):
-            sim.set_arm_command(out.joint_command)
-        if out.gripper_width is not None:
-            sim.set_gripper_command(out.gripper_width)
-        if ended is not None and out.command is None:
+        _sense(loop, sim, tracker, now)
+        out = _command(loop, sim, now, ticks)
+        if out.ended is not None and out.command is None:
             break
         if on_tick is not None:
             on_tick(sim, execution, out.command)
         frames.take(now)
         sim.step(n_sub)
-    # Hold still and let things come to rest.
-    end = sim.time + settle_after
+        if out.ended is not None:
+            break
+    end = sim.time + settle_after  # hold still and let things come to rest
     while sim.time < end:
         frames.take(sim.time)
         sim.step(n_sub)
-    p, q = sim.end_effector_pose()
-    run.result = execution.result(sim.time, p, q)
+    run.result = execution.result(sim.time, *sim.end_effector_pose())
     run.tick_times = np.array(ticks) if measure_ticks else None
     return run
+
+
+def _sense(loop: ControlLoop, sim, tracker: SimulatedTracker, now: float) -> None:
+    """The simulator's state and the observations due into the loop, as the node's
+    subscriptions deliver them (wall time is simulated time here: nothing stalls)."""
+    loop.on_joint_state(sim.arm_joint_positions(), now, now)
+    loop.on_gripper_width(sim.gripper_width())
+    for stamp, poses in tracker.poll(now, sim.object_poses):
+        names = list(poses)
+        if names:
+            loop.on_objects(names, np.array([poses[n][0] for n in names]),
+                            np.array([poses[n][1] for n in names]), stamp, now)
+
+
+def _command(loop: ControlLoop, sim, now: float, ticks: list | None) -> LoopOutput:
+    """One loop tick, its commands sent to the simulator's servos."""
+    start = time.perf_counter()
+    out = loop.tick(now) or LoopOutput()
+    if ticks is not None:
+        ticks.append(time.perf_counter() - start)
+    if out.joint_command is not None and out.ended in (None, (ExecuteErrorCode.SUCCESS, "")):
+        sim.set_arm_command(out.joint_command)
+    if out.gripper_width is not None:
+        sim.set_gripper_command(out.gripper_width)
+    return out
 
 
 class _Frames:

@@ -31,7 +31,8 @@ from typing import Callable, Sequence
 import numpy as np
 
 from dmp_lfd.execution.task_execution import (ExecuteErrorCode, ExecutionCommand, ExecutionError,
-                                              ExecutionResult, ExecutionState, TaskExecution,
+                                              ExecutionResult, ExecutionSettings, ExecutionState,
+                                              TaskExecution,
                                               observation_fault)
 
 __all__ = ["LoopSettings", "LoopOutput", "ControlLoop"]
@@ -58,7 +59,8 @@ class LoopSettings:
         [s] of wall time between two calls of :meth:`ControlLoop.watchdog`; a check later than
         twice this counts as two periods (the process was held up).
     future_stamp_tolerance : float
-        [s] an object pose may be stamped ahead of the clock before it is dropped.
+        [s] an object pose may be stamped ahead of the clock before it is dropped; pass the
+        execution's :attr:`ExecutionSettings.future_stamp_tolerance`.
     """
 
     control_rate: float = 500.0
@@ -67,7 +69,7 @@ class LoopSettings:
     joint_state_wall_timeout: float = 0.5
     max_tick_gap: float = 0.1
     watchdog_period: float = 0.05
-    future_stamp_tolerance: float = 0.05
+    future_stamp_tolerance: float = ExecutionSettings.future_stamp_tolerance
 
 
 @dataclass
