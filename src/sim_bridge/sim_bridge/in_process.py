@@ -25,8 +25,9 @@ __all__ = ["SimulatedTracker", "SimulationRun", "run_in_simulation", "arm_ik"]
 
 
 def arm_ik(robot: str):
-    """The Cartesian IK the trials use for a built-in robot: its model file, end-effector frame,
-    arm joints and home posture (the controller node's defaults for that robot name)."""
+    """The Cartesian IK the trials use for a built-in robot, as ``cartesian_controller_node``
+    builds it with its defaults for that robot name: the model file, end-effector frame, arm
+    joints, home posture and joint speed limits of :data:`dmp_lfd.kinematics.robots.ROBOTS`."""
     import pinocchio as pin
 
     from dmp_lfd.kinematics.ik import CartesianIK
@@ -34,7 +35,8 @@ def arm_ik(robot: str):
 
     info = ROBOTS[robot]
     return CartesianIK(pin.buildModelFromMJCF(model_path(robot)), info.end_effector_frame,
-                       info.arm_joint_names, posture=info.home_configuration)
+                       info.arm_joint_names, posture=info.home_configuration,
+                       velocity_limits=info.velocity_limits)
 
 
 class SimulatedTracker:
