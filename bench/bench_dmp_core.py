@@ -51,6 +51,23 @@ def demo(n):
     return t, p, q
 
 
+def mp_cartesian_dmp(t, y):
+    """movement_primitives' CartesianDMP (30 weights a dimension, 1 ms) imitating poses ``y``.
+
+    ``y`` is (n, 7): positions and wxyz quaternions at the times ``t``.
+    """
+    d = mp_dmp.CartesianDMP(execution_time=T_DEMO, dt=0.001, n_weights_per_dim=30)
+    d.imitate(t, y)
+    return d
+
+
+def pydmps_dmp(p, dt):
+    """pydmps' discrete DMP of the positions ``p`` (n, 3), 30 basis functions, step ``dt``."""
+    d = pydmps.dmp_discrete.DMPs_discrete(n_dmps=3, n_bfs=30, dt=dt)
+    d.imitate_path(y_des=p.T, plot=False)
+    return d
+
+
 def median_time(fn, repeats):
     ts = []
     for _ in range(repeats):
@@ -87,19 +104,10 @@ def bench_learning(quick):
         mp = None
         if mp_dmp is not None and not (quick and n > 10000):
             Y = np.hstack([p, q])
-
-            def mp_fit():
-                d = mp_dmp.CartesianDMP(execution_time=T_DEMO, dt=0.001,
-                                        n_weights_per_dim=30)
-                d.imitate(t, Y)
-            mp = median_time(mp_fit, 1 if n > 10000 else 3)
+            mp = median_time(lambda: mp_cartesian_dmp(t, Y), 1 if n > 10000 else 3)
         pyd = None
         if pydmps is not None:
-            def pyd_fit():
-                d = pydmps.dmp_discrete.DMPs_discrete(n_dmps=3, n_bfs=30,
-                                                      dt=1.0 / n)
-                d.imitate_path(y_des=p.T, plot=False)
-            pyd = median_time(pyd_fit, 3)
+            pyd = median_time(lambda: pydmps_dmp(p, 1.0 / n), 3)
         print(f"{n:8d} {fmt_ms(ours)} {fmt_ms(mp):>20} {ratio(mp, ours)}"
               f" {fmt_ms(pyd):>16} {ratio(pyd, ours)}")
 
@@ -126,9 +134,7 @@ def bench_step(quick):
     print(f"dmp_core            median {np.median(ours):7.2f} us   "
           f"p99 {np.percentile(ours, 99):7.2f} us   ({ours.size} steps)")
     if mp_dmp is not None:
-        d = mp_dmp.CartesianDMP(execution_time=T_DEMO, dt=0.001,
-                                n_weights_per_dim=30)
-        d.imitate(t, np.hstack([p, q]))
+        d = mp_cartesian_dmp(t, np.hstack([p, q]))
         y0 = np.hstack([p[0], q[0]])
         times = []
         for _ in range(max(1, n_moves // 2) + 1):
@@ -148,8 +154,7 @@ def bench_step(quick):
               f"p99 {np.percentile(mp, 99):7.2f} us   ratio (median) "
               f"{np.median(mp) / np.median(ours):6.1f}x")
     if pydmps is not None:
-        d = pydmps.dmp_discrete.DMPs_discrete(n_dmps=3, n_bfs=30, dt=0.001)
-        d.imitate_path(y_des=p.T, plot=False)
+        d = pydmps_dmp(p, 0.001)
         tt = []
         for rep in range(2):
             d.reset_state()
@@ -173,14 +178,11 @@ def bench_rollout(quick):
     ours = median_time(lambda: dmp.rollout(0.001), 5 if quick else 21)
     print(f"dmp_core             {fmt_ms(ours)}")
     if mp_dmp is not None:
-        d = mp_dmp.CartesianDMP(execution_time=T_DEMO, dt=0.001,
-                                n_weights_per_dim=30)
-        d.imitate(t, np.hstack([p, q]))
+        d = mp_cartesian_dmp(t, np.hstack([p, q]))
         mp = median_time(lambda: d.open_loop(), 3)
         print(f"movement_primitives  {fmt_ms(mp)}   ratio {ratio(mp, ours)}")
     if pydmps is not None:
-        d = pydmps.dmp_discrete.DMPs_discrete(n_dmps=3, n_bfs=30, dt=0.001)
-        d.imitate_path(y_des=p.T, plot=False)
+        d = pydmps_dmp(p, 0.001)
         pyd = median_time(lambda: d.rollout(timesteps=5001, tau=1.0 / T_DEMO), 3)
         print(f"pydmps (3-D pos)     {fmt_ms(pyd)}   ratio {ratio(pyd, ours)}")
 
@@ -196,9 +198,7 @@ def bench_accuracy():
             print(f"dmp_core {reg:5s} n_basis={n_basis:2d}: RMSE {e_p:8.4f} mm"
                   f" {e_r:8.4f} deg")
     if mp_dmp is not None:
-        d = mp_dmp.CartesianDMP(execution_time=T_DEMO, dt=0.001,
-                                n_weights_per_dim=30)
-        d.imitate(t, np.hstack([p, q]))
+        d = mp_cartesian_dmp(t, np.hstack([p, q]))
         _, Y = d.open_loop()
         n = min(len(Y), len(p))
         e_p, e_r = rmse_pose(Y[:n, :3], Y[:n, 3:], p[:n], q[:n])
@@ -244,9 +244,7 @@ def bench_goal_change_and_drift():
     print(f"dmp_core drift in the 1 s after the end: {1e3 * drift:.4f} mm "
           f"(distance to goal at the end {1e3 * np.linalg.norm(P[k_end] - p[-1]):.4f} mm)")
     if mp_dmp is not None:
-        d = mp_dmp.CartesianDMP(execution_time=T_DEMO, dt=0.001,
-                                n_weights_per_dim=30)
-        d.imitate(t, np.hstack([p, q]))
+        d = mp_cartesian_dmp(t, np.hstack([p, q]))
         d.configure(start_y=np.hstack([p[0], q[0]]))
         _, Y = d.open_loop(run_t=T_DEMO + 1.0)
         drift = np.linalg.norm(Y[k_end:, :3] - Y[k_end, :3], axis=1).max()

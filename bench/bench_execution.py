@@ -117,8 +117,7 @@ def ros_latency(sim_time: bool, samples: int = 100):
     bench publish -> echo publishes, and their difference, the time the node itself adds from
     the pose arriving to the new target leaving.
     """
-    import subprocess
-
+    from dmp_lfd.ros.processes import stop_processes
     from dmp_lfd.ros.ros_isolation import isolate_ros_environment
 
     isolate_ros_environment()
@@ -126,122 +125,164 @@ def ros_latency(sim_time: bool, samples: int = 100):
         [os.path.join(ROOT, s) for s in ("src/dmp_lfd", "src/dmp_core", "src/sim_bridge")]
         + [os.environ.get("PYTHONPATH", "")])
     import rclpy
-    from geometry_msgs.msg import PoseStamped
-    from lfd_msgs.msg import SceneObject, TrackedObjects
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.parameter import Parameter
 
-    from dmp_lfd.ros.client import LfdClient
-    from dmp_lfd.io.conversions import RclpyTypes, pose_msg_from_pose, task_msg_from_task
-    from dmp_lfd.ros.pipeline import ros_args, start_pipeline
-    from dmp_lfd.learning.segmentation import EventKind, GripperAction
-    from dmp_lfd.learning.task_learning import Task, TaskSegment
-
-    procs = [subprocess.Popen([sys.executable, "-m", "sim_bridge.sim_node",
-                               *ros_args({"robot": "panda", "real_time_factor": 1.0})],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT),
-             subprocess.Popen([sys.executable, os.path.join(HERE, "latency_echo.py")]),
-             *start_pipeline({"use_sim_time": sim_time}, flags=["--no-learn"])]
+    procs = _start_latency_graph(sim_time)
     rclpy.init()
-    node = rclpy.create_node("bench_latency", parameter_overrides=[
-        Parameter("use_sim_time", Parameter.Type.BOOL, sim_time)])
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    client = LfdClient(node=node, executor=executor)
-    types = RclpyTypes()
-    cup = np.array([0.40, 0.15, 0.0])
-    state = {"cup": cup.copy(), "goal": [], "echo": []}
-    pub = node.create_publisher(TrackedObjects, "/tracked_objects", 10)
-
-    def publish():
-        msg = TrackedObjects()
-        msg.header.stamp = node.get_clock().now().to_msg()
-        msg.header.frame_id = "world"
-        msg.objects = [SceneObject(name="cup",
-                                   pose=pose_msg_from_pose(types, state["cup"], [1.0, 0, 0, 0]))]
-        t_pub = time.time_ns()
-        pub.publish(msg)
-        return t_pub
-
-    def position(msg):
-        p = msg.pose.position
-        return np.array([p.x, p.y, p.z])
-
-    node.create_timer(0.02, publish)
-    node.create_subscription(PoseStamped, "/execute_dmp_lfd/goal", lambda m, info: state["goal"].append(
-        (info["source_timestamp"], time.time_ns(), position(m))), 10)
-    node.create_subscription(PoseStamped, "/bench/echo", lambda m, info: state["echo"].append(
-        (info["source_timestamp"], position(m))), 10)
+    probe = _LatencyProbe(sim_time)
+    client = probe.client
     try:
         assert client.wait_for_servers(30.0, learn=False), "pipeline did not start"
-        home = np.array([0.39983, 0.0, 0.34873])
-        goal = cup + [0.0, 0.0, 0.25]
-        t = np.linspace(0, 60, 301)
-        path = home + np.outer(t / 60, goal - home)
-        seg = TaskSegment(dmp=CartesianDMP(n_basis=10).fit(t, path, np.tile(DOWN, (t.size, 1))),
-                          reference_object="cup", offset_position=np.array([0, 0, 0.25]),
-                          offset_quaternion=DOWN, gripper_action=GripperAction.NONE,
-                          event_kind=EventKind.END, held_object="", start_time=0.0, end_time=60.0)
-        task = Task(name="bench", source="bench", robot_description="panda", end_effector_frame="tcp",
-                    frame_id="world", stamp=(0, 0), object_names=["cup"],
-                    object_positions=cup[None], object_quaternions=np.array([[1.0, 0, 0, 0]]),
-                    segments=[seg])
-        assert client.execute(task=task_msg_from_task(task, types))
-        end = time.monotonic() + 3.0
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.01)
+        assert client.execute(task=_latency_task(probe.cup, probe.types))
+        probe.spin_for(3.0)
         cpu0, wall0 = [_cpu_seconds(p.pid) for p in procs], time.monotonic()
-        node_ms, echo_ms, trip_ms = [], [], []
-        for k in range(samples):
-            state["cup"] = cup + [0.0, 0.03 * (1 + k % 2), 0.0]  # 3 cm moves: beyond tracking_gate
-            expect = state["cup"] + [0.0, 0.0, 0.25]
-            state["goal"].clear()
-            state["echo"].clear()
-            t_pub = publish()
-            deadline = time.monotonic() + 1.0
-            answer = echo = None
-            while (answer is None or echo is None) and time.monotonic() < deadline:
-                executor.spin_once(timeout_sec=0.001)
-                answer = answer or next((g for g in state["goal"] if np.allclose(g[2], expect, atol=1e-6)), None)
-                echo = echo or next((e for e in state["echo"] if np.allclose(e[1], state["cup"], atol=1e-9)), None)
-            if answer is not None and echo is not None:
-                node_ms.append((answer[0] - t_pub) * 1e-6)
-                echo_ms.append((echo[0] - t_pub) * 1e-6)
-                trip_ms.append((answer[1] - t_pub) * 1e-6)
-            end = time.monotonic() + 0.1
-            while time.monotonic() < end:
-                executor.spin_once(timeout_sec=0.01)
+        delays = [probe.measure(k) for k in range(samples)]
         cpu = [(_cpu_seconds(p.pid) - c) / (time.monotonic() - wall0) for p, c in zip(procs, cpu0)]
         if not client.is_task_complete(0.01):
             client.cancel()
-        node_ms, echo_ms, trip_ms = (np.array(v) for v in (node_ms, echo_ms, trip_ms))
-        own = node_ms - echo_ms
-
-        def stats(v):
-            return f"median {np.median(v):6.2f} ms, p90 {np.percentile(v, 90):6.2f} ms, max {v.max():6.2f} ms"
-
-        clock = "simulated time (/clock)" if sim_time else "the system clock"
-        print(f"through ROS at 500 Hz on {clock} ({node_ms.size}/{samples} answered; load "
-              f"{os.getloadavg()[0]:.1f}):")
-        print(f"  bench publishes pose -> node publishes target {stats(node_ms)}")
-        print(f"  bench publishes pose -> relay peer publishes  {stats(echo_ms)}")
-        print(f"  added by the node (target - relay, per pose)  {stats(own)}  "
-              f"(target: one control period, 2 ms; {np.mean(own <= 2.0) * 100:.0f} % within)")
-        print(f"  round trip back to the bench                  {stats(trip_ms)}")
         names = ["sim_node", "relay", *(p.args[2].rsplit(".", 1)[-1] for p in procs[2:])]
-        print("  CPU (fraction of a core): " + ", ".join(f"{n} {c:.2f}" for n, c in zip(names, cpu)))
+        _print_latency(sim_time, samples, [d for d in delays if d is not None], names, cpu)
     finally:
         client.close()
-        node.destroy_node()
+        probe.node.destroy_node()
         rclpy.try_shutdown()
-        for p in procs:
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(10)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+        stop_processes(procs)
+
+
+def _start_latency_graph(sim_time: bool) -> list:
+    """sim_node, the relay peer and the pipeline without the learning node, as processes."""
+    from dmp_lfd.ros.pipeline import ros_args, start_pipeline
+    from dmp_lfd.ros.processes import start_process
+
+    return [start_process([sys.executable, "-m", "sim_bridge.sim_node",
+                           *ros_args({"robot": "panda", "real_time_factor": 1.0})], os.devnull),
+            start_process([sys.executable, os.path.join(HERE, "latency_echo.py")]),
+            *start_pipeline({"use_sim_time": sim_time}, flags=["--no-learn"])]
+
+
+def _latency_task(cup, types):
+    """A 60 s line from home to 25 cm above ``cup`` [m], relative to the cup (a task message)."""
+    from dmp_lfd.io.conversions import task_msg_from_task
+    from dmp_lfd.learning.segmentation import EventKind, GripperAction
+    from dmp_lfd.learning.task_learning import Task, TaskSegment
+
+    home = np.array([0.39983, 0.0, 0.34873])
+    goal = cup + [0.0, 0.0, 0.25]
+    t = np.linspace(0, 60, 301)
+    path = home + np.outer(t / 60, goal - home)
+    seg = TaskSegment(dmp=CartesianDMP(n_basis=10).fit(t, path, np.tile(DOWN, (t.size, 1))),
+                      reference_object="cup", offset_position=np.array([0, 0, 0.25]),
+                      offset_quaternion=DOWN, gripper_action=GripperAction.NONE,
+                      event_kind=EventKind.END, held_object="", start_time=0.0, end_time=60.0)
+    task = Task(name="bench", source="bench", robot_description="panda", end_effector_frame="tcp",
+                frame_id="world", stamp=(0, 0), object_names=["cup"],
+                object_positions=cup[None], object_quaternions=np.array([[1.0, 0, 0, 0]]),
+                segments=[seg])
+    return task_msg_from_task(task, types)
+
+
+class _LatencyProbe:
+    """The bench's node: publishes the cup's pose, records the node's targets and the echoes.
+
+    ``state["goal"]`` collects ``(source stamp [ns], receive time [ns], position)`` of each
+    ``/execute_dmp_lfd/goal``, ``state["echo"]`` ``(source stamp [ns], position)`` of each
+    ``/bench/echo``; the cup's pose (``state["cup"]``) is also published every 20 ms.
+    """
+
+    def __init__(self, sim_time: bool):
+        import rclpy
+        from geometry_msgs.msg import PoseStamped
+        from lfd_msgs.msg import SceneObject, TrackedObjects
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.parameter import Parameter
+
+        from dmp_lfd.io.conversions import RclpyTypes, pose_msg_from_pose
+        from dmp_lfd.ros.client import LfdClient
+
+        node = rclpy.create_node("bench_latency", parameter_overrides=[
+            Parameter("use_sim_time", Parameter.Type.BOOL, sim_time)])
+        self.node = node
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(node)
+        self.client = LfdClient(node=node, executor=self.executor)
+        self.types = RclpyTypes()
+        self.cup = np.array([0.40, 0.15, 0.0])
+        self.state = {"cup": self.cup.copy(), "goal": [], "echo": []}
+        pub = node.create_publisher(TrackedObjects, "/tracked_objects", 10)
+
+        def publish():
+            msg = TrackedObjects()
+            msg.header.stamp = node.get_clock().now().to_msg()
+            msg.header.frame_id = "world"
+            msg.objects = [SceneObject(name="cup", pose=pose_msg_from_pose(
+                self.types, self.state["cup"], [1.0, 0, 0, 0]))]
+            t_pub = time.time_ns()
+            pub.publish(msg)
+            return t_pub
+
+        self.publish = publish
+        node.create_timer(0.02, publish)
+        node.create_subscription(PoseStamped, "/execute_dmp_lfd/goal", lambda m, info: self.state[
+            "goal"].append((info["source_timestamp"], time.time_ns(), _position(m))), 10)
+        node.create_subscription(PoseStamped, "/bench/echo", lambda m, info: self.state[
+            "echo"].append((info["source_timestamp"], _position(m))), 10)
+
+    def spin_for(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def measure(self, k: int):
+        """Move the cup 3 cm (beyond tracking_gate), publish it once and wait up to 1 s.
+
+        Returns
+        -------
+        tuple of float or None
+            Bench publish -> node's target, -> relay's echo, -> the target back at the bench
+            [ms]; None when an answer did not come.
+        """
+        state = self.state
+        state["cup"] = self.cup + [0.0, 0.03 * (1 + k % 2), 0.0]
+        expect = state["cup"] + [0.0, 0.0, 0.25]
+        state["goal"].clear()
+        state["echo"].clear()
+        t_pub = self.publish()
+        deadline = time.monotonic() + 1.0
+        answer = echo = None
+        while (answer is None or echo is None) and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.001)
+            answer = answer or next(
+                (g for g in state["goal"] if np.allclose(g[2], expect, atol=1e-6)), None)
+            echo = echo or next(
+                (e for e in state["echo"] if np.allclose(e[1], state["cup"], atol=1e-9)), None)
+        self.spin_for(0.1)
+        if answer is None or echo is None:
+            return None
+        return ((answer[0] - t_pub) * 1e-6, (echo[0] - t_pub) * 1e-6, (answer[1] - t_pub) * 1e-6)
+
+
+def _position(msg):
+    p = msg.pose.position
+    return np.array([p.x, p.y, p.z])
+
+
+def _print_latency(sim_time: bool, samples: int, delays: list, names: list, cpu: list) -> None:
+    """The latency table of :func:`ros_latency` from the answered ``delays`` [ms]."""
+    node_ms, echo_ms, trip_ms = np.array(delays, dtype=float).reshape(-1, 3).T
+    own = node_ms - echo_ms
+
+    def stats(v):
+        return (f"median {np.median(v):6.2f} ms, p90 {np.percentile(v, 90):6.2f} ms, "
+                f"max {v.max():6.2f} ms")
+
+    clock = "simulated time (/clock)" if sim_time else "the system clock"
+    print(f"through ROS at 500 Hz on {clock} ({node_ms.size}/{samples} answered; load "
+          f"{os.getloadavg()[0]:.1f}):")
+    print(f"  bench publishes pose -> node publishes target {stats(node_ms)}")
+    print(f"  bench publishes pose -> relay peer publishes  {stats(echo_ms)}")
+    print(f"  added by the node (target - relay, per pose)  {stats(own)}  "
+          f"(target: one control period, 2 ms; {np.mean(own <= 2.0) * 100:.0f} % within)")
+    print(f"  round trip back to the bench                  {stats(trip_ms)}")
+    print("  CPU (fraction of a core): " + ", ".join(f"{n} {c:.2f}" for n, c in zip(names, cpu)))
 
 
 def _cpu_seconds(pid: int) -> float:

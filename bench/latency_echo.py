@@ -10,11 +10,12 @@ answer, measured in the same run as the execution node.
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from lfd_msgs.msg import TrackedObjects
-from rclpy.executors import ExternalShutdownException
+
+from dmp_lfd.ros.run import run_node
 
 
-def main() -> None:
-    rclpy.init()
+def echo_node():
+    """The node ``bench_latency_echo``: each /tracked_objects message out again on /bench/echo."""
     node = rclpy.create_node("bench_latency_echo")
     pub = node.create_publisher(PoseStamped, "/bench/echo", 10)
 
@@ -25,13 +26,11 @@ def main() -> None:
         pub.publish(out)
 
     node.create_subscription(TrackedObjects, "/tracked_objects", relay, 10)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    return node
+
+
+def main() -> None:
+    run_node(echo_node)
 
 
 if __name__ == "__main__":

@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
 import sys
 import time
 
@@ -44,10 +43,6 @@ def say(text):
     print(f"[demo {time.strftime('%H:%M:%S')}] {text}", flush=True)
 
 
-def start(cmd, log):
-    return subprocess.Popen(cmd, env=dict(os.environ), stdout=open(log, "w"), stderr=subprocess.STDOUT)
-
-
 def main(argv=None) -> int:
     args = parse_args(argv)
     wall0 = time.monotonic()
@@ -56,18 +51,11 @@ def main(argv=None) -> int:
     os.makedirs(logs, exist_ok=True)
 
     import rclpy
-    from lfd_msgs.msg import TrackedObjects
-    from lfd_msgs.srv import MoveObject
-    from sensor_msgs.msg import JointState
-    from sim_bridge.judge import TaskJudge
     from sim_bridge.scene import SceneConfig
-    from sim_bridge.teacher import ROLL_AXIS, record_demonstration
+    from sim_bridge.teacher import record_demonstration
 
     from dmp_lfd.ros.client import LfdClient, TaskResult
-    from dmp_lfd.io.conversions import (RclpyTypes, arrays_from_poses, pose_msg_from_pose,
-                                        task_from_msg)
-    from dmp_lfd.ros.learn_node import NODE_NAME as LEARN_NODE
-    from dmp_lfd.ros.pipeline import ros_args, start_pipeline
+    from dmp_lfd.ros.processes import stop_processes
 
     # 1. Demonstration on the UR5e.
     say(f"teacher demonstrates {args.task} on the UR5e (seed {args.seed}) ...")
@@ -76,123 +64,174 @@ def main(argv=None) -> int:
 
     scene = SceneConfig() if args.task == "coke_in_cup" else SceneConfig(
         can_position=(0.45, -0.12), cup_position=(0.42, 0.14))
-    procs = [
-        start([sys.executable, "-m", "sim_bridge.sim_node",
-               *ros_args({"robot": "panda", "real_time_factor": args.real_time_factor,
-                          "can_position": list(scene.can_position),
-                          "cup_position": list(scene.cup_position)})],
-              os.path.join(logs, "sim_node.log")),
-        start([sys.executable, "-m", "sim_bridge.track_object_node",
-               *ros_args({"use_sim_time": True, "noise": 0.001})], os.path.join(logs, "track_object.log")),
-        *start_pipeline({"use_sim_time": True, "symmetric_objects": ["can", "cup"],
-                         f"{LEARN_NODE}:roll_axis": ROLL_AXIS},
-                        log_path=os.path.join(logs, "pipeline.log")),
-    ]
+    procs = _start_graph(scene, args.real_time_factor, logs)
     rclpy.init()
     client = None
     states = []
     try:
         client = LfdClient()
-        node = client.node
-        latest = {}
-        judge = TaskJudge(args.task)  # the simulator's ground truth, every message (100 Hz)
-
-        def on_objects(msg):
-            latest["objects"] = msg
-            judge.observe(_object_poses(msg))
-
-        node.create_subscription(JointState, "/joint_states", lambda m: latest.__setitem__("q", m), 10)
-        node.create_subscription(TrackedObjects, "/sim/object_poses", on_objects, 10)
-        mover = node.create_client(MoveObject, "/move_object")
+        watch = _Watch(client, args.task)
         if not client.wait_for_servers(60.0):
             say("the nodes did not come up; see output/logs")
             return 1
-
-        # 2. Learning.
-        say(f"learning through /learn_dmp_lfd (roll_axis {ROLL_AXIS}) ...")
-        task_msg, task_bag = client.learn(bag, args.task, save=True, robot_description="ur5e",
-                                       overwrite=True)  # the previous run's task bag
-        task = task_from_msg(task_msg)
-        say(f"learned {len(task.segments)} segments:")
-        for i, s in enumerate(task.segments):
-            say(f"  {i}: {s.dmp.tau:4.1f} s  reference {s.reference_object or '-':4s} "
-                f"gripper {s.gripper_action.name:7s} held {s.held_object or '-'}")
-
-        # 3. Execution on the Panda, the cup pushed on the way.
-        # The last segment that refers to the cup or holds the can (a pouring put-back refers to
-        # the can's place while the cup may still be moved).
-        push_segment = max((i for i, s in enumerate(task.segments)
-                            if s.reference_object == "cup" or s.held_object == "can"), default=None)
-        say("executing on the Panda through /execute_task ...")
-        client.execute(task=task_msg) if not task_bag else client.execute(task_bag_path=task_bag)
-        pushed = False
-        t_start = time.monotonic()
-        last_seg = -1
-        while not client.is_task_complete(spin_time=0.1):
-            fb = client.feedback
-            if "q" in latest and "objects" in latest:
-                states.append((latest["q"], latest["objects"]))
-            if fb is not None and fb.segment_index != last_seg:
-                last_seg = fb.segment_index
-                say(f"segment {fb.segment_index + 1}/{fb.segment_count}, goal updates so far "
-                    f"{fb.goal_updates}")
-            if (args.push > 0 and not pushed and fb is not None and push_segment is not None
-                    and fb.segment_index == push_segment and fb.phase < 0.8):
-                cup = next(o for o in latest["objects"].objects if o.name == "cup")
-                p, q = arrays_from_poses([cup.pose])
-                request = MoveObject.Request()
-                request.name = "cup"
-                request.pose = pose_msg_from_pose(RclpyTypes(), p[0] + [0.0, args.push, 0.0], q[0])
-                request.duration = 1.0
-                mover.call_async(request)
-                pushed = True
-                say(f"pushing the cup {args.push * 100:.0f} cm aside (+y) while the arm approaches it")
-            if time.monotonic() - t_start > 300:
-                client.cancel()
-                say("took too long: canceled")
-        r = client.result_msg
-        say(f"execution: {client.result.name}, code {client.result_code.name} {client.result_message}")
-        if r is not None:
-            say(f"  segments completed {r.segments_completed}, final error "
-                f"{r.final_position_error * 1e3:.1f} mm / {np.degrees(r.final_orientation_error):.2f} deg")
+        task_msg, task_bag, task = _learn(client, bag, args.task)
+        pushed = _execute(client, watch, task_msg, task_bag, task, args.push, states)
         # let the released can settle and collect the final state
         end = time.monotonic() + 1.0
         while time.monotonic() < end:
             client.executor.spin_once(timeout_sec=0.05)
-        states.append((latest["q"], latest["objects"]))
-        _stop(procs)  # free the cores for judging and rendering
+        states.append((watch.latest["q"], watch.latest["objects"]))
+        stop_processes(procs)  # free the cores for judging and rendering
 
         # 4. Judge from the simulator state, replay into a GIF.
-        success, facts = judge.verdict(_object_poses(states[-1][1]))
+        success, facts = watch.judge.verdict(_object_poses(states[-1][1]))
         detail = ", ".join(f"{name.replace('_', ' ')}: {value}" for name, value in facts.items())
         say(f"simulator says: {detail} -> {'SUCCESS' if success else 'FAILURE'}")
         if not args.no_gif:
             gif = _replay_gif(states, scene, os.path.join(args.output, f"{args.task}_panda.gif"))
             say(f"wrote {gif}")
         _figures(bag, args.task, args.output)
-        summary = dict(task=args.task, seed=args.seed, success=bool(success), detail=detail,
-                       action_result=client.result.name, pushed_cm=args.push * 100 if pushed else 0.0,
-                       wall_time_s=round(time.monotonic() - wall0, 1))
-        with open(os.path.join(args.output, f"demo_{args.task}.json"), "w") as handle:
-            json.dump(summary, handle, indent=2)
-        say(f"done in {summary['wall_time_s']:.0f} s wall time")
+        _summary(args, success, detail, client.result.name, pushed, wall0)
         return 0 if success and client.result == TaskResult.SUCCEEDED else 1
     finally:
         if client is not None:
             client.close()
         rclpy.try_shutdown()
-        _stop(procs)
+        stop_processes(procs)
 
 
-def _stop(procs):
-    for p in procs:
-        if p.poll() is None:
-            p.terminate()
-    for p in procs:
-        try:
-            p.wait(10)
-        except subprocess.TimeoutExpired:
-            p.kill()
+def _start_graph(scene, real_time_factor: float, logs: str) -> list:
+    """sim_node (Panda), track_object and the pipeline as processes, logging under ``logs``."""
+    from sim_bridge.teacher import ROLL_AXIS
+
+    from dmp_lfd.ros.learn_node import NODE_NAME as LEARN_NODE
+    from dmp_lfd.ros.pipeline import ros_args, start_pipeline
+    from dmp_lfd.ros.processes import start_process
+
+    return [
+        start_process([sys.executable, "-m", "sim_bridge.sim_node",
+                       *ros_args({"robot": "panda", "real_time_factor": real_time_factor,
+                                  "can_position": list(scene.can_position),
+                                  "cup_position": list(scene.cup_position)})],
+                      os.path.join(logs, "sim_node.log")),
+        start_process([sys.executable, "-m", "sim_bridge.track_object_node",
+                       *ros_args({"use_sim_time": True, "noise": 0.001})],
+                      os.path.join(logs, "track_object.log")),
+        *start_pipeline({"use_sim_time": True, "symmetric_objects": ["can", "cup"],
+                         f"{LEARN_NODE}:roll_axis": ROLL_AXIS},
+                        log_path=os.path.join(logs, "pipeline.log")),
+    ]
+
+
+class _Watch:
+    """What the demo observes on the client's node, and the cup pusher.
+
+    ``latest`` holds the newest ``"q"`` (joint states) and ``"objects"`` (simulator object
+    poses), ``judge`` sees every object message (100 Hz, the simulator's ground truth), and
+    ``mover`` is the ``/move_object`` client.
+    """
+
+    def __init__(self, client, task_name: str):
+        from lfd_msgs.msg import TrackedObjects
+        from lfd_msgs.srv import MoveObject
+        from sensor_msgs.msg import JointState
+        from sim_bridge.judge import TaskJudge
+
+        self.latest = {}
+        self.judge = TaskJudge(task_name)
+        node = client.node
+        node.create_subscription(JointState, "/joint_states",
+                                 lambda m: self.latest.__setitem__("q", m), 10)
+        node.create_subscription(TrackedObjects, "/sim/object_poses", self._on_objects, 10)
+        self.mover = node.create_client(MoveObject, "/move_object")
+
+    def _on_objects(self, msg) -> None:
+        self.latest["objects"] = msg
+        self.judge.observe(_object_poses(msg))
+
+    def push_cup(self, distance: float) -> None:
+        """Ask sim_node to move the cup ``distance`` [m] along +y within 1 s."""
+        from lfd_msgs.srv import MoveObject
+
+        from dmp_lfd.io.conversions import RclpyTypes, arrays_from_poses, pose_msg_from_pose
+
+        cup = next(o for o in self.latest["objects"].objects if o.name == "cup")
+        p, q = arrays_from_poses([cup.pose])
+        request = MoveObject.Request()
+        request.name = "cup"
+        request.pose = pose_msg_from_pose(RclpyTypes(), p[0] + [0.0, distance, 0.0], q[0])
+        request.duration = 1.0
+        self.mover.call_async(request)
+
+
+def _learn(client, bag: str, task_name: str):
+    """2. Learning through ``/learn_dmp_lfd``: ``(task message, task bag path, task)``."""
+    from sim_bridge.teacher import ROLL_AXIS
+
+    from dmp_lfd.io.conversions import task_from_msg
+
+    say(f"learning through /learn_dmp_lfd (roll_axis {ROLL_AXIS}) ...")
+    task_msg, task_bag = client.learn(bag, task_name, save=True, robot_description="ur5e",
+                                      overwrite=True)  # the previous run's task bag
+    task = task_from_msg(task_msg)
+    say(f"learned {len(task.segments)} segments:")
+    for i, s in enumerate(task.segments):
+        say(f"  {i}: {s.dmp.tau:4.1f} s  reference {s.reference_object or '-':4s} "
+            f"gripper {s.gripper_action.name:7s} held {s.held_object or '-'}")
+    return task_msg, task_bag, task
+
+
+def _execute(client, watch: _Watch, task_msg, task_bag, task, push: float,
+             states: list) -> bool:
+    """3. Execution on the Panda through ``/execute_task``, the cup pushed ``push`` [m] on the way.
+
+    Appends ``(joint states, object poses)`` to ``states`` while it runs; returns whether the cup
+    was pushed.
+    """
+    latest = watch.latest
+    # The last segment that refers to the cup or holds the can (a pouring put-back refers to
+    # the can's place while the cup may still be moved).
+    push_segment = max((i for i, s in enumerate(task.segments)
+                        if s.reference_object == "cup" or s.held_object == "can"), default=None)
+    say("executing on the Panda through /execute_task ...")
+    client.execute(task=task_msg) if not task_bag else client.execute(task_bag_path=task_bag)
+    pushed = False
+    t_start = time.monotonic()
+    last_seg = -1
+    while not client.is_task_complete(spin_time=0.1):
+        fb = client.feedback
+        if "q" in latest and "objects" in latest:
+            states.append((latest["q"], latest["objects"]))
+        if fb is not None and fb.segment_index != last_seg:
+            last_seg = fb.segment_index
+            say(f"segment {fb.segment_index + 1}/{fb.segment_count}, goal updates so far "
+                f"{fb.goal_updates}")
+        if (push > 0 and not pushed and fb is not None and push_segment is not None
+                and fb.segment_index == push_segment and fb.phase < 0.8):
+            watch.push_cup(push)
+            pushed = True
+            say(f"pushing the cup {push * 100:.0f} cm aside (+y) while the arm approaches it")
+        if time.monotonic() - t_start > 300:
+            client.cancel()
+            say("took too long: canceled")
+    r = client.result_msg
+    say(f"execution: {client.result.name}, code {client.result_code.name} {client.result_message}")
+    if r is not None:
+        say(f"  segments completed {r.segments_completed}, final error "
+            f"{r.final_position_error * 1e3:.1f} mm / "
+            f"{np.degrees(r.final_orientation_error):.2f} deg")
+    return pushed
+
+
+def _summary(args, success: bool, detail: str, action_result: str, pushed: bool,
+             wall0: float) -> None:
+    """Write ``output/demo_<task>.json`` (what ``bench_execution.py`` reads) and the wall time."""
+    summary = dict(task=args.task, seed=args.seed, success=bool(success), detail=detail,
+                   action_result=action_result, pushed_cm=args.push * 100 if pushed else 0.0,
+                   wall_time_s=round(time.monotonic() - wall0, 1))
+    with open(os.path.join(args.output, f"demo_{args.task}.json"), "w") as handle:
+        json.dump(summary, handle, indent=2)
+    say(f"done in {summary['wall_time_s']:.0f} s wall time")
 
 
 def _figures(bag, task_name, output):

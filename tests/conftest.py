@@ -1,11 +1,12 @@
 """Fixtures for tests that talk to ROS nodes: a private rclpy context and node processes."""
 import os
-import signal
 import subprocess
 
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
+
+from dmp_lfd.ros.processes import stop_processes
 
 
 @pytest.fixture
@@ -46,11 +47,4 @@ def start_process():
         return process
 
     yield start
-    for process in processes:
-        if process.poll() is None:
-            process.send_signal(signal.SIGTERM)
-            try:
-                process.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
+    stop_processes(processes)

@@ -5,11 +5,10 @@ Serves ``/learn_dmp_lfd`` (answers with the request's task name and a NO_GRIPPER
 """
 import time
 
-import rclpy
 from rclpy.action import ActionServer
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
+from dmp_lfd.ros.run import run_node
 from lfd_msgs.action import ExecuteTask
 from lfd_msgs.srv import LearnDMPLfD
 
@@ -44,17 +43,15 @@ class InterfacePeer(Node):
                                   segments_completed=count)
 
 
-def main():
-    rclpy.init()
+def ready_peer() -> InterfacePeer:
+    """An :class:`InterfacePeer`, announced with a line ``ready`` on stdout."""
     node = InterfacePeer()
-    try:
-        print("ready", flush=True)
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    print("ready", flush=True)
+    return node
+
+
+def main():
+    run_node(ready_peer)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,4 @@
 """Helpers for tests that talk to ROS nodes (fixtures are in conftest.py)."""
-import os
-import signal
-import subprocess
 import sys
 
 import numpy as np
@@ -62,22 +59,3 @@ def panda_world_commands(execute_parameters=None):
         "controller": [PYTHON, "-m", "dmp_lfd.ros.cartesian_controller_node"],
         "execute": [PYTHON, "-m", "dmp_lfd.ros.execute_node", *ros_args(execute)],
     }
-
-
-def start_logged(command, log_path):
-    """Start one node process with this run's DDS isolation, its output to ``log_path``."""
-    return subprocess.Popen(command, env=dict(os.environ), stdout=open(log_path, "a"),
-                            stderr=subprocess.STDOUT)
-
-
-def stop_all(processes):
-    """SIGINT every process, then kill what has not exited within 10 s."""
-    for p in processes:
-        if p.poll() is None:
-            p.send_signal(signal.SIGINT)
-    for p in processes:
-        try:
-            p.wait(10)
-        except subprocess.TimeoutExpired:
-            p.kill()
-            p.wait()

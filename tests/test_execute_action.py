@@ -3,6 +3,7 @@
 One sim_node (Panda, faster than real time), one track_object node and the pipeline without the
 learning node run for the whole module; each test sends short hand-made tasks through LfdClient.
 """
+import signal
 import time
 
 import numpy as np
@@ -12,18 +13,20 @@ rclpy = pytest.importorskip("rclpy")
 pytest.importorskip("lfd_msgs")
 pytest.importorskip("sim_bridge.sim_node")
 
-from ros_testing import HOME, line_task, panda_world_commands, start_logged, stop_all  # noqa: E402
+from ros_testing import HOME, line_task, panda_world_commands  # noqa: E402
 
 from dmp_lfd.ros.client import LfdClient, TaskResult  # noqa: E402
+from dmp_lfd.ros.processes import start_process, stop_processes  # noqa: E402
 from dmp_lfd.execution.task_execution import ExecuteErrorCode  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def system(tmp_path_factory):
     logs = tmp_path_factory.mktemp("logs")
-    procs = {k: start_logged(v, logs / f"{k}.log") for k, v in panda_world_commands().items()}
+    procs = {k: start_process(v, logs / f"{k}.log", append=True)
+             for k, v in panda_world_commands().items()}
     yield procs
-    stop_all(procs.values())
+    stop_processes(procs.values(), signal.SIGINT)
 
 
 @pytest.fixture

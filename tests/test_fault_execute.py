@@ -18,13 +18,13 @@ pytest.importorskip("sim_bridge.sim_node")
 
 from lfd_msgs.msg import SceneObject, TrackedObjects  # noqa: E402
 from lfd_msgs.srv import ResetScene  # noqa: E402
-from ros_testing import (HOME, line_task, panda_world_commands, spin_until, start_logged,  # noqa: E402
-                         stop_all)
+from ros_testing import HOME, line_task, panda_world_commands, spin_until  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
 from dmp_lfd.ros.client import LfdClient, TaskResult  # noqa: E402
 from dmp_lfd.execution.task_execution import ExecuteErrorCode  # noqa: E402
 from dmp_lfd.kinematics.robots import ROBOTS  # noqa: E402
+from dmp_lfd.ros.processes import start_process, stop_processes  # noqa: E402
 
 ABOVE_CAN = np.array([0.0, 0.0, 0.25])  # goal offset in the can's frame [m]
 
@@ -34,9 +34,9 @@ def world(tmp_path_factory):
     logs = tmp_path_factory.mktemp("logs")
     tasks = tmp_path_factory.mktemp("tasks")
     commands = panda_world_commands({"task_directories": [str(tasks)]})
-    procs = {k: start_logged(v, logs / f"{k}.log") for k, v in commands.items()}
+    procs = {k: start_process(v, logs / f"{k}.log", append=True) for k, v in commands.items()}
     yield {"procs": procs, "commands": commands, "logs": logs, "tasks": tasks}
-    stop_all(procs.values())
+    stop_processes(procs.values(), signal.SIGINT)
 
 
 @pytest.fixture
@@ -249,7 +249,7 @@ def test_a_dead_simulator_ends_the_goal_on_the_wall_clock(cell, world):
     assert noticed <= 0.6, client.result_message
     assert waited < 3.0, f"result after {waited:.2f} s"  # ... and the result came soon after
     # A new simulator comes up; the old goal is over and does not resume in it.
-    procs["sim"] = start_logged(world["commands"]["sim"], world["logs"] / "sim.log")
+    procs["sim"] = start_process(world["commands"]["sim"], world["logs"] / "sim.log", append=True)
     cell["joints"].clear()
     end = time.monotonic() + 30.0
     while len(cell["joints"]) < 50 and time.monotonic() < end:

@@ -9,6 +9,7 @@ whole module.
 import copy
 import hashlib
 import os
+import signal
 import time
 
 import numpy as np
@@ -18,12 +19,13 @@ rclpy = pytest.importorskip("rclpy")
 pytest.importorskip("lfd_msgs")
 
 from lfd_msgs.srv import LearnDMPLfD  # noqa: E402
-from ros_testing import PYTHON, spin_until, start_logged, stop_all  # noqa: E402
+from ros_testing import PYTHON, spin_until  # noqa: E402
 
 from dmp_lfd.learning import synthetic_demos as sd  # noqa: E402
 from dmp_lfd.ros.client import LearnFailed, LfdClient  # noqa: E402
 from dmp_lfd.io.conversions import RclpyTypes, demonstration_msg_from_demonstration  # noqa: E402
 from dmp_lfd.ros.pipeline import ros_args  # noqa: E402
+from dmp_lfd.ros.processes import start_process, stop_processes  # noqa: E402
 from dmp_lfd.kinematics.robot_model import RobotModel  # noqa: E402
 
 R = LearnDMPLfD.Response
@@ -40,9 +42,9 @@ def service(tmp_path_factory):
     (models / "arm.urdf").write_text(URDF)
     command = [PYTHON, "-m", "dmp_lfd.ros.learn_node",
                *ros_args({"output_directory": str(tasks), "model_directories": [str(models)]})]
-    process = start_logged(command, root / "learn_node.log")
+    process = start_process(command, root / "learn_node.log", append=True)
     yield {"root": root, "models": models, "tasks": tasks, "process": process}
-    stop_all([process])
+    stop_processes([process], signal.SIGINT)
 
 
 @pytest.fixture

@@ -22,6 +22,7 @@ import copy
 import dataclasses
 import enum
 import math
+import signal
 import threading
 import time
 
@@ -37,7 +38,7 @@ from geometry_msgs.msg import PoseStamped  # noqa: E402
 from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from lfd_msgs.srv import MoveObject  # noqa: E402
-from ros_testing import PYTHON, line_task, spin_until, start_logged, stop_all  # noqa: E402
+from ros_testing import PYTHON, line_task, spin_until  # noqa: E402
 
 import dmp_lfd.ros.execute_node as execute_node  # noqa: E402
 import sim_bridge.in_process as in_process  # noqa: E402
@@ -48,6 +49,7 @@ from dmp_lfd.io.conversions import task_from_msg  # noqa: E402
 from dmp_lfd.learning.segmentation import GripperAction  # noqa: E402
 from dmp_lfd.ros.client import LfdClient, TaskResult  # noqa: E402
 from dmp_lfd.ros.pipeline import ros_args  # noqa: E402
+from dmp_lfd.ros.processes import start_process, stop_processes  # noqa: E402
 
 #: The ControlLoop methods a caller feeds; every call of them is recorded.
 INPUTS = ("on_joint_state", "on_gripper_width", "on_objects", "on_controller_error", "begin",
@@ -191,9 +193,9 @@ def world(tmp_path):
                   *ros_args({"use_sim_time": True, "noise_std": 0.002, "latency": 0.02})],
         "controller": [PYTHON, "-m", "dmp_lfd.ros.cartesian_controller_node"],
     }
-    procs = {k: start_logged(v, tmp_path / f"{k}.log") for k, v in commands.items()}
+    procs = {k: start_process(v, tmp_path / f"{k}.log", append=True) for k, v in commands.items()}
     yield procs
-    stop_all(procs.values())
+    stop_processes(procs.values(), signal.SIGINT)
 
 
 @pytest.fixture
@@ -309,8 +311,6 @@ def test_the_node_commands_only_what_its_control_loop_returns(recorded_node, ros
     assert len(targets) > len(commands) // 2, (len(targets), len(commands))
 
 
-@pytest.mark.xfail(strict=True, reason="execute_node declares no max_tick_gap and no "
-                   "watchdog_period parameter, though LoopSettings says every field is one")
 def test_every_loop_setting_is_a_node_parameter(context):
     """LoopSettings: "Every field is an ``execute_node`` parameter of the same name"."""
     node = execute_node.ExecuteNode(context=context, parameter_overrides=[

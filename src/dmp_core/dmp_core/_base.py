@@ -156,6 +156,18 @@ class DMPBase:
             raise RuntimeError(
                 f"{type(self).__name__} is not configured: call fit() first")
 
+    def _rollout_steps(self, dt, t_end):
+        """Checked ``dt`` [s] and the number of steps to ``t_end`` [s].
+
+        ``t_end`` defaults to ``tau``; raises as :meth:`_check_fitted` and
+        for a ``dt`` that is not > 0 or a negative ``t_end``.
+        """
+        self._check_fitted()
+        dt = check_scalar(dt, "dt", positive=True)
+        t_end = self.tau if t_end is None else check_scalar(
+            t_end, "t_end", nonnegative=True)
+        return dt, int(round(t_end / dt))
+
     # ------------------------------------------------------------------
     @property
     def tau(self) -> float:
@@ -182,10 +194,7 @@ class DMPBase:
 
     @goal_filter_gain.setter
     def goal_filter_gain(self, value):
-        self._goal_filter_gain = check_scalar(value, "goal_filter_gain",
-                                              nonnegative=True)
-        if self._params is not None:
-            self._params[kn.P_ALPHA_G] = self._goal_filter_gain
+        self._set_gain("goal_filter_gain", value, kn.P_ALPHA_G)
 
     @property
     def phase_stop_gain(self) -> float:
@@ -194,10 +203,17 @@ class DMPBase:
 
     @phase_stop_gain.setter
     def phase_stop_gain(self, value):
-        self._phase_stop_gain = check_scalar(value, "phase_stop_gain",
-                                             nonnegative=True)
+        self._set_gain("phase_stop_gain", value, kn.P_ALPHA_E)
+
+    def _set_gain(self, name, value, index):
+        """Store the gain ``name`` (checked >= 0), also in ``_params``.
+
+        ``index`` is its slot in ``_params``, written once configured.
+        """
+        value = check_scalar(value, name, nonnegative=True)
+        setattr(self, "_" + name, value)
         if self._params is not None:
-            self._params[kn.P_ALPHA_E] = self._phase_stop_gain
+            self._params[index] = value
 
     @property
     def phase(self) -> float:

@@ -16,8 +16,8 @@ import numpy as np
 from . import _fit_kernels as fk
 from . import _kernels as kn
 from ._base import DMPBase, sample_arrays
-from ._validation import (check_array, check_quaternion_array, check_scalar,
-                          check_times)
+from ._validation import (check_array, check_measurement,
+                          check_quaternion_array, check_scalar, check_times)
 
 
 class CartesianDMP(DMPBase):
@@ -322,21 +322,10 @@ regularization, goal_filter_gain :
             m[0] = 0.0
         else:
             st = self._state
-            if current_position is None:
-                m[1:4] = st[kn.CS_P:kn.CS_P + 3]
-            elif type(current_position) is np.ndarray and \
-                    current_position.shape == (3,):
-                m[1:4] = current_position
-            else:
-                m[1:4] = check_array(current_position, "current_position", (3,))
-            if current_quaternion is None:
-                m[4:8] = st[kn.CS_Q:kn.CS_Q + 4]
-            elif type(current_quaternion) is np.ndarray and \
-                    current_quaternion.shape == (4,):
-                m[4:8] = current_quaternion
-            else:
-                m[4:8] = check_array(current_quaternion, "current_quaternion",
-                                     (4,))
+            m[1:4] = st[kn.CS_P:kn.CS_P + 3] if current_position is None else \
+                check_measurement(current_position, "current_position", 3)
+            m[4:8] = st[kn.CS_Q:kn.CS_Q + 4] if current_quaternion is None else \
+                check_measurement(current_quaternion, "current_quaternion", 4)
             m[0] = 1.0
         if kn.cartesian_step(dt, self._state, self._params, self._basis, m):
             raise ValueError("current_position or current_quaternion contains "
@@ -351,10 +340,9 @@ regularization, goal_filter_gain :
 
         Parameters
         ----------
-        dt : float
-            Time step [s].
-        t_end : float, optional (default: ``tau``)
-            Duration of the rollout [s].
+        dt, t_end : float
+            As in :meth:`DMP.rollout`: time step [s] and duration of the
+            rollout [s] (default: ``tau``).
 
         Returns
         -------
@@ -367,11 +355,7 @@ regularization, goal_filter_gain :
         angular_velocities : array, shape (n_steps + 1, 3)
             World frame [rad/s].
         """
-        self._check_fitted()
-        dt = check_scalar(dt, "dt", positive=True)
-        t_end = self.tau if t_end is None else check_scalar(
-            t_end, "t_end", nonnegative=True)
-        n_steps = int(round(t_end / dt))
+        dt, n_steps = self._rollout_steps(dt, t_end)
         params = self._params.copy()
         p, v, q, w = self._reset_state
         sc = self.duration_ / self.tau

@@ -4,7 +4,8 @@ import numpy as np
 from . import _kernels as kn
 from ._base import DMPBase
 from ._transformation import derivatives_from_positions
-from ._validation import check_array, check_scalar, check_times
+from ._validation import (check_array, check_measurement, check_scalar,
+                          check_times)
 
 
 class DMP(DMPBase):
@@ -249,12 +250,8 @@ class DMP(DMPBase):
         if current_position is None:
             m[0] = 0.0
         else:
-            if not (type(current_position) is np.ndarray
-                    and current_position.shape == (self.n_dims_,)):
-                current_position = check_array(current_position,
-                                               "current_position",
-                                               (self.n_dims_,))
-            m[1:] = current_position
+            m[1:] = check_measurement(current_position, "current_position",
+                                      self.n_dims_)
             m[0] = 1.0
         if kn.dmp_step(dt, self._state, self._params, self._basis, m):
             raise ValueError("current_position contains NaN or infinite values")
@@ -278,11 +275,7 @@ class DMP(DMPBase):
         t : array, shape (n_steps + 1,)
         positions, velocities, accelerations : array, shape (n_steps + 1, n_dims)
         """
-        self._check_fitted()
-        dt = check_scalar(dt, "dt", positive=True)
-        t_end = self.tau if t_end is None else check_scalar(
-            t_end, "t_end", nonnegative=True)
-        n_steps = int(round(t_end / dt))
+        dt, n_steps = self._rollout_steps(dt, t_end)
         nd = self.n_dims_
         state = np.zeros_like(self._state)
         params = self._params.copy()

@@ -162,6 +162,36 @@ def forcing(s, basis, n_dims, out, offset):
         out[offset + j] *= sc
 
 
+@jit
+def system_input(k, modified, g, e0, s, f):
+    """Input ``u`` of one transformation system (thesis eq. 2.5 or 2.1).
+
+    modified: ``K (g - e0 s + f)``; original: ``K g + e0 f``. For a
+    position ``g`` is the (filtered) goal and ``e0 = g - x0``; for an
+    orientation ``g`` is the goal error ``2log(g * conj(q))`` and
+    ``e0 = 2log(g * conj(q0))``.
+    """
+    if modified:
+        return k * (g - e0 * s + f)
+    return k * g + e0 * f
+
+
+@jit
+def spring_step(k, d, tau, c0, c1, p0, p1, q1, x, xd, u0, u1):
+    """One exact step of the linear spring (step 3 of the module docstring).
+
+    ``c0 .. q1`` come from :func:`cached_transition`; the step starts at
+    position ``x`` with velocity ``xd`` (per second) while the input goes
+    from ``u0`` to ``u1``. Returns the new position, velocity and
+    acceleration (per second and per second squared).
+    """
+    du = u1 - u0
+    v = tau * xd
+    xn = c0 * x + c1 * v + p0 * u0 + p1 * du
+    vn = -k * c1 * x + (c0 - d * c1) * v + c1 * u0 + q1 * du
+    return xn, vn / tau, (u1 - k * xn - d * vn) / (tau * tau)
+
+
 # --------------------------------------------------------------------------
 # N-dimensional positional DMP
 # params: head (7), x0 (n), g_target (n)
@@ -202,30 +232,18 @@ def dmp_step(dt, state, params, basis, meas):
         gt = params[ogt + i]
         g1 = gt + (g0 - gt) * dec
         x0 = params[ox0 + i]
-        if modified:
-            u0 = k * (g0 - (g0 - x0) * s + f0)
-        else:
-            u0 = k * g0 + (g0 - x0) * f0
         state[sg + i] = g1
-        state[sa + i] = u0  # temporary: u0
+        # temporary: u0
+        state[sa + i] = system_input(k, modified, g0, g0 - x0, s, f0)
     forcing(s1, basis, n, state, sf)
     for i in range(n):
         f1 = state[sf + i]
         g1 = state[sg + i]
         x0 = params[ox0 + i]
-        if modified:
-            u1 = k * (g1 - (g1 - x0) * s1 + f1)
-        else:
-            u1 = k * g1 + (g1 - x0) * f1
-        u0 = state[sa + i]
-        du = u1 - u0
-        x = state[sx + i]
-        v = tau * state[sv + i]
-        xn = c0 * x + c1 * v + p0 * u0 + p1 * du
-        vn = -k * c1 * x + (c0 - d * c1) * v + c1 * u0 + q1 * du
-        state[sx + i] = xn
-        state[sv + i] = vn / tau
-        state[sa + i] = (u1 - k * xn - d * vn) / (tau * tau)
+        u1 = system_input(k, modified, g1, g1 - x0, s1, f1)
+        state[sx + i], state[sv + i], state[sa + i] = spring_step(
+            k, d, tau, c0, c1, p0, p1, q1, state[sx + i], state[sv + i],
+            state[sa + i], u1)
     state[ss] = s1
     state[ss + 1] += dt
     return 0
@@ -262,11 +280,7 @@ def dmp_init_state(state, params, basis, x, xd):
         state[i] = x[i]
         state[n + i] = xd[i]
         state[3 * n + i] = g
-        f = state[4 * n + i]
-        if modified:
-            u = k * (g - (g - x0) + f)
-        else:
-            u = k * g + (g - x0) * f
+        u = system_input(k, modified, g, g - x0, 1.0, state[4 * n + i])
         state[2 * n + i] = (u - k * x[i] - d * tau * xd[i]) / (tau * tau)
     state[5 * n] = 1.0
     state[5 * n + 1] = 0.0
@@ -274,13 +288,6 @@ def dmp_init_state(state, params, basis, x, xd):
 
 # --------------------------------------------------------------------------
 # Cartesian DMP: 3 positions + 1 unit quaternion on one phase
-@jit
-def _orientation_input(k, modified, gerr, e0, s, f):
-    if modified:
-        return k * (gerr - e0 * s + f)
-    return k * gerr + e0 * f
-
-
 @jit
 def cartesian_step(dt, state, params, basis, meas):
     """Advance a Cartesian DMP by ``dt`` seconds in place.
@@ -356,20 +363,11 @@ def cartesian_step(dt, state, params, basis, meas):
         gt = params[CP_GT + i]
         g1 = gt + (g0 - gt) * dec
         x0 = params[CP_X0 + i]
-        if modified:
-            u0 = k * (g0 - (g0 - x0) * s + f0)
-            u1 = k * (g1 - (g1 - x0) * s1 + f1)
-        else:
-            u0 = k * g0 + (g0 - x0) * f0
-            u1 = k * g1 + (g1 - x0) * f1
-        du = u1 - u0
-        x = state[CS_P + i]
-        v = tau * state[CS_V + i]
-        xn = c0 * x + c1 * v + p0 * u0 + p1 * du
-        vn = -k * c1 * x + (c0 - d * c1) * v + c1 * u0 + q1 * du
-        state[CS_P + i] = xn
-        state[CS_V + i] = vn / tau
-        state[CS_A + i] = (u1 - k * xn - d * vn) / (tau * tau)
+        u0 = system_input(k, modified, g0, g0 - x0, s, f0)
+        u1 = system_input(k, modified, g1, g1 - x0, s1, f1)
+        state[CS_P + i], state[CS_V + i], state[CS_A + i] = spring_step(
+            k, d, tau, c0, c1, p0, p1, q1, state[CS_P + i], state[CS_V + i],
+            u0, u1)
         state[CS_GP + i] = g1
     # 4. orientation in the tangent space at q
     q0w = params[CP_Q0]
@@ -384,9 +382,9 @@ def cartesian_step(dt, state, params, basis, meas):
     else:
         a1x, a1y, a1z = a0x, a0y, a0z
         mx, my, mz = 0.0, 0.0, 0.0
-    u0x = _orientation_input(k, modified, ex, a0x, s, f0_3)
-    u0y = _orientation_input(k, modified, ey, a0y, s, f0_4)
-    u0z = _orientation_input(k, modified, ez, a0z, s, f0_5)
+    u0x = system_input(k, modified, ex, a0x, s, f0_3)
+    u0y = system_input(k, modified, ey, a0y, s, f0_4)
+    u0z = system_input(k, modified, ez, a0z, s, f0_5)
     f1x = state[CS_F + 3]
     f1y = state[CS_F + 4]
     f1z = state[CS_F + 5]
@@ -401,9 +399,9 @@ def cartesian_step(dt, state, params, basis, meas):
     xy = 0.0
     xz = 0.0
     for it in range(2):
-        u1x = _orientation_input(k, modified, gex, a1x, s1, f1x)
-        u1y = _orientation_input(k, modified, gey, a1y, s1, f1y)
-        u1z = _orientation_input(k, modified, gez, a1z, s1, f1z)
+        u1x = system_input(k, modified, gex, a1x, s1, f1x)
+        u1y = system_input(k, modified, gey, a1y, s1, f1y)
+        u1z = system_input(k, modified, gez, a1z, s1, f1z)
         xx = c1 * etax + p0 * u0x + p1 * (u1x - u0x)
         xy = c1 * etay + p0 * u0y + p1 * (u1y - u0y)
         xz = c1 * etaz + p0 * u0z + p1 * (u1z - u0z)
@@ -455,11 +453,7 @@ def cartesian_init_state(state, params, basis, p, v, q, w):
     for i in range(3):
         g = params[CP_GT + i]
         x0 = params[CP_X0 + i]
-        f = state[CS_F + i]
-        if modified:
-            u = k * (g - (g - x0) + f)
-        else:
-            u = k * g + (g - x0) * f
+        u = system_input(k, modified, g, g - x0, 1.0, state[CS_F + i])
         state[CS_P + i] = p[i]
         state[CS_V + i] = v[i]
         state[CS_A + i] = (u - k * p[i] - d * tau * v[i]) / t2
@@ -475,9 +469,9 @@ def cartesian_init_state(state, params, basis, p, v, q, w):
     ex, ey, ez = quat_error(gw, gx, gy, gz, q[0], q[1], q[2], q[3])
     ax, ay, az = quat_error(gw, gx, gy, gz, params[CP_Q0], params[CP_Q0 + 1],
                             params[CP_Q0 + 2], params[CP_Q0 + 3])
-    ux = _orientation_input(k, modified, ex, ax, 1.0, state[CS_F + 3])
-    uy = _orientation_input(k, modified, ey, ay, 1.0, state[CS_F + 4])
-    uz = _orientation_input(k, modified, ez, az, 1.0, state[CS_F + 5])
+    ux = system_input(k, modified, ex, ax, 1.0, state[CS_F + 3])
+    uy = system_input(k, modified, ey, ay, 1.0, state[CS_F + 4])
+    uz = system_input(k, modified, ez, az, 1.0, state[CS_F + 5])
     state[CS_WD] = (ux - d * tau * w[0]) / t2
     state[CS_WD + 1] = (uy - d * tau * w[1]) / t2
     state[CS_WD + 2] = (uz - d * tau * w[2]) / t2

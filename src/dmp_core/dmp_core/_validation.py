@@ -62,6 +62,23 @@ def check_scalar(value, name, positive=False, nonnegative=False):
     return x
 
 
+def check_measurement(value, name, n):
+    """A measurement of shape (n,) for a step, checked only when it must be.
+
+    An ndarray of that shape is returned as it is (no copy, no check: the
+    step kernel reports NaN/inf in it); anything else goes through
+    :func:`check_array`.
+
+    Raises
+    ------
+    ValueError
+        As :func:`check_array`.
+    """
+    if type(value) is np.ndarray and value.shape == (n,):
+        return value
+    return check_array(value, name, (n,))
+
+
 def check_quaternion_array(value, name, shape):
     """Check wxyz quaternions (last axis of length 4) and normalise them.
 

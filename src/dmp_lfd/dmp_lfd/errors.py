@@ -11,6 +11,7 @@ from typing import Sequence
 
 __all__ = [
     "ErrorCode",
+    "CodedError",
     "LearningError",
     "RobotModelError",
     "InvalidRobotDescription",
@@ -52,12 +53,29 @@ class ErrorCode(IntEnum):
     INTERNAL_ERROR = 99
 
 
-class LearningError(ValueError):
+class CodedError(Exception):
+    """An error with a result code and a message; subclasses set ``codes``, their code enum.
+
+    The base of :class:`LearningError` and of
+    :class:`dmp_lfd.execution.task_execution.ExecutionError`.
+
+    Attributes
+    ----------
+    code : IntEnum
+        A member of ``codes``; a number that is not one raises ValueError.
+    """
+
+    codes: type[IntEnum] = IntEnum
+
+    def __init__(self, code: int, message: str):
+        super().__init__(message)
+        self.code = self.codes(code)
+
+
+class LearningError(CodedError, ValueError):
     """Bad input to the learning pipeline; ``code`` says which kind (an :class:`ErrorCode`)."""
 
-    def __init__(self, code: ErrorCode, message: str):
-        super().__init__(message)
-        self.code = ErrorCode(code)
+    codes = ErrorCode
 
 
 class RobotModelError(LearningError):

@@ -5,10 +5,12 @@
 
 The demonstration bag is what ``ros2 bag record /joint_states /gripper_width /tracked_objects``
 writes (MCAP or sqlite3); the task bag is an MCAP rosbag2 bag with one ``lfd_msgs/DMPLfDTask``.
-Segmentation parameters (thesis Table 4.1) and the demonstration limits (``--max-samples``,
+Segmentation parameters (thesis Table 4.1, ``--roll-axis``, ``--no-put-back-reference``), the
+DMP settings (``--n-basis``, ``--formulation``) and the demonstration limits (``--max-samples``,
 ``--min-sample-spacing``, ``--max-duration``, ``--max-joints``, ``--max-objects``,
-``--max-gripper-width``) are options named like the node's parameters; ``--robot`` may be any
-readable file. An existing task bag is replaced only with ``--overwrite``.
+``--max-gripper-width``) are options named like the node's parameters, made from the same
+schema (:mod:`dmp_lfd.settings`); ``--robot`` may be any readable file. An existing task bag
+is replaced only with ``--overwrite``.
 Exit status: 0 on success, 2 on a learning error (the message names the problem), 1 otherwise.
 """
 
@@ -21,13 +23,31 @@ import time
 
 from dmp_lfd.io import bags
 from dmp_lfd.errors import LearningError
-from dmp_lfd.learning.parameters import (DEMONSTRATION_LIMIT_NAMES, LIMIT_SPECS, PARAMETER_SPECS, DmpSettings,
-                         LearningLimits, SegmentationParameters)
+from dmp_lfd.learning.parameters import (DEMONSTRATION_LIMIT_NAMES, DmpSettings, LearningLimits,
+                                         SegmentationParameters)
 from dmp_lfd.kinematics.robot_model import RobotModel
 from dmp_lfd.learning.segmentation import EventKind, GripperAction
 from dmp_lfd.learning.task_learning import check_task_bag_free, learn_task
+from dmp_lfd.settings import Spec, specs
 
-_DEMONSTRATION_LIMITS = [spec for spec in LIMIT_SPECS if spec.name in DEMONSTRATION_LIMIT_NAMES]
+_SEGMENTATION = specs(SegmentationParameters)
+_DMP = specs(DmpSettings)
+_DEMONSTRATION_LIMITS = [s for s in specs(LearningLimits) if s.name in DEMONSTRATION_LIMIT_NAMES]
+
+
+def _add_option(p: argparse.ArgumentParser, s: Spec) -> None:
+    """The option of one spec: ``--name-with-dashes`` (``--no-...`` for a true boolean)."""
+    flag = "--" + s.name.replace("_", "-")
+    if s.type is bool:
+        p.add_argument(("--no-" + flag[2:]) if s.default else flag, dest=s.name,
+                       action="store_false" if s.default else "store_true",
+                       help=f"{s.name} {str(not s.default).lower()}: {s.description}")
+        return
+    unit = "" if s.unit in ("", "1") else s.unit
+    text = s.description if s.description.endswith(".") else s.description + "."
+    p.add_argument(flag, type=s.type, default=s.default, choices=s.choices,
+                   metavar=unit.upper().replace("/", "_") or None,
+                   help=f"{text} Default {s.default}{' ' + unit if unit else ''}.")
 
 
 def _parser(figures_only: bool) -> argparse.ArgumentParser:
@@ -50,29 +70,16 @@ def _parser(figures_only: bool) -> argparse.ArgumentParser:
     p.add_argument("--joint-states-topic", default="/joint_states")
     p.add_argument("--gripper-topic", default="/gripper_width")
     p.add_argument("--objects-topic", default="/tracked_objects")
-    for spec in PARAMETER_SPECS:
-        p.add_argument("--" + spec.name.replace("_", "-"), type=float, default=spec.default,
-                       metavar=spec.unit.upper().replace("/", "_"),
-                       help=f"{spec.description} Default {spec.default} {spec.unit}.")
-    for spec in _DEMONSTRATION_LIMITS:
-        p.add_argument("--" + spec.name.replace("_", "-"), type=type(spec.default),
-                       default=spec.default, metavar=spec.unit.upper(),
-                       help=f"{spec.description} Default {spec.default} {spec.unit}.")
-    p.add_argument("--roll-axis", type=int, default=2, choices=(0, 1, 2))
-    p.add_argument("--no-put-back-reference", dest="put_back_reference", action="store_false",
-                   help="a release refers to the nearest other object only (the thesis's rule), "
-                        "not also to the place the released object was grasped from")
-    p.add_argument("--n-basis", type=int, default=DmpSettings.n_basis)
-    p.add_argument("--formulation", default=DmpSettings.formulation, choices=("modified", "original"))
+    for s in (*_SEGMENTATION, *_DMP, *_DEMONSTRATION_LIMITS):
+        _add_option(p, s)
     return p
 
 
 def run(argv=None, figures_only: bool = False) -> int:
     args = _parser(figures_only).parse_args(argv)
     name = "" if figures_only else (args.name or os.path.basename(os.path.normpath(args.bag)))
-    params = SegmentationParameters(
-        **{s.name: getattr(args, s.name) for s in PARAMETER_SPECS}, roll_axis=args.roll_axis,
-        put_back_reference=args.put_back_reference)
+    params = SegmentationParameters(**{s.name: getattr(args, s.name) for s in _SEGMENTATION})
+    dmp = DmpSettings(**{s.name: getattr(args, s.name) for s in _DMP})
     limits = LearningLimits(**{s.name: getattr(args, s.name) for s in _DEMONSTRATION_LIMITS})
     out_path = "" if figures_only else os.path.join(args.out, name)
     try:
@@ -92,8 +99,7 @@ def run(argv=None, figures_only: bool = False) -> int:
                                        args.objects_topic),
             joint_names=joints, known_joints=known)
         t1 = time.perf_counter()
-        result = learn_task(demo, name or "segmentation", params,
-                            DmpSettings(args.n_basis, args.formulation), robot_models=models,
+        result = learn_task(demo, name or "segmentation", params, dmp, robot_models=models,
                             limits=limits)
         t2 = time.perf_counter()
     except LearningError as exc:

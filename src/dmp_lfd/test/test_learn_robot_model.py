@@ -9,24 +9,22 @@ from dmp_lfd.errors import ErrorCode, FrameNotFound, InvalidRobotDescription, Un
 from dmp_lfd.kinematics.robot_model import RobotModel
 from dmp_lfd.transforms import quaternion_from_matrix
 
-URDF = """<?xml version="1.0"?>
-<robot name="toy">
-  <link name="base"/>
-  <link name="l1"/><link name="l2"/><link name="l3"/><link name="tool"/>
-  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
-    <origin xyz="0 0 0.3" rpy="0 0 0.2"/><axis xyz="0 0 1"/>
-    <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
-  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
-    <origin xyz="0.1 0 0.2" rpy="0.3 0 0"/><axis xyz="0 0.6 0.8"/>
-    <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
-  <joint name="j3" type="prismatic"><parent link="l2"/><child link="l3"/>
-    <origin xyz="0 0.1 0.2" rpy="0 0.4 0"/><axis xyz="1 0 0"/>
-    <limit lower="0" upper="0.2" effort="1" velocity="1"/></joint>
-  <joint name="j4" type="revolute"><parent link="l3"/><child link="tool"/>
-    <origin xyz="0 0 0.1" rpy="0 0 0"/><axis xyz="0 -1 0"/>
-    <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
-</robot>
-"""
+
+def _joint(name, kind, parent, child, xyz, rpy, axis, lower="-3", upper="3"):
+    """One URDF ``<joint>`` element of the toy robot, on three lines."""
+    return (f'  <joint name="{name}" type="{kind}">'
+            f'<parent link="{parent}"/><child link="{child}"/>\n'
+            f'    <origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="{axis}"/>\n'
+            f'    <limit lower="{lower}" upper="{upper}" effort="1" velocity="1"/></joint>\n')
+
+
+URDF = ('<?xml version="1.0"?>\n<robot name="toy">\n  <link name="base"/>\n'
+        '  <link name="l1"/><link name="l2"/><link name="l3"/><link name="tool"/>\n'
+        + _joint("j1", "revolute", "base", "l1", "0 0 0.3", "0 0 0.2", "0 0 1")
+        + _joint("j2", "revolute", "l1", "l2", "0.1 0 0.2", "0.3 0 0", "0 0.6 0.8")
+        + _joint("j3", "prismatic", "l2", "l3", "0 0.1 0.2", "0 0.4 0", "1 0 0", "0", "0.2")
+        + _joint("j4", "revolute", "l3", "tool", "0 0 0.1", "0 0 0", "0 -1 0")
+        + "</robot>\n")
 
 
 @pytest.fixture(scope="module")

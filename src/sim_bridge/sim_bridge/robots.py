@@ -61,18 +61,35 @@ def _absolute_meshes(spec, directory: str) -> None:
             mesh.file = os.path.join(directory, mesh.file)
 
 
+def _position_servo(spec, mujoco, joint: str, kp: float, kv: float, force_limit: float):
+    """A position actuator ``<joint>_position`` on ``joint``, its force within ``force_limit``."""
+    act = spec.add_actuator(name=f"{joint}_position", target=joint)
+    act.trntype = mujoco.mjtTrn.mjTRN_JOINT
+    act.set_to_position(kp=kp, kv=kv)
+    act.forcelimited = 1
+    act.forcerange = [-force_limit, force_limit]
+    return act
+
+
 def build_robot_spec(robot: str):
     """Compose arm + gripper as a ``mujoco.MjSpec`` (position servos, gravity compensation).
 
     Parameters
     ----------
     robot : str
-        ``"ur5e"`` or ``"panda"``.
+        A robot of :data:`dmp_lfd.kinematics.robots.ROBOTS` (``"ur5e"``, ``"panda"``).
 
     Returns
     -------
     mujoco.MjSpec
         The robot, rooted at its base body ``base``; mesh paths are absolute.
+
+    Raises
+    ------
+    ValueError
+        An unknown robot.
+    RuntimeError
+        robosuite is not installed.
     """
     import mujoco
 
@@ -98,20 +115,13 @@ def build_robot_spec(robot: str):
     for act in list(arm.actuators):
         arm.delete(act)
     for joint, kp, kv, tau in zip(info.arm_joint_names, info.kp, info.kv, info.torque_limits):
-        act = arm.add_actuator(name=f"{joint}_position", target=joint)
-        act.trntype = mujoco.mjtTrn.mjTRN_JOINT
-        act.set_to_position(kp=kp, kv=kv)
-        act.forcelimited = 1
-        act.forcerange = [-tau, tau]
+        act = _position_servo(arm, mujoco, joint, kp, kv, tau)
         act.ctrllimited = 0
         arm.joint(joint).armature = 0.05
     lo, hi = sorted(info.gripper_coordinate_range)
     for joint, sign in zip(info.gripper_actuated_joints, info.gripper_actuator_sign):
-        act = arm.add_actuator(name=f"{joint}_position", target=joint)
-        act.trntype = mujoco.mjtTrn.mjTRN_JOINT
-        act.set_to_position(kp=info.gripper_kp, kv=info.gripper_kv)
-        act.forcelimited = 1
-        act.forcerange = [-info.gripper_force_limit, info.gripper_force_limit]
+        act = _position_servo(arm, mujoco, joint, info.gripper_kp, info.gripper_kv,
+                              info.gripper_force_limit)
         act.ctrllimited = 1
         act.ctrlrange = sorted([sign * lo, sign * hi])
     # Marker sites of the gripper file stay out of the pictures (group 4 is hidden by default).
@@ -142,7 +152,7 @@ def model_path(robot: str) -> str:
     Parameters
     ----------
     robot : str
-        ``"ur5e"`` or ``"panda"``.
+        As in :func:`build_robot_spec`, which raises the same errors.
 
     Returns
     -------

@@ -10,6 +10,9 @@ Subscribes
 Services
     ``/reset_scene`` (lfd_msgs/srv/ResetScene), ``/move_object`` (lfd_msgs/srv/MoveObject).
 
+Parameters: :class:`SimNodeSettings`, declared read-only from its specs
+(:func:`dmp_lfd.ros.parameters.declare_settings`).
+
 The node is a thin adapter: :class:`~sim_bridge.simulation.Simulation` does the work. The
 simulation is paced against a steady wall clock at ``real_time_factor`` (0 = as fast as possible)
 and publishes ``/clock``, so every node with ``use_sim_time`` follows it. The published messages
@@ -24,12 +27,10 @@ from __future__ import annotations
 import functools
 import threading
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
-import rclpy
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 
@@ -40,27 +41,57 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from dmp_lfd.io.conversions import pose_from_msg, stamp_fields_from_seconds, xyzw_from_wxyz
+from dmp_lfd.ros.parameters import declare_settings
+from dmp_lfd.ros.run import run_node
 from dmp_lfd.ros.wait_loop import WaitLoop, loop_node
+from dmp_lfd.settings import spec
 
 from dmp_lfd.kinematics.robots import ROBOTS
 from .scene import SceneConfig
 from .serialized import SerializedMessage, marker_doubles
 from .simulation import Simulation
 
-__all__ = ["SimNode", "main"]
+__all__ = ["SimNode", "SimNodeSettings", "main"]
+
+PACING_BOUNDS = (0.001, 0.05)  # [s] of wall time: the automatic pacing period's bounds
+TICK_BUDGET = 0.8  # fraction of a pacing period one tick may simulate for
+FAST_TICK_BUDGET = 0.02  # [s] of wall time one tick may simulate for as fast as possible
+MAX_LAG = 0.25  # [s] of wall time behind which the backlog is dropped (times the factor)
 
 
-def _float_param(node, name, value, description, lo, hi, step=0.0):
-    node.declare_parameter(
-        name,
-        float(value),
-        ParameterDescriptor(
-            description=description,
-            floating_point_range=[FloatingPointRange(from_value=float(lo), to_value=float(hi), step=step)],
-            read_only=True,
-        ),
-    )
-    return node.get_parameter(name).value
+@dataclass
+class SimNodeSettings:
+    """The parameters of ``sim_node`` (see the module docstring)."""
+
+    robot: str = field(default="panda", metadata=spec(
+        "Arm + gripper: 'ur5e' (2F-140) or 'panda' (Franka hand)", choices=tuple(ROBOTS)))
+    arm_controller: str = field(default="arm_controller", metadata=spec(
+        "Arm commands arrive on /<arm_controller>/commands"))
+    can_position: tuple = field(default=(0.45, -0.15), metadata=spec(
+        "Can base centre (x, y) on the table, world frame", "m"))
+    cup_position: tuple = field(default=(0.40, 0.15), metadata=spec(
+        "Cup base centre (x, y) on the table, world frame", "m"))
+    joint_state_rate: float = field(default=500.0, metadata=spec(
+        "Rate of /joint_states, /gripper_width and /clock in simulated time", "Hz", 1.0, 1000.0))
+    object_pose_rate: float = field(default=100.0, metadata=spec(
+        "Rate of /sim/object_poses in simulated time", "Hz", 1.0, 1000.0))
+    real_time_factor: float = field(default=1.0, metadata=spec(
+        "Simulated seconds per wall-clock second; 0 = as fast as possible", "1", 0.0, 100.0))
+    timestep: float = field(default=0.001, metadata=spec(
+        "Physics timestep", "s", 0.0002, 0.005))
+    pacing_period: float = field(default=0.0, metadata=spec(
+        "Wall-clock period of the pacing timer; 0 = one /joint_states period at the real-time "
+        "factor (at least 1 ms), so /clock arrives sample by sample, not in bursts",
+        "s", 0.0, 0.05))
+    seed: int = field(default=0, metadata=spec(
+        "Seed of the simulation's random generator", "1", 0, 2**31 - 1))
+
+
+def _pacing_period(settings: SimNodeSettings) -> float:
+    """[s] of wall time: one /joint_states period at the real-time factor, within
+    :data:`PACING_BOUNDS`: the pacing period when the parameter ``pacing_period`` is 0."""
+    rate = settings.joint_state_rate * max(settings.real_time_factor, 1e-9)
+    return min(max(1.0 / rate, PACING_BOUNDS[0]), PACING_BOUNDS[1])
 
 
 class _Samples:
@@ -96,55 +127,13 @@ class SimNode(Node):
     def __init__(self, *, run_loop: bool = True, **kwargs):
         """``run_loop`` False leaves stepping and publishing to the caller (in-process tests)."""
         super().__init__("sim_node", **kwargs)
-        robot = self.declare_parameter(
-            "robot",
-            "panda",
-            ParameterDescriptor(description="Arm + gripper: 'ur5e' (2F-140) or 'panda' (Franka hand)", read_only=True),
-        ).value
-        if robot not in ROBOTS:
-            raise ValueError(f"parameter robot must be one of {sorted(ROBOTS)}, got {robot!r}")
-        controller = self.declare_parameter(
-            "arm_controller",
-            "arm_controller",
-            ParameterDescriptor(description="Arm commands arrive on /<arm_controller>/commands", read_only=True),
-        ).value
-        can_xy = self.declare_parameter(
-            "can_position",
-            [0.45, -0.15],
-            ParameterDescriptor(description="Can base centre (x, y) on the table [m], world frame", read_only=True),
-        ).value
-        cup_xy = self.declare_parameter(
-            "cup_position",
-            [0.40, 0.15],
-            ParameterDescriptor(description="Cup base centre (x, y) on the table [m], world frame", read_only=True),
-        ).value
-        self.joint_state_rate = _float_param(
-            self, "joint_state_rate", 500.0, "Rate of /joint_states, /gripper_width and /clock [Hz of simulated time]", 1.0, 1000.0
-        )
-        self.object_pose_rate = _float_param(
-            self, "object_pose_rate", 100.0, "Rate of /sim/object_poses [Hz of simulated time]", 1.0, 1000.0
-        )
-        self.real_time_factor = _float_param(
-            self, "real_time_factor", 1.0, "Simulated seconds per wall-clock second; 0 = as fast as possible", 0.0, 100.0
-        )
-        timestep = _float_param(self, "timestep", 0.001, "Physics timestep [s]", 0.0002, 0.005)
-        pacing_period = _float_param(
-            self, "pacing_period", 0.0,
-            "Wall-clock period of the pacing timer [s]; 0 = one /joint_states period at the real-time "
-            "factor (at least 1 ms), so /clock arrives sample by sample, not in bursts", 0.0, 0.05
-        )
-        seed = self.declare_parameter(
-            "seed",
-            0,
-            ParameterDescriptor(
-                description="Seed of the simulation's random generator",
-                integer_range=[IntegerRange(from_value=0, to_value=2**31 - 1, step=1)],
-                read_only=True,
-            ),
-        ).value
-
-        scene = SceneConfig(can_position=tuple(can_xy), cup_position=tuple(cup_xy), timestep=timestep)
-        self.sim = Simulation(robot, scene=scene, seed=seed)
+        own = self.node_settings = declare_settings(self, SimNodeSettings)
+        self.joint_state_rate = own.joint_state_rate
+        self.object_pose_rate = own.object_pose_rate
+        self.real_time_factor = own.real_time_factor
+        scene = SceneConfig(can_position=own.can_position, cup_position=own.cup_position,
+                            timestep=own.timestep)
+        self.sim = Simulation(own.robot, scene=scene, seed=own.seed)
         self.n_arm = len(self.sim.info.arm_joint_names)
         self._dt = dt = self.sim.timestep
         self._steps_per_publish = max(1, int(round(1.0 / (self.joint_state_rate * dt))))
@@ -162,7 +151,8 @@ class SimNode(Node):
         # executor cost a callback); the services stay here and share the simulation under a lock.
         self._loop_node = loop_node(self)
         self._sim_lock = threading.Lock()
-        self._loop_node.create_subscription(Float64MultiArray, f"/{controller}/commands", self._on_arm_command, 10)
+        self._loop_node.create_subscription(Float64MultiArray, f"/{own.arm_controller}/commands",
+                                            self._on_arm_command, 10)
         self._loop_node.create_subscription(
             Float64MultiArray, "/gripper_controller/commands", self._on_gripper_command, 10
         )
@@ -175,10 +165,7 @@ class SimNode(Node):
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         # Nodes on simulated time tick when /clock arrives: publishing each sample when it is due
         # (not several per burst) keeps their timers, and the object-to-target latency, regular.
-        if pacing_period == 0.0:
-            rate = self.joint_state_rate * max(self.real_time_factor, 1e-9)
-            pacing_period = min(max(1.0 / rate, 0.001), 0.05)
-        self._tick_period = pacing_period
+        self._tick_period = own.pacing_period or _pacing_period(own)
         self._wall_origin = None
         self._sim_origin = 0.0
         self._loop_node.create_timer(self._tick_period, self._on_tick, clock=self._wall)
@@ -187,8 +174,8 @@ class SimNode(Node):
         if run_loop:
             self._wait_loop.start()
         self.get_logger().info(
-            f"simulating {robot} at {self.joint_state_rate:g} Hz state rate, real-time factor "
-            f"{self.real_time_factor:g}, arm commands on /{controller}/commands"
+            f"simulating {own.robot} at {self.joint_state_rate:g} Hz state rate, real-time factor "
+            f"{self.real_time_factor:g}, arm commands on /{own.arm_controller}/commands"
         )
 
     def destroy_node(self):
@@ -251,10 +238,11 @@ class SimNode(Node):
         now = time.monotonic()
         if self._wall_origin is None:
             self._wall_origin, self._sim_origin = now, self.sim.time
-        budget_end = now + 0.8 * self._tick_period if self.real_time_factor > 0 else now + 0.02
+        budget = TICK_BUDGET * self._tick_period if self.real_time_factor > 0 else FAST_TICK_BUDGET
+        budget_end = now + budget
         if self.real_time_factor > 0:
             target = self._sim_origin + self.real_time_factor * (now - self._wall_origin)
-            if target - self.sim.time > 0.25 * self.real_time_factor:
+            if target - self.sim.time > MAX_LAG * self.real_time_factor:
                 # Too far behind (machine busy): drop the backlog instead of spiralling.
                 self._wall_origin, self._sim_origin = now, self.sim.time
                 target = self.sim.time
@@ -354,17 +342,7 @@ class SimNode(Node):
 
 def main(args=None) -> None:
     """Console script ``sim_node``."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SimNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(SimNode, args)
 
 
 if __name__ == "__main__":

@@ -3,6 +3,9 @@
 Subscribes ``/sim/object_poses`` (ground truth, lfd_msgs/TrackedObjects) and publishes
 ``/tracked_objects`` (lfd_msgs/TrackedObjects) at ``rate`` for the objects named in ``objects``,
 with position noise, latency and drop-outs (:mod:`sim_bridge.tracking` does the work).
+Parameters: :class:`TrackObjectSettings` and the numbers of
+:class:`~sim_bridge.tracking.TrackerConfig`, declared read-only from their specs
+(:func:`dmp_lfd.ros.parameters.declare_settings`).
 
 Times: observation stamps are those of the ground truth (simulated time); the latency is counted
 on that time base, from the newest ground truth received. The publishing timer runs on the node's
@@ -11,23 +14,34 @@ clock, so with ``use_sim_time`` the rate is in simulated time.
 
 from __future__ import annotations
 
-import rclpy
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
+from dataclasses import dataclass, field, replace
+
 from rclpy.node import Node
 
 from lfd_msgs.msg import SceneObject, TrackedObjects
 
 from dmp_lfd.io.conversions import (RclpyTypes, pose_from_msg, pose_msg_from_pose,
                                    seconds_from_time, stamp_fields_from_seconds)
+from dmp_lfd.ros.parameters import declare_settings
+from dmp_lfd.ros.run import run_node
+from dmp_lfd.settings import spec
 
 from .tracking import ObjectTracker, TrackerConfig, parse_hidden_windows
 
-__all__ = ["TrackObjectNode", "main"]
+__all__ = ["TrackObjectNode", "TrackObjectSettings", "main"]
 
 
-def _range(lo, hi):
-    return [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+@dataclass
+class TrackObjectSettings:
+    """The node's own parameters (besides the numbers of
+    :class:`~sim_bridge.tracking.TrackerConfig`)."""
+
+    objects: tuple = field(default=("can", "cup"), metadata=spec(
+        "Names of the objects to track (empty = all)"))
+    rate: float = field(default=30.0, metadata=spec("Publishing rate", "Hz", 0.1, 1000.0))
+    hidden_windows: tuple = field(default=(), metadata=spec(
+        "Objects hidden for a time window, 'name:start:end' in observation time", "s",
+        type=tuple[str, ...]))
 
 
 class TrackObjectNode(Node):
@@ -35,63 +49,15 @@ class TrackObjectNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("track_object", **kwargs)
-        ro = dict(read_only=True)
-        objects = self.declare_parameter(
-            "objects",
-            ["can", "cup"],
-            ParameterDescriptor(description="Names of the objects to track (empty = all)", **ro),
-        ).value
-        rate = self.declare_parameter(
-            "rate", 30.0, ParameterDescriptor(description="Publishing rate [Hz]", floating_point_range=_range(0.1, 1000.0), **ro)
-        ).value
-        noise = self.declare_parameter(
-            "noise_std",
-            0.0,
-            ParameterDescriptor(description="Position noise standard deviation [m]", floating_point_range=_range(0.0, 1.0), **ro),
-        ).value
-        latency = self.declare_parameter(
-            "latency",
-            0.0,
-            ParameterDescriptor(description="Delay from observation to publication [s]", floating_point_range=_range(0.0, 10.0), **ro),
-        ).value
-        dropout = self.declare_parameter(
-            "dropout_probability",
-            0.0,
-            ParameterDescriptor(
-                description="Probability that an object is missing from one message", floating_point_range=_range(0.0, 1.0), **ro
-            ),
-        ).value
-        hidden = self.declare_parameter(
-            "hidden_windows",
-            [""],
-            ParameterDescriptor(
-                description="Objects hidden for a time window, 'name:start:end' [s of observation time]", **ro
-            ),
-        ).value
-        seed = self.declare_parameter(
-            "seed",
-            0,
-            ParameterDescriptor(
-                description="Seed of noise and drop-outs",
-                integer_range=[IntegerRange(from_value=0, to_value=2**31 - 1, step=1)],
-                **ro,
-            ),
-        ).value
+        own = self.node_settings = declare_settings(self, TrackObjectSettings)
+        config = declare_settings(self, TrackerConfig)
         self.frame_id = "world"
-        self.tracker = ObjectTracker(
-            TrackerConfig(
-                objects=[o for o in objects if o] or None,
-                noise_std=noise,
-                latency=latency,
-                dropout_probability=dropout,
-                hidden=parse_hidden_windows(hidden),
-                seed=seed,
-            )
-        )
+        self.tracker = ObjectTracker(replace(config, objects=list(own.objects) or None,
+                                             hidden=parse_hidden_windows(own.hidden_windows)))
         self._latest = None
         self.pub = self.create_publisher(TrackedObjects, "/tracked_objects", 10)
         self.create_subscription(TrackedObjects, "/sim/object_poses", self._on_truth, 10)
-        self.create_timer(1.0 / rate, self._on_timer)
+        self.create_timer(1.0 / own.rate, self._on_timer)
 
     def _on_truth(self, msg: TrackedObjects) -> None:
         t = seconds_from_time(msg.header.stamp)
@@ -122,17 +88,7 @@ class TrackObjectNode(Node):
 
 def main(args=None) -> None:
     """Console script ``track_object``."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = TrackObjectNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(TrackObjectNode, args)
 
 
 if __name__ == "__main__":

@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from dmp_lfd.settings import spec, validate
+
 __all__ = ["TrackerConfig", "HiddenWindow", "ObjectTracker", "parse_hidden_windows"]
 
 
@@ -48,7 +50,8 @@ def parse_hidden_windows(items) -> list:
 
 @dataclass
 class TrackerConfig:
-    """Imperfections of the simulated object recognition.
+    """Imperfections of the simulated object recognition; the numbers carry their specs
+    (:mod:`dmp_lfd.settings`), parameters of ``track_object``.
 
     Attributes
     ----------
@@ -67,19 +70,20 @@ class TrackerConfig:
     """
 
     objects: list | None = None
-    noise_std: float = 0.0
-    latency: float = 0.0
-    dropout_probability: float = 0.0
+    noise_std: float = field(default=0.0, metadata=spec(
+        "Position noise standard deviation", "m", 0.0, 1.0))
+    latency: float = field(default=0.0, metadata=spec(
+        "Delay from observation to publication", "s", 0.0, 10.0))
+    dropout_probability: float = field(default=0.0, metadata=spec(
+        "Probability that an object is missing from one message", "1", 0.0, 1.0))
     hidden: list = field(default_factory=list)
-    seed: int = 0
+    seed: int = field(default=0, metadata=spec(
+        "Seed of noise and drop-outs", "1", 0, 2**31 - 1))
 
     def __post_init__(self):
-        if self.noise_std < 0:
-            raise ValueError(f"noise_std must be >= 0, got {self.noise_std}")
-        if self.latency < 0:
-            raise ValueError(f"latency must be >= 0, got {self.latency}")
-        if not 0.0 <= self.dropout_probability <= 1.0:
-            raise ValueError(f"dropout_probability must be in [0, 1], got {self.dropout_probability}")
+        """Raise ``ValueError`` naming a field outside its spec
+        (:func:`dmp_lfd.settings.validate`)."""
+        validate(self)
 
 
 class ObjectTracker:

@@ -34,13 +34,16 @@ from dmp_lfd.execution.task_execution import (ExecuteErrorCode, ExecutionCommand
                                               ExecutionResult, ExecutionSettings, ExecutionState,
                                               TaskExecution,
                                               observation_fault)
+from dmp_lfd.settings import same_as, spec
 
 __all__ = ["LoopSettings", "LoopOutput", "ControlLoop"]
 
 
 @dataclass
 class LoopSettings:
-    """Timing of the loop. Every field is an ``execute_node`` parameter of the same name.
+    """Timing of the loop. Every field is an ``execute_node`` parameter of the same name
+    (:mod:`dmp_lfd.settings` specs; ``future_stamp_tolerance`` is the one of
+    :class:`~dmp_lfd.execution.task_execution.ExecutionSettings`).
 
     Attributes
     ----------
@@ -63,13 +66,24 @@ class LoopSettings:
         execution's :attr:`ExecutionSettings.future_stamp_tolerance`.
     """
 
-    control_rate: float = 500.0
-    feedback_rate: float = 20.0
-    joint_state_timeout: float = 0.25
-    joint_state_wall_timeout: float = 0.5
-    max_tick_gap: float = 0.1
-    watchdog_period: float = 0.05
-    future_stamp_tolerance: float = ExecutionSettings.future_stamp_tolerance
+    control_rate: float = field(default=500.0, metadata=spec(
+        "DMP steps per second on the node's clock", "Hz", 10.0, 2000.0))
+    feedback_rate: float = field(default=20.0, metadata=spec(
+        "Feedback messages a second", "Hz", 0.1, 500.0))
+    joint_state_timeout: float = field(default=0.25, metadata=spec(
+        "Joint states older than this abort", "s", 0.005, 10.0))
+    joint_state_wall_timeout: float = field(default=0.5, metadata=spec(
+        "Joint states not received for this long in wall time abort, whatever /clock does",
+        "s", 0.1, 10.0))
+    max_tick_gap: float = field(default=0.1, metadata=spec(
+        "Longest step the DMP integrates at once: a late tick integrates its real duration up "
+        "to this, a stall does not make the target leap (keep it above one control period)",
+        "s", 0.001, 1.0))
+    watchdog_period: float = field(default=0.05, metadata=spec(
+        "Wall time between two checks of joint_state_wall_timeout", "s", 0.001, 1.0))
+    future_stamp_tolerance: float = field(default=ExecutionSettings.future_stamp_tolerance,
+                                          metadata=same_as(ExecutionSettings,
+                                                           "future_stamp_tolerance"))
 
 
 @dataclass

@@ -32,7 +32,7 @@ Quaternions are **wxyz** (scalar first) everywhere in this module.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Sequence
 
 import numpy as np
@@ -45,6 +45,7 @@ from dmp_lfd.kinematics.ik_exceptions import (
     JointNotFound,
     TargetUnreachable,
 )
+from dmp_lfd.settings import spec
 
 
 __all__ = ["CartesianIK", "IKStatus", "IKSettings"]
@@ -270,7 +271,8 @@ def _dls_step(jac, pose, p_tgt, q_tgt, q, q_posture, lower, upper, dq_max, dampi
 
 @dataclass
 class IKSettings:
-    """Tunable numbers of :class:`CartesianIK` (the ROS node exposes each as a parameter).
+    """Tunable numbers of :class:`CartesianIK`, each with its spec (:mod:`dmp_lfd.settings`);
+    ``cartesian_controller`` declares each as a parameter (``posture_gain`` None as -1).
 
     Attributes
     ----------
@@ -294,12 +296,19 @@ class IKSettings:
         caught up), hence the default of 2 s.
     """
 
-    damping: float = 1e-4
-    posture_gain: float | None = None
-    position_margin: float = 0.02
-    position_tolerance: float = 0.005
-    orientation_tolerance: float = 0.03
-    unreachable_timeout: float = 2.0
+    damping: float = field(default=1e-4, metadata=spec(
+        "DLS damping added to J J^T", "m^2", 0.0, 1.0))
+    posture_gain: float | None = field(default=None, metadata=spec(
+        "Null-space posture rate; -1 = 2 on redundant arms, 0 otherwise", "1/s", 0.0, 100.0,
+        none=-1.0, type=float))
+    position_margin: float = field(default=0.02, metadata=spec(
+        "Distance kept from joint limits", "rad", 0.0, 0.5))
+    position_tolerance: float = field(default=0.005, metadata=spec(
+        "Residual position error counted as not followed", "m", 1e-5, 1.0))
+    orientation_tolerance: float = field(default=0.03, metadata=spec(
+        "Residual orientation error counted as not followed", "rad", 1e-5, 3.2))
+    unreachable_timeout: float = field(default=2.0, metadata=spec(
+        "Time a target may stay not followed", "s", 0.0, 10.0))
 
 
 @dataclass

@@ -77,10 +77,9 @@ class TargetUnreachable(IKError):
 
     Attributes
     ----------
-    position : ndarray, shape (3,)
-        Target position [m] in the model's world frame.
-    quaternion : ndarray, shape (4,)
-        Target orientation, unit quaternion **wxyz**.
+    position, quaternion : ndarray, shapes (3,) and (4,)
+        The target pose as given to ``solve`` or ``step``: position [m] in the model's world
+        frame, orientation as a unit quaternion **wxyz**.
     position_error : float
         Remaining distance [m].
     orientation_error : float

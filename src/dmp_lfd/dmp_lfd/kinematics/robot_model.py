@@ -536,100 +536,114 @@ def _rotate_columns(rot: np.ndarray, axis: np.ndarray, angles: np.ndarray) -> np
     return rot + s[:, :, None] * rk + (1.0 - c)[:, :, None] * rkk
 
 
+@jit
+def _matrix_rows(m):
+    """The 3x3 array ``m`` as a row-major 9-tuple of scalars (the kernel's matrix form)."""
+    return (m[0, 0], m[0, 1], m[0, 2], m[1, 0], m[1, 1], m[1, 2], m[2, 0], m[2, 1], m[2, 2])
+
+
+@jit
+def _matrix_product(a, b):
+    """``a @ b`` of 3x3 matrices given and returned as row-major 9-tuples."""
+    a00, a01, a02, a10, a11, a12, a20, a21, a22 = a
+    b00, b01, b02, b10, b11, b12, b20, b21, b22 = b
+    return (a00 * b00 + a01 * b10 + a02 * b20,
+            a00 * b01 + a01 * b11 + a02 * b21,
+            a00 * b02 + a01 * b12 + a02 * b22,
+            a10 * b00 + a11 * b10 + a12 * b20,
+            a10 * b01 + a11 * b11 + a12 * b21,
+            a10 * b02 + a11 * b12 + a12 * b22,
+            a20 * b00 + a21 * b10 + a22 * b20,
+            a20 * b01 + a21 * b11 + a22 * b21,
+            a20 * b02 + a21 * b12 + a22 * b22)
+
+
+@jit
+def _matrix_vector(a, x, y, z):
+    """``a @ (x, y, z)`` for a 3x3 matrix ``a`` given as a row-major 9-tuple."""
+    return (a[0] * x + a[1] * y + a[2] * z,
+            a[3] * x + a[4] * y + a[5] * z,
+            a[6] * x + a[7] * y + a[8] * z)
+
+
+@jit
+def _axis_rotation(ax, ay, az, angle):
+    """Rotation by ``angle`` [rad] about the unit axis ``(ax, ay, az)`` as a row-major 9-tuple.
+
+    Rodrigues' formula ``R = c I + (1 - c) a a^T + s [a]_x`` with ``c, s = cos, sin(angle)``.
+    """
+    c = np.cos(angle)
+    s = np.sin(angle)
+    v = 1.0 - c
+    return (c + ax * ax * v, ax * ay * v - az * s, ax * az * v + ay * s,
+            ay * ax * v + az * s, c + ay * ay * v, ay * az * v - ax * s,
+            az * ax * v - ay * s, az * ay * v + ax * s, c + az * az * v)
+
+
+@jit
+def _quaternion_from_rows(m):
+    """Unit quaternion ``(w, x, y, z)``, w >= 0, of a rotation given as a row-major 9-tuple.
+
+    Shepperd's method, as :func:`dmp_lfd.transforms.quaternion_from_matrix`.
+    """
+    t00, t01, t02, t10, t11, t12, t20, t21, t22 = m
+    tr = t00 + t11 + t22
+    if tr >= t00 and tr >= t11 and tr >= t22:
+        s4 = 2.0 * np.sqrt(1.0 + tr)
+        w, x, y, z = 0.25 * s4, (t21 - t12) / s4, (t02 - t20) / s4, (t10 - t01) / s4
+    elif t00 >= t11 and t00 >= t22:
+        s4 = 2.0 * np.sqrt(1.0 + t00 - t11 - t22)
+        w, x, y, z = (t21 - t12) / s4, 0.25 * s4, (t01 + t10) / s4, (t02 + t20) / s4
+    elif t11 >= t22:
+        s4 = 2.0 * np.sqrt(1.0 - t00 + t11 - t22)
+        w, x, y, z = (t02 - t20) / s4, (t01 + t10) / s4, 0.25 * s4, (t12 + t21) / s4
+    else:
+        s4 = 2.0 * np.sqrt(1.0 - t00 - t11 + t22)
+        w, x, y, z = (t10 - t01) / s4, (t02 + t20) / s4, (t12 + t21) / s4, 0.25 * s4
+    norm = np.sqrt(w * w + x * x + y * y + z * z)
+    if w < 0.0:
+        norm = -norm
+    return w / norm, x / norm, y / norm, z / norm
+
+
 def _chain_fk_python(full, idx_q, r_pl, p_pl, prismatic, axes, r_frame, p_frame):
     """Per-sample serial-chain FK straight to (positions (n, 3), quaternions wxyz (n, 4)).
 
-    Compiled with numba when available; written as scalar loops with the rotation in nine locals
-    for that reason. Same math as :meth:`RobotModel._chain_fk` and :func:`quaternion_from_matrix`.
+    Compiled with numba when available; written as scalar loops, with each rotation a 9-tuple of
+    scalars through the small compiled helpers above, for that reason. Same math as
+    :meth:`RobotModel._chain_fk` and :func:`quaternion_from_matrix`.
     """
     n = full.shape[0]
     nj = idx_q.shape[0]
     pos_out = np.empty((n, 3))
     quat_out = np.empty((n, 4))
     for i in range(n):
-        r00, r01, r02 = 1.0, 0.0, 0.0
-        r10, r11, r12 = 0.0, 1.0, 0.0
-        r20, r21, r22 = 0.0, 0.0, 1.0
+        r = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
         px, py, pz = 0.0, 0.0, 0.0
         for j in range(nj):
-            a0, a1, a2 = p_pl[j, 0], p_pl[j, 1], p_pl[j, 2]
-            px += r00 * a0 + r01 * a1 + r02 * a2
-            py += r10 * a0 + r11 * a1 + r12 * a2
-            pz += r20 * a0 + r21 * a1 + r22 * a2
-            m = r_pl[j]
-            t00 = r00 * m[0, 0] + r01 * m[1, 0] + r02 * m[2, 0]
-            t01 = r00 * m[0, 1] + r01 * m[1, 1] + r02 * m[2, 1]
-            t02 = r00 * m[0, 2] + r01 * m[1, 2] + r02 * m[2, 2]
-            t10 = r10 * m[0, 0] + r11 * m[1, 0] + r12 * m[2, 0]
-            t11 = r10 * m[0, 1] + r11 * m[1, 1] + r12 * m[2, 1]
-            t12 = r10 * m[0, 2] + r11 * m[1, 2] + r12 * m[2, 2]
-            t20 = r20 * m[0, 0] + r21 * m[1, 0] + r22 * m[2, 0]
-            t21 = r20 * m[0, 1] + r21 * m[1, 1] + r22 * m[2, 1]
-            t22 = r20 * m[0, 2] + r21 * m[1, 2] + r22 * m[2, 2]
+            dx, dy, dz = _matrix_vector(r, p_pl[j, 0], p_pl[j, 1], p_pl[j, 2])
+            px += dx
+            py += dy
+            pz += dz
+            r = _matrix_product(r, _matrix_rows(r_pl[j]))
             qj = full[i, idx_q[j]]
             ax, ay, az = axes[j, 0], axes[j, 1], axes[j, 2]
             if prismatic[j]:
-                px += (t00 * ax + t01 * ay + t02 * az) * qj
-                py += (t10 * ax + t11 * ay + t12 * az) * qj
-                pz += (t20 * ax + t21 * ay + t22 * az) * qj
-                r00, r01, r02, r10, r11, r12, r20, r21, r22 = t00, t01, t02, t10, t11, t12, t20, t21, t22
-                continue
-            c = np.cos(qj)
-            s = np.sin(qj)
-            v = 1.0 - c
-            m00 = c + ax * ax * v
-            m01 = ax * ay * v - az * s
-            m02 = ax * az * v + ay * s
-            m10 = ay * ax * v + az * s
-            m11 = c + ay * ay * v
-            m12 = ay * az * v - ax * s
-            m20 = az * ax * v - ay * s
-            m21 = az * ay * v + ax * s
-            m22 = c + az * az * v
-            r00 = t00 * m00 + t01 * m10 + t02 * m20
-            r01 = t00 * m01 + t01 * m11 + t02 * m21
-            r02 = t00 * m02 + t01 * m12 + t02 * m22
-            r10 = t10 * m00 + t11 * m10 + t12 * m20
-            r11 = t10 * m01 + t11 * m11 + t12 * m21
-            r12 = t10 * m02 + t11 * m12 + t12 * m22
-            r20 = t20 * m00 + t21 * m10 + t22 * m20
-            r21 = t20 * m01 + t21 * m11 + t22 * m21
-            r22 = t20 * m02 + t21 * m12 + t22 * m22
+                dx, dy, dz = _matrix_vector(r, ax, ay, az)
+                px += dx * qj
+                py += dy * qj
+                pz += dz * qj
+            else:
+                r = _matrix_product(r, _axis_rotation(ax, ay, az, qj))
         a0, a1, a2 = p_frame[0], p_frame[1], p_frame[2]
-        pos_out[i, 0] = px + r00 * a0 + r01 * a1 + r02 * a2
-        pos_out[i, 1] = py + r10 * a0 + r11 * a1 + r12 * a2
-        pos_out[i, 2] = pz + r20 * a0 + r21 * a1 + r22 * a2
-        m = r_frame
-        t00 = r00 * m[0, 0] + r01 * m[1, 0] + r02 * m[2, 0]
-        t01 = r00 * m[0, 1] + r01 * m[1, 1] + r02 * m[2, 1]
-        t02 = r00 * m[0, 2] + r01 * m[1, 2] + r02 * m[2, 2]
-        t10 = r10 * m[0, 0] + r11 * m[1, 0] + r12 * m[2, 0]
-        t11 = r10 * m[0, 1] + r11 * m[1, 1] + r12 * m[2, 1]
-        t12 = r10 * m[0, 2] + r11 * m[1, 2] + r12 * m[2, 2]
-        t20 = r20 * m[0, 0] + r21 * m[1, 0] + r22 * m[2, 0]
-        t21 = r20 * m[0, 1] + r21 * m[1, 1] + r22 * m[2, 1]
-        t22 = r20 * m[0, 2] + r21 * m[1, 2] + r22 * m[2, 2]
-        # Shepperd's method, w >= 0
-        tr = t00 + t11 + t22
-        if tr >= t00 and tr >= t11 and tr >= t22:
-            s4 = 2.0 * np.sqrt(1.0 + tr)
-            w, x, y, z = 0.25 * s4, (t21 - t12) / s4, (t02 - t20) / s4, (t10 - t01) / s4
-        elif t00 >= t11 and t00 >= t22:
-            s4 = 2.0 * np.sqrt(1.0 + t00 - t11 - t22)
-            w, x, y, z = (t21 - t12) / s4, 0.25 * s4, (t01 + t10) / s4, (t02 + t20) / s4
-        elif t11 >= t22:
-            s4 = 2.0 * np.sqrt(1.0 - t00 + t11 - t22)
-            w, x, y, z = (t02 - t20) / s4, (t01 + t10) / s4, 0.25 * s4, (t12 + t21) / s4
-        else:
-            s4 = 2.0 * np.sqrt(1.0 - t00 - t11 + t22)
-            w, x, y, z = (t10 - t01) / s4, (t02 + t20) / s4, (t12 + t21) / s4, 0.25 * s4
-        norm = np.sqrt(w * w + x * x + y * y + z * z)
-        if w < 0.0:
-            norm = -norm
-        quat_out[i, 0] = w / norm
-        quat_out[i, 1] = x / norm
-        quat_out[i, 2] = y / norm
-        quat_out[i, 3] = z / norm
+        pos_out[i, 0] = px + r[0] * a0 + r[1] * a1 + r[2] * a2
+        pos_out[i, 1] = py + r[3] * a0 + r[4] * a1 + r[5] * a2
+        pos_out[i, 2] = pz + r[6] * a0 + r[7] * a1 + r[8] * a2
+        w, x, y, z = _quaternion_from_rows(_matrix_product(r, _matrix_rows(r_frame)))
+        quat_out[i, 0] = w
+        quat_out[i, 1] = x
+        quat_out[i, 2] = y
+        quat_out[i, 3] = z
     return pos_out, quat_out
 
 

@@ -196,42 +196,7 @@ def _check_gripper_width(width: np.ndarray, limits: LearningLimits) -> None:
         )
 
 
-def validate_demonstration(
-    demo: Demonstration,
-    max_samples: int | None = None,
-    limits: LearningLimits | None = None,
-) -> Demonstration:
-    """Check a demonstration; normalise its quaternions in place and return it.
-
-    Parameters
-    ----------
-    demo : Demonstration
-    max_samples : int, optional
-        Overrides ``limits.max_samples``.
-    limits : LearningLimits, optional
-        Bounds on the request; default :class:`~dmp_lfd.learning.parameters.LearningLimits` ().
-
-    Raises
-    ------
-    LearningError
-        In the order checked: ``DEMONSTRATION_TOO_LARGE`` (more than ``max_samples`` samples,
-        ``max_joints`` joints or ``max_objects`` objects), ``ROBOT_DESCRIPTION_TOO_LARGE`` (text
-        longer than ``max_description_size`` bytes), ``EMPTY_DEMONSTRATION`` (fewer than 2 samples),
-        ``NO_SEGMENTS`` (fewer than :data:`MIN_SEGMENT_SAMPLES`), ``INCONSISTENT_LENGTHS``,
-        ``NON_FINITE_VALUES``, ``DEMONSTRATION_TOO_LONG`` (more than ``max_duration`` [s]),
-        ``TIME_NOT_INCREASING``, ``SAMPLE_SPACING_TOO_SMALL`` (two samples closer than
-        ``min_sample_spacing`` [s]), ``INVALID_GRIPPER_WIDTH`` (outside 0 ..
-        ``max_gripper_width`` [m]), ``DUPLICATE_JOINT_NAME``, ``INVALID_QUATERNION``,
-        ``NO_OBJECTS``, ``DUPLICATE_OBJECT_NAME``, ``INVALID_ROBOT_DESCRIPTION`` when neither
-        poses nor a robot description are given, or ``UNKNOWN_FRAME``.
-    """
-    limits = limits or LearningLimits()
-    if max_samples is not None:
-        limits = replace(limits, max_samples=int(max_samples))
-    t = np.asarray(demo.t, dtype=float)
-    n = t.shape[0] if t.ndim == 1 else -1
-    check_sizes(n, len(demo.joint_names), len(demo.object_names), limits)
-    _check_description_length(demo.robot_description, limits)
+def _check_sample_count(n: int) -> None:
     if n < 2:
         raise LearningError(
             ErrorCode.EMPTY_DEMONSTRATION,
@@ -240,8 +205,13 @@ def validate_demonstration(
     if n < MIN_SEGMENT_SAMPLES:
         raise LearningError(
             ErrorCode.NO_SEGMENTS,
-            f"joint_trajectory.points: {n} samples, a segment needs at least {MIN_SEGMENT_SAMPLES}",
+            f"joint_trajectory.points: {n} samples, a segment needs at least "
+            f"{MIN_SEGMENT_SAMPLES}",
         )
+
+
+def _check_shapes(demo: Demonstration, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``INCONSISTENT_LENGTHS`` checks; the joint positions and gripper widths as arrays."""
     jp = np.asarray(demo.joint_positions, dtype=float)
     if jp.ndim != 2 or jp.shape != (n, len(demo.joint_names)):
         raise LearningError(
@@ -269,7 +239,13 @@ def validate_demonstration(
         )
     m = len(demo.object_names)
     if np.shape(demo.object_positions) != (m, 3) or np.shape(demo.object_quaternions) != (m, 4):
-        raise LearningError(ErrorCode.INCONSISTENT_LENGTHS, "objects: pose arrays do not match names")
+        raise LearningError(ErrorCode.INCONSISTENT_LENGTHS,
+                            "objects: pose arrays do not match names")
+    return jp, width
+
+
+def _check_all_finite(demo: Demonstration, t: np.ndarray, jp: np.ndarray,
+                      width: np.ndarray) -> None:
     _finite("joint_trajectory.points[].time_from_start", t)
     _finite("joint_trajectory.points[].positions", jp)
     _finite("gripper_width", width)
@@ -278,6 +254,9 @@ def validate_demonstration(
         _finite("end_effector_poses.orientation", demo.quaternions)
     _finite("objects[].pose.position", demo.object_positions)
     _finite("objects[].pose.orientation", demo.object_quaternions)
+
+
+def _check_times(t: np.ndarray, limits: LearningLimits) -> None:
     _check_duration(t, limits)
     dts = np.diff(t)
     if np.any(dts <= 0.0):
@@ -288,22 +267,21 @@ def validate_demonstration(
             f"points[{i}] ({t[i]:.9g} s)",
         )
     _check_spacing(dts, limits)
-    _check_gripper_width(width, limits)
-    _check_joint_names(demo.joint_names)
-    if demo.has_poses:
-        demo.quaternions = _unit("end_effector_poses.orientation", np.asarray(demo.quaternions, float))
-    if m == 0:
-        raise LearningError(ErrorCode.NO_OBJECTS, "objects: empty, at least one object is needed")
-    demo.object_quaternions = _unit("objects[].pose.orientation",
-                                    np.asarray(demo.object_quaternions, float))
+
+
+def _check_object_names(names) -> None:
     seen = set()
-    for k, name in enumerate(demo.object_names):
+    for k, name in enumerate(names):
         if not name:
             raise LearningError(ErrorCode.DUPLICATE_OBJECT_NAME, f"objects[{k}].name is empty")
         if name in seen:
             raise LearningError(ErrorCode.DUPLICATE_OBJECT_NAME,
                                 f"objects[{k}].name {name!r} appears more than once")
         seen.add(name)
+
+
+def _check_pose_source(demo: Demonstration) -> None:
+    """Without poses, forward kinematics needs a robot description and a frame."""
     if not demo.has_poses and not demo.robot_description:
         raise LearningError(
             ErrorCode.INVALID_ROBOT_DESCRIPTION,
@@ -312,6 +290,59 @@ def validate_demonstration(
         )
     if not demo.has_poses and not demo.end_effector_frame:
         raise LearningError(ErrorCode.UNKNOWN_FRAME, "end_effector_frame is empty")
+
+
+def validate_demonstration(
+    demo: Demonstration,
+    max_samples: int | None = None,
+    limits: LearningLimits | None = None,
+) -> Demonstration:
+    """Check a demonstration; normalise its quaternions in place and return it.
+
+    Parameters
+    ----------
+    demo : Demonstration
+    max_samples : int, optional
+        Overrides ``limits.max_samples``.
+    limits : LearningLimits, optional
+        Bounds on the request; default :class:`~dmp_lfd.learning.parameters.LearningLimits` ().
+
+    Raises
+    ------
+    LearningError
+        In the order checked: ``DEMONSTRATION_TOO_LARGE`` (more than ``max_samples`` samples,
+        ``max_joints`` joints or ``max_objects`` objects), ``ROBOT_DESCRIPTION_TOO_LARGE`` (text
+        longer than ``max_description_size`` bytes), ``EMPTY_DEMONSTRATION`` (fewer than 2
+        samples), ``NO_SEGMENTS`` (fewer than :data:`MIN_SEGMENT_SAMPLES`),
+        ``INCONSISTENT_LENGTHS``, ``NON_FINITE_VALUES``, ``DEMONSTRATION_TOO_LONG`` (more than
+        ``max_duration`` [s]), ``TIME_NOT_INCREASING``, ``SAMPLE_SPACING_TOO_SMALL`` (two samples
+        closer than ``min_sample_spacing`` [s]), ``INVALID_GRIPPER_WIDTH`` (outside 0 ..
+        ``max_gripper_width`` [m]), ``DUPLICATE_JOINT_NAME``, ``INVALID_QUATERNION``,
+        ``NO_OBJECTS``, ``DUPLICATE_OBJECT_NAME``, ``INVALID_ROBOT_DESCRIPTION`` when neither poses
+        nor a robot description are given, or ``UNKNOWN_FRAME``.
+    """
+    limits = limits or LearningLimits()
+    if max_samples is not None:
+        limits = replace(limits, max_samples=int(max_samples))
+    t = np.asarray(demo.t, dtype=float)
+    n = t.shape[0] if t.ndim == 1 else -1
+    check_sizes(n, len(demo.joint_names), len(demo.object_names), limits)
+    _check_description_length(demo.robot_description, limits)
+    _check_sample_count(n)
+    jp, width = _check_shapes(demo, n)
+    _check_all_finite(demo, t, jp, width)
+    _check_times(t, limits)
+    _check_gripper_width(width, limits)
+    _check_joint_names(demo.joint_names)
+    if demo.has_poses:
+        demo.quaternions = _unit("end_effector_poses.orientation",
+                                 np.asarray(demo.quaternions, float))
+    if not demo.object_names:
+        raise LearningError(ErrorCode.NO_OBJECTS, "objects: empty, at least one object is needed")
+    demo.object_quaternions = _unit("objects[].pose.orientation",
+                                    np.asarray(demo.object_quaternions, float))
+    _check_object_names(demo.object_names)
+    _check_pose_source(demo)
     demo.t = t
     demo.joint_positions = jp
     demo.gripper_width = width

@@ -48,28 +48,50 @@ def _band_axes(ax, t, raw, smooth, threshold, unit, label):
     for y in (threshold, -threshold):
         ax.axhline(y, color="0.35", lw=0.9, ls="-")
     ax.axhspan(-threshold, threshold, color="0.8", alpha=0.5, lw=0, zorder=2, label="noise band")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel(unit)
-    ax.grid(True, alpha=0.3)
     lim = max(3.0 * threshold, 1.15 * float(np.max(np.abs(smooth))) if smooth.size else 0.0)
     ax.set_ylim(-lim, lim)
+    _time_axes(ax, t, unit)
+
+
+def _time_axes(ax, t, ylabel: str) -> None:
+    """Label a plot over the demonstration's time ``t`` [s] and fit its x range to it."""
     ax.set_xlim(t[0], t[-1])
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+
+
+def _cluster_spans(ax, t, clusters, color: str, label: str) -> None:
+    """Shade each cluster's time span; ``label`` names the first one in the legend."""
+    for k, c in enumerate(clusters):
+        ax.axvspan(t[c.first], t[c.last], color=color, alpha=0.3, lw=0, zorder=3,
+                   label=label if k == 0 else None)
+
+
+def _band_figure(seg, raw, smooth, threshold, unit, label, clusters, cluster_label):
+    """A figure of one velocity: :func:`_band_axes` and its clusters; returns (fig, ax)."""
+    fig = Figure(figsize=(10, 5.0))
+    ax = fig.add_subplot()
+    _band_axes(ax, seg.t, raw, smooth, threshold, unit, label)
+    _cluster_spans(ax, seg.t, clusters, "tab:blue", cluster_label)
+    return fig, ax
+
+
+def _finish(fig: Figure, ax, title: str, legend_y: float = -0.16, ncol: int = 4) -> Figure:
+    """Title, the legend centred below the axes, and a tight layout."""
+    ax.set_title(title)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, legend_y), fontsize=8, ncol=ncol)
+    fig.tight_layout()
+    return fig
 
 
 def _gripper_figure(result: LearningResult) -> Figure:
     seg = result.segmentation
-    p = seg.parameters
-    t = seg.t
-    fig = Figure(figsize=(10, 5.0))
-    ax = fig.add_subplot()
-    _band_axes(ax, t, seg.gripper_velocity, seg.gripper_velocity_smooth,
-               p.gripper_change_threshold, "gripper width velocity [m/s]", "dΓ/dt")
-    for k, c in enumerate(seg.gripper_clusters):
-        ax.axvspan(t[c.first], t[c.last], color="tab:blue", alpha=0.3, lw=0, zorder=3,
-                   label="gripper action (cluster)" if k == 0 else None)
-    for k, c in enumerate(seg.gripper_clusters_rejected):
-        ax.axvspan(t[c.first], t[c.last], color="tab:orange", alpha=0.3, lw=0, zorder=3,
-                   label="too short (rejected)" if k == 0 else None)
+    fig, ax = _band_figure(seg, seg.gripper_velocity, seg.gripper_velocity_smooth,
+                           seg.parameters.gripper_change_threshold,
+                           "gripper width velocity [m/s]", "dΓ/dt", seg.gripper_clusters,
+                           "gripper action (cluster)")
+    _cluster_spans(ax, seg.t, seg.gripper_clusters_rejected, "tab:orange", "too short (rejected)")
     shown = set()
     for ev in seg.events:
         if ev.kind != EventKind.GRIPPER:
@@ -82,10 +104,7 @@ def _gripper_figure(result: LearningResult) -> Figure:
         shown.add(name)
         ax.annotate(f"{ev.object or '-'}", (ev.time, 0.0), textcoords="offset points",
                     xytext=(6, 10), fontsize=8)
-    ax.set_title("Gripper events (thesis Fig. 3.4 / 4.4a)")
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), fontsize=8, ncol=4)
-    fig.tight_layout()
-    return fig
+    return _finish(fig, ax, "Gripper events (thesis Fig. 3.4 / 4.4a)")
 
 
 def _manipulation_lines(ax, seg, y, color="m", style="-"):
@@ -98,15 +117,9 @@ def _manipulation_lines(ax, seg, y, color="m", style="-"):
 
 def _roll_figure(result: LearningResult) -> Figure:
     seg = result.segmentation
-    p = seg.parameters
-    t = seg.t
-    fig = Figure(figsize=(10, 5.0))
-    ax = fig.add_subplot()
-    _band_axes(ax, t, seg.roll_velocity, seg.roll_velocity_smooth,
-               p.roll_angle_change_threshold, "roll velocity [rad/s]", "dΦ/dt")
-    for k, c in enumerate(seg.rotation_clusters):
-        ax.axvspan(t[c.first], t[c.last], color="tab:blue", alpha=0.3, lw=0, zorder=3,
-                   label="rotation (cluster)" if k == 0 else None)
+    fig, ax = _band_figure(seg, seg.roll_velocity, seg.roll_velocity_smooth,
+                           seg.parameters.roll_angle_change_threshold, "roll velocity [rad/s]",
+                           "dΦ/dt", seg.rotation_clusters, "rotation (cluster)")
     ylim = ax.get_ylim()
     _manipulation_lines(ax, seg, 0.8 * ylim[1])
     ax.plot([], [], color="m", lw=1.8, label="object manipulated")
@@ -116,10 +129,8 @@ def _roll_figure(result: LearningResult) -> Figure:
                 label="rotation event (start)")
     else:
         ax.text(0.5, 0.08, "no rotation event", transform=ax.transAxes, ha="center", color="0.3")
-    ax.set_title("Rotation events while an object is held (thesis Fig. 3.5 / 4.4b / 4.7b)")
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), fontsize=8, ncol=4)
-    fig.tight_layout()
-    return fig
+    return _finish(fig, ax,
+                   "Rotation events while an object is held (thesis Fig. 3.5 / 4.4b / 4.7b)")
 
 
 def _distance_figure(result: LearningResult) -> Figure:
@@ -150,15 +161,10 @@ def _distance_figure(result: LearningResult) -> Figure:
     for c in seg.proximity_candidates:
         ax.axvspan(c.time - p.min_segment_duration, c.time + p.min_segment_duration,
                    ymax=0.04, color=_CANDIDATE_STYLE[c.status][0], alpha=0.5, lw=0)
-    ax.set_xlim(t[0], t[-1])
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("distance to end effector [m]")
-    ax.grid(True, alpha=0.3)
-    ax.set_title("Proximity candidates (thesis Fig. 3.7 / 4.4c / 4.7c); "
-                 f"bars: ±min_segment_duration {p.min_segment_duration:g} s")
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), fontsize=8, ncol=3)
-    fig.tight_layout()
-    return fig
+    _time_axes(ax, t, "distance to end effector [m]")
+    return _finish(fig, ax, "Proximity candidates (thesis Fig. 3.7 / 4.4c / 4.7c); "
+                   f"bars: ±min_segment_duration {p.min_segment_duration:g} s",
+                   legend_y=-0.14, ncol=3)
 
 
 def _trajectory_figure(result: LearningResult) -> Figure:

@@ -202,6 +202,24 @@ def _approach_and_grasp(b: _Builder, obj: np.ndarray, reference: str) -> None:
     b.hold(0.2)
 
 
+def _release(b: _Builder, reference: str) -> None:
+    """Pause, open the gripper (the release event refers to ``reference``), pause."""
+    b.hold(0.3)
+    b.grip(0.7, OPEN, reference)
+    b.hold(0.2)
+
+
+def _home_and_record(b: _Builder, rate: float, noise: bool, seed: int, extra_events=()):
+    """Go home and rest; ``(demonstration, true events in time order, the END event last)``."""
+    b.move(3.0, pos=HOME)
+    b.hold(1.0)
+    demo = _noisy_demo(b, rate, noise, seed, [("can", CAN), ("cup", CUP)])
+    events = sorted(b.events + list(extra_events)
+                    + [TrueEvent(b.now, EventKind.END, GripperAction.NONE, "")],
+                    key=lambda e: e.time)
+    return demo, events
+
+
 def coke_in_cup(rate: float = 1000.0, noise: bool = True, seed: int = 0) -> SyntheticDemo:
     """Thesis experiment I (section 4.2.2, Figs. 4.3 and 4.4), about 33 s."""
     place = CUP + [0.0, -0.11, 0.02]             # the can near the cup
@@ -211,21 +229,14 @@ def coke_in_cup(rate: float = 1000.0, noise: bool = True, seed: int = 0) -> Synt
     b.move(2.0, pos=b.pos + [0.0, 0.0, 0.15])
     b.move(2.5, pos=place + GRASP_OFFSET + [0.0, 0.0, 0.12])
     b.move(1.5, pos=place + GRASP_OFFSET)
-    b.hold(0.3)
-    b.grip(0.7, OPEN, "cup")                    # the held can is excluded: the cup
-    b.hold(0.2)
+    _release(b, "cup")                           # the held can is excluded: the cup
     b.move(1.5, pos=place + GRASP_OFFSET + [-0.15, 0.0, 0.06])
     b.hold(0.5)
     _approach_and_grasp(b, place, "can")         # the can at its updated position
     b.move(2.0, pos=b.pos + [0.0, 0.0, 0.14])
     b.move(2.5, pos=CUP + GRASP_OFFSET + [0.0, 0.0, 0.10])
-    b.hold(0.3)
-    b.grip(0.7, OPEN, "cup")
-    b.hold(0.2)
-    b.move(3.0, pos=HOME)
-    b.hold(1.0)
-    demo = _noisy_demo(b, rate, noise, seed, [("can", CAN), ("cup", CUP)])
-    events = b.events + [TrueEvent(b.now, EventKind.END, GripperAction.NONE, "")]
+    _release(b, "cup")
+    demo, events = _home_and_record(b, rate, noise, seed)
     g = [e.time for e in b.events]
     candidates = [  # thesis Fig. 4.4c: every candidate is too close to a gripper event
         ("can", g[0], {"too_close", "manipulated"}),
@@ -253,13 +264,8 @@ def pouring(rate: float = 1000.0, noise: bool = True, seed: int = 0) -> Syntheti
     b.move(1.5, pos=b.pos + [0.0, -0.05, 0.08])
     b.move(2.5, pos=back + GRASP_OFFSET + [0.0, 0.0, 0.10])
     b.move(1.5, pos=back + GRASP_OFFSET)
-    b.hold(0.3)
-    b.grip(0.7, OPEN, "cup")                    # the held can is excluded (thesis Fig. 4.6a: (2))
-    b.hold(0.2)
-    b.move(3.0, pos=HOME)
-    b.hold(1.0)
-    demo = _noisy_demo(b, rate, noise, seed, [("can", CAN), ("cup", CUP)])
-    events = b.events + [TrueEvent(b.now, EventKind.END, GripperAction.NONE, "")]
+    _release(b, "cup")                           # the held can is excluded (thesis Fig. 4.6a: (2))
+    demo, events = _home_and_record(b, rate, noise, seed)
     g = [e.time for e in b.events]
     candidates = [  # thesis Fig. 4.7c: one too close to an event (blue), one manipulated (red)
         ("can", g[0], {"too_close", "manipulated"}),
@@ -278,24 +284,12 @@ def touch(rate: float = 1000.0, noise: bool = True, seed: int = 0) -> SyntheticD
     b.move(1.0, pos=near_cup)
     t_touch = b.now
     b.move(1.0, pos=near_cup + [-0.04, 0.0, 0.01])
-    b.move(2.5, pos=CAN + GRASP_OFFSET + [-0.12, 0.0, 0.06])
-    b.move(1.5, pos=CAN + GRASP_OFFSET + [-0.03, 0.0, 0.0])
-    b.move(1.0, pos=CAN + GRASP_OFFSET)
-    b.grip(0.7, CLOSED, "can")
-    b.hold(0.2)
+    _approach_and_grasp(b, CAN, "can")
     b.move(2.5, pos=CAN + GRASP_OFFSET + [0.0, -0.1, 0.1])
     b.move(1.5, pos=CAN + GRASP_OFFSET + [0.0, -0.1, 0.0])
-    b.hold(0.3)
-    b.grip(0.7, OPEN, "cup")                    # the held can is excluded: the cup
-    b.hold(0.2)
-    b.move(3.0, pos=HOME)
-    b.hold(1.0)
-    demo = _noisy_demo(b, rate, noise, seed, [("can", CAN), ("cup", CUP)])
-    events = sorted(
-        b.events + [TrueEvent(t_touch, EventKind.PROXIMITY, GripperAction.NONE, "cup"),
-                    TrueEvent(b.now, EventKind.END, GripperAction.NONE, "")],
-        key=lambda e: e.time,
-    )
+    _release(b, "cup")                           # the held can is excluded: the cup
+    demo, events = _home_and_record(
+        b, rate, noise, seed, [TrueEvent(t_touch, EventKind.PROXIMITY, GripperAction.NONE, "cup")])
     return SyntheticDemo(demo, events, [("cup", t_touch, {"accepted"})])
 
 

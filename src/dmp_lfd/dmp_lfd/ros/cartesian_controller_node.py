@@ -25,6 +25,10 @@ own, possibly simulated, clock), or from the node's clock for unstamped targets.
 no simulated time: :func:`dmp_lfd.ros.pipeline.start_pipeline` runs it without ``use_sim_time``,
 which spares it a /clock callback every 2 ms.
 
+Parameters: :class:`~dmp_lfd.ros.parameters.ArmSettings`, :class:`ControllerSettings` and
+:class:`~dmp_lfd.kinematics.ik.IKSettings` (``posture_gain`` -1: automatic), each declared
+read-only from its spec (:func:`dmp_lfd.ros.parameters.declare_settings`).
+
 The two subscriptions belong to a companion node ``<name>_loop`` served by a
 :class:`~dmp_lfd.ros.wait_loop.WaitLoop` in a thread of its own (a fifth of rclpy's executor cost a
 message); the parameters stay on this node.
@@ -33,12 +37,10 @@ message); the parameters stay on this node.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import PoseStamped
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
@@ -48,18 +50,17 @@ from dmp_lfd.kinematics.ik import CartesianIK, IKSettings
 from dmp_lfd.kinematics.robots import builtin_robot
 from dmp_lfd.kinematics.ik_exceptions import IKError
 from dmp_lfd.ros.lean_topics import lean_publisher, lean_subscription
+from dmp_lfd.ros.parameters import ArmSettings, declare_settings
+from dmp_lfd.ros.run import run_node
 from dmp_lfd.ros.wait_loop import WaitLoop, loop_node
+from dmp_lfd.settings import spec
 
-__all__ = ["CartesianControllerNode", "main", "declare_float", "default_joint_names"]
+__all__ = ["CartesianControllerNode", "ControllerSettings", "main", "default_joint_names"]
 
-
-def declare_float(node: Node, name: str, value: float, description: str, lo: float, hi: float,
-                  read_only: bool = True) -> float:
-    """Declare a float parameter with a description and a range; return its value."""
-    node.declare_parameter(name, float(value), ParameterDescriptor(
-        description=description, read_only=read_only,
-        floating_point_range=[FloatingPointRange(from_value=float(lo), to_value=float(hi))]))
-    return float(node.get_parameter(name).value)
+UNMEASURED_GRACE = 1.0  # [s] of targets without joint states before that is reported
+SHORT_GAP = 2.0  # [s] a restart after a shorter gap keeps the time the target was not followed
+RESTART_STEP = 0.002  # [s] the IK step of the first target after a restart
+STEP_BOUNDS = (1e-4, 0.05)  # [s] shortest and longest IK step between two targets
 
 
 def default_joint_names(description: str) -> list[str]:
@@ -81,62 +82,54 @@ def default_velocity_limits(description: str, n: int) -> list[float]:
     return list(info.velocity_limits) if info and len(info.velocity_limits) == n else []
 
 
+@dataclass
+class ControllerSettings:
+    """The node's own parameters (besides :class:`~dmp_lfd.ros.parameters.ArmSettings` and
+    :class:`~dmp_lfd.kinematics.ik.IKSettings`)."""
+
+    joint_names: tuple = field(default=(), metadata=spec(
+        "Arm joints in command order (empty: the chain to the frame)", type=tuple[str, ...]))
+    controller_name: str = field(default="arm_controller", metadata=spec(
+        "Commands go to /<controller_name>/commands"))
+    target_topic: str = field(default="/cartesian_controller/target", metadata=spec(
+        "geometry_msgs/PoseStamped targets"))
+    reseed_after: float = field(default=0.5, metadata=spec(
+        "Pause between targets after which IK restarts from the measured joints",
+        "s", 0.001, 10.0))
+    velocity_scale: float = field(default=1.0, metadata=spec(
+        "Fraction of the joint velocity limits to use", "1", 0.01, 1.0))
+    posture: tuple = field(default=(0.0,), metadata=spec(
+        "Null-space posture of a redundant arm, in joint_names order (default: the built-in "
+        "robot's home; [0.0]: the middle of each joint's range)", "rad"))
+
+
+def _robot_defaults(arm: ArmSettings) -> dict:
+    """The defaults of :class:`ControllerSettings` a built-in robot gives: its arm joints and
+    home posture."""
+    joints = default_joint_names(arm.robot_description)
+    posture = default_posture(arm.robot_description)
+    return {**({"joint_names": tuple(joints)} if joints else {}),
+            **({"posture": tuple(posture)} if posture else {})}
+
+
 class CartesianControllerNode(Node):
     """Differential IK from PoseStamped targets to a position controller's command topic."""
 
     def __init__(self, **kwargs):
         super().__init__("cartesian_controller", **kwargs)
-        ro = ParameterDescriptor
-        description = self.declare_parameter(
-            "robot_description", "panda", ro(description="URDF/MJCF path or built-in robot name "
-                                              "('panda', 'ur5e')", read_only=True)).value
-        frame = self.declare_parameter(
-            "end_effector_frame", "tcp", ro(description="Controlled frame", read_only=True)).value
-        joints = self.declare_parameter(
-            "joint_names", default_joint_names(description) or [""],
-            ro(description="Arm joints in command order (empty: the chain to the frame)",
-               read_only=True)).value
-        joints = [j for j in joints if j]
-        controller = self.declare_parameter(
-            "controller_name", "arm_controller",
-            ro(description="Commands go to /<controller_name>/commands", read_only=True)).value
-        target_topic = self.declare_parameter(
-            "target_topic", "/cartesian_controller/target",
-            ro(description="geometry_msgs/PoseStamped targets", read_only=True)).value
-        settings = IKSettings(
-            damping=declare_float(self, "damping", 1e-4, "DLS damping added to J J^T [m^2]", 0.0, 1.0),
-            posture_gain=declare_float(self, "posture_gain", -1.0,
-                                       "Null-space posture rate [1/s]; -1 = 2 on redundant arms, "
-                                       "0 otherwise", -1.0, 100.0),
-            position_margin=declare_float(self, "position_margin", 0.02,
-                                          "Distance kept from joint limits [rad]", 0.0, 0.5),
-            position_tolerance=declare_float(self, "position_tolerance", 0.005,
-                                             "Residual position error counted as not followed [m]",
-                                             1e-5, 1.0),
-            orientation_tolerance=declare_float(self, "orientation_tolerance", 0.03,
-                                                "Residual orientation error counted as not "
-                                                "followed [rad]", 1e-5, 3.2),
-            unreachable_timeout=declare_float(self, "unreachable_timeout", 2.0,
-                                              "Time a target may stay not followed [s]", 0.0, 10.0),
-        )
-        if settings.posture_gain < 0:
-            settings.posture_gain = None
-        self.reseed_after = declare_float(self, "reseed_after", 0.5,
-                                          "Pause between targets after which IK restarts from the "
-                                          "measured joints [s]", 0.001, 10.0)
-        velocity_scale = declare_float(self, "velocity_scale", 1.0,
-                                       "Fraction of the joint velocity limits to use", 0.01, 1.0)
-        posture = self.declare_parameter(
-            "posture", default_posture(description) or [0.0],
-            ro(description="Null-space posture of a redundant arm [rad], in joint_names order "
-                           "(default: the built-in robot's home; [0.0]: the middle of each "
-                           "joint's range)", read_only=True)).value
-        self.ik = CartesianIK.from_description(description, frame, joints or None, settings=settings,
-                                               posture=posture if len(posture) > 1 else None)
-        self.ik.velocity_limits = self.ik.velocity_limits * velocity_scale
-        limits = default_velocity_limits(description, self.ik.nq)
+        arm = declare_settings(self, ArmSettings)
+        own = self.node_settings = declare_settings(self, ControllerSettings,
+                                                    defaults=_robot_defaults(arm))
+        settings = declare_settings(self, IKSettings)
+        self.reseed_after = own.reseed_after
+        posture = own.posture if len(own.posture) > 1 else None
+        self.ik = CartesianIK.from_description(arm.robot_description, arm.end_effector_frame,
+                                               list(own.joint_names) or None,
+                                               settings=settings, posture=posture)
+        self.ik.velocity_limits = self.ik.velocity_limits * own.velocity_scale
+        limits = default_velocity_limits(arm.robot_description, self.ik.nq)
         if limits:
-            self.ik.velocity_limits = np.asarray(limits) * velocity_scale
+            self.ik.velocity_limits = np.asarray(limits) * own.velocity_scale
         self.joint_names = self.ik.joint_names
         self._index = None
         self._measured = None
@@ -146,18 +139,20 @@ class CartesianControllerNode(Node):
         self._joint_stamp = None     # [ns] header stamp of the newest joint state
         self._old_world = None       # (wall deadline [s], last target stamp [s]) after a restart
         self._unmeasured_since = None
-        self.pub_command = lean_publisher(self, Float64MultiArray, f"/{controller}/commands", 10)
+        self.pub_command = lean_publisher(self, Float64MultiArray,
+                                          f"/{own.controller_name}/commands", 10)
         self.pub_status = lean_publisher(self, String, "/cartesian_controller/status", 10)
         # Newest only (depth 1): a busy process skips stale messages instead of queueing them.
         self._loop_node = loop_node(self)
         self._clock = self._loop_node.get_clock()
         lean_subscription(self._loop_node, JointState, "/joint_states", self._on_joint_state, 1)
-        lean_subscription(self._loop_node, PoseStamped, target_topic, self._on_target, 1)
+        lean_subscription(self._loop_node, PoseStamped, own.target_topic, self._on_target, 1)
         self._command = Float64MultiArray()
         self._wait_loop = WaitLoop(self._loop_node).start()
         self.get_logger().info(
-            f"cartesian controller for {description}:{frame}, joints {self.joint_names}, "
-            f"targets on {target_topic}, commands on /{controller}/commands")
+            f"cartesian controller for {arm.robot_description}:{arm.end_effector_frame}, joints "
+            f"{self.joint_names}, targets on {own.target_topic}, commands on "
+            f"/{own.controller_name}/commands")
 
     def _on_joint_state(self, msg: JointState) -> None:
         if self._index is None or len(msg.name) != len(self._index_names):
@@ -189,7 +184,7 @@ class CartesianControllerNode(Node):
             # Right after start-up the joint states may still be on their way: a fault only when
             # targets have come for a second without any.
             self._unmeasured_since = self._unmeasured_since or now
-            if now - self._unmeasured_since > 1.0:
+            if now - self._unmeasured_since > UNMEASURED_GRACE:
                 self._report("no /joint_states with the arm joints: targets ignored")
             return
         if self._old_world is not None:
@@ -206,14 +201,14 @@ class CartesianControllerNode(Node):
             # start from the measured joints. A short gap (a busy machine) keeps the time the
             # target has not been followed.
             carried = self.ik.status.not_followed_time if (
-                gap is not None and 0.0 <= gap < 2.0 and not self._failed
+                gap is not None and 0.0 <= gap < SHORT_GAP and not self._failed
                 and not self._reseed) else 0.0
             self.ik.reset(self._measured)
             self.ik.status.not_followed_time = carried
             self._failed = self._reseed = False
-            dt = 0.002
+            dt = RESTART_STEP
         else:
-            dt = min(max(now - last, 1e-4), 0.05)
+            dt = min(max(now - last, STEP_BOUNDS[0]), STEP_BOUNDS[1])
         p = msg.pose.position
         o = msg.pose.orientation
         try:
@@ -237,17 +232,8 @@ class CartesianControllerNode(Node):
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = CartesianControllerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    """Console script ``cartesian_controller_node``."""
+    run_node(CartesianControllerNode, args)
 
 
 if __name__ == "__main__":

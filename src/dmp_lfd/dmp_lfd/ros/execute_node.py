@@ -37,6 +37,12 @@ node's clock going back (``TIME_WENT_BACKWARDS``: the world restarted under the 
 implausible reference object (``OBJECT_IMPLAUSIBLE``), a missing or unreadable task bag, a gripper
 that does not finish. A cancel stops the targets at the next control tick.
 
+Parameters: :class:`~dmp_lfd.ros.parameters.ArmSettings`, :class:`ExecuteNodeSettings`,
+:class:`~dmp_lfd.execution.control_loop.LoopSettings` and every field of
+:class:`~dmp_lfd.execution.task_execution.ExecutionSettings` but
+:data:`UNDECLARED_EXECUTION_SETTINGS`, each declared read-only from its spec
+(:func:`dmp_lfd.ros.parameters.declare_settings`).
+
 Task bags are read only from under ``task_directories``: a path elsewhere gets
 ``TASK_BAG_NOT_FOUND`` with the same message whether or not it exists, so the action cannot be
 used to probe the file system.
@@ -48,24 +54,21 @@ import math
 import os
 import threading
 import time
+from dataclasses import dataclass, field, replace
 
 import numpy as np
-import rclpy
 
 from geometry_msgs.msg import PoseStamped
 from lfd_msgs.action import ExecuteTask
 from lfd_msgs.msg import TrackedObjects
-from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
-from dmp_lfd.ros.cartesian_controller_node import declare_float, default_joint_names
 from dmp_lfd.io.conversions import (RclpyTypes, arrays_from_poses, pose_msg_from_pose,
                                    seconds_from_time, task_from_msg)
 from dmp_lfd.execution.control_loop import ControlLoop, LoopSettings
@@ -73,60 +76,46 @@ from dmp_lfd.execution.task_execution import (ExecuteErrorCode, ExecutionError, 
                                               TaskExecution, segments_from_task)
 from dmp_lfd.kinematics.robots import builtin_robot
 from dmp_lfd.ros.lean_topics import lean_publisher, lean_subscription
+from dmp_lfd.ros.parameters import ArmSettings, declare_settings
+from dmp_lfd.ros.run import run_node
 from dmp_lfd.ros.wait_loop import WaitLoop, loop_node
+from dmp_lfd.settings import spec
 
-__all__ = ["ExecuteNode", "main", "load_task"]
+__all__ = ["ExecuteNode", "ExecuteNodeSettings", "main", "load_task"]
 
-WATCHDOG_PERIOD = LoopSettings.watchdog_period  # [s] of wall time between two watchdog checks
-DEFAULT_TASK_DIRECTORY = "~/.ros/dmp_lfd/tasks"  # where learn_node saves by default
+#: Fields of ExecutionSettings the node does not declare: per goal, or from its kinematics.
+UNDECLARED_EXECUTION_SETTINGS = ("time_scale", "reach_radius", "reach_center")
+PREEMPTED_STOP_TIMEOUT = 5.0  # [s] a new goal waits for a preempted one to stop (next tick)
+FIRST_JOINT_STATE_TIMEOUT = 2.0  # [s] a goal right after start-up waits for joint states
 
-# Every number of ExecutionSettings (but the per-goal time_scale) as a read-only parameter:
-# name -> (description, lowest, highest).
-SETTING_PARAMETERS = {
-    "object_timeout": ("A reference object unseen this long aborts (the goal is held meanwhile) [s]",
-                       0.01, 60.0),
-    "goal_update_position": ("Goal change passed to the DMP [m]", 0.0, 0.1),
-    "goal_update_angle": ("Goal change passed to the DMP [rad]", 0.0, 1.0),
-    "goal_filter_gain": ("Goal filter gain for DMPs learned without one", 0.0, 100.0),
-    "goal_position_tolerance": ("The DMP must be this close to its goal to end a segment [m]",
-                                0.0001, 0.1),
-    "goal_angle_tolerance": ("The DMP must be this close to its goal to end a segment [rad]",
-                             0.001, 1.0),
-    "arrival_position_tolerance": ("The arm must be this close to the target before the gripper "
-                                   "acts [m]", 0.0001, 0.1),
-    "arrival_angle_tolerance": ("The arm must be this close to the target before the gripper acts "
-                                "[rad]", 0.001, 1.0),
-    "settle_timeout": ("Longest wait for arrival at a segment's end [s]", 0.0, 30.0),
-    "gripper_timeout": ("Longest wait for a gripper action [s]", 0.1, 60.0),
-    "gripper_min_time": ("A gripper action lasts at least this long [s]", 0.0, 10.0),
-    "gripper_still_speed": ("Below this opening speed the gripper is still [m/s]", 0.0, 1.0),
-    "gripper_still_time": ("The gripper must be still this long to have finished [s]", 0.0, 10.0),
-    "grasp_min_width": ("A grasp closing below this held nothing [m]; 0 = off", 0.0, 0.2),
-    "departure_distance": ("How far a segment after a gripper action departs as demonstrated "
-                           "before its goal adapts [m]; 0 = at once", 0.0, 1.0),
-    "descent_tolerance": ("Horizontal distance from the goal within which a grasp approach "
-                          "descends vertically [m]; 0 = no descent guard", 0.0, 0.1),
-    "descent_slope": ("Goal raised by this times the horizontal miss during a grasp's final "
-                      "descent", 0.0, 100.0),
-    "phase_stop_gain": ("Phase-stopping gain for DMPs learned without one [1/(m^2 + rad^2)]; "
-                        "0 = off", 0.0, 1e6),
-    "carried_height": ("A reference object risen this far off the table next to the gripper "
-                       "moves with the arm: REFERENCE_CARRIED [m]; 0 = off", 0.0, 1.0),
-    "future_stamp_tolerance": ("Object poses stamped further than this in the future are "
-                               "dropped [s]", 0.0, 10.0),
-    "max_object_speed": ("The running segment's reference object moving faster is a tracking "
-                         "glitch: OBJECT_IMPLAUSIBLE [m/s]; 0 = off", 0.0, 100.0),
-    "object_jump_tolerance": ("Jump allowed on top of max_object_speed times the time between "
-                              "two poses [m]", 0.0, 1.0),
-    "tracking_gate": ("A still object's tracked positions are averaged; one this far from the "
-                      "average means it moved [m]; 0 = no averaging", 0.0, 1.0),
-    "tracking_window": ("How far back a still object's positions are averaged [s]", 0.0, 60.0),
-    "grasp_clearance": ("A grasp or release of a symmetric object with another object's centre "
-                        "this close turns about its axis so the fingers close across the line "
-                        "to that neighbour [m]; 0 = as demonstrated", 0.0, 1.0),
-    "release_into_radius": ("A release this close to an object's centre puts the held object "
-                            "into or onto it: no neighbour to turn from [m]", 0.0, 0.5),
-}
+
+@dataclass
+class ExecuteNodeSettings:
+    """The node's own parameters (besides :class:`~dmp_lfd.ros.parameters.ArmSettings`,
+    :class:`LoopSettings` and :class:`ExecutionSettings`); see the module docstring."""
+
+    joint_names: tuple = field(default=(), metadata=spec(
+        "Arm joints (empty: the chain to the frame)", type=tuple[str, ...]))
+    frame_id: str = field(default="world", metadata=spec(
+        "Frame of targets and tracked objects"))
+    target_topic: str = field(default="/cartesian_controller/target", metadata=spec(
+        "Where end-effector targets go (PoseStamped)"))
+    gripper_controller: str = field(default="gripper_controller", metadata=spec(
+        "Gripper commands go to /<gripper_controller>/commands"))
+    goal_policy: str = field(default="preempt", metadata=spec(
+        "A new goal while one runs: 'preempt' the old one or 'reject' the new",
+        choices=("preempt", "reject")))
+    task_directories: tuple = field(default=("~/.ros/dmp_lfd/tasks",), metadata=spec(
+        "Directories task_bag_path may point into (links and '..' resolved); the default is "
+        "where learn_node saves"))
+    gripper_open_width: float = field(default=0.08, metadata=spec(
+        "Opening commanded to release (default: the built-in robot's)", "m", 0.0, 0.5))
+    gripper_closed_width: float = field(default=0.0, metadata=spec(
+        "Opening commanded to grasp (default: the built-in robot's)", "m", 0.0, 0.5))
+    reach_radius: float | None = field(default=None, metadata=spec(
+        "Goals derived from objects farther than this from the arm's first joint are "
+        "implausible: OBJECT_IMPLAUSIBLE; -1 = the kinematic chain's bound, 0 = off",
+        "m", 0.0, 100.0, none=-1.0, type=float))
 
 
 def load_task(goal, task_directories=None) -> object:
@@ -189,89 +178,42 @@ class _Run:
         self.message = ""
 
 
+def _robot_defaults(arm: ArmSettings) -> dict:
+    """The defaults of :class:`ExecuteNodeSettings` a built-in robot gives: its arm joints and
+    gripper openings."""
+    info = builtin_robot(arm.robot_description)
+    if info is None:
+        return {}
+    return dict(joint_names=tuple(info.arm_joint_names),
+                gripper_open_width=info.gripper_open_width,
+                gripper_closed_width=info.gripper_closed_width)
+
+
 class ExecuteNode(Node):
     """Action server executing learned tasks (see the module docstring)."""
 
     def __init__(self, **kwargs):
         super().__init__("execute_dmp_lfd", **kwargs)
-        pd = ParameterDescriptor
-        description = self.declare_parameter(
-            "robot_description", "panda",
-            pd(description="URDF/MJCF path or built-in robot name of the executing arm",
-               read_only=True)).value
-        frame = self.declare_parameter(
-            "end_effector_frame", "tcp", pd(description="End-effector frame", read_only=True)).value
-        joints = self.declare_parameter(
-            "joint_names", default_joint_names(description) or [""],
-            pd(description="Arm joints (empty: the chain to the frame)", read_only=True)).value
-        self.frame_id = self.declare_parameter(
-            "frame_id", "world", pd(description="Frame of targets and tracked objects",
-                                    read_only=True)).value
-        target_topic = self.declare_parameter(
-            "target_topic", "/cartesian_controller/target",
-            pd(description="Where end-effector targets go (PoseStamped)", read_only=True)).value
-        gripper_controller = self.declare_parameter(
-            "gripper_controller", "gripper_controller",
-            pd(description="Gripper commands go to /<gripper_controller>/commands",
-               read_only=True)).value
-        self.goal_policy = self.declare_parameter(
-            "goal_policy", "preempt",
-            pd(description="A new goal while one runs: 'preempt' the old one or 'reject' the new",
-               read_only=True)).value
-        if self.goal_policy not in ("preempt", "reject"):
-            raise ValueError(f"goal_policy must be 'preempt' or 'reject', got {self.goal_policy!r}")
-        self.control_rate = declare_float(self, "control_rate", 500.0,
-                                          "DMP steps per second [Hz] on the node's clock", 10.0, 2000.0)
-        self.feedback_rate = declare_float(self, "feedback_rate", 20.0, "Feedback messages a second [Hz]",
-                                           0.1, 500.0)
-        self.joint_state_timeout = declare_float(self, "joint_state_timeout", 0.25,
-                                                 "Joint states older than this abort [s]", 0.005, 10.0)
-        self.joint_state_wall_timeout = declare_float(
-            self, "joint_state_wall_timeout", 0.5,
-            "Joint states not received for this long in wall time abort, whatever /clock does [s]",
-            0.1, 10.0)
-        self.task_directories = [d for d in self.declare_parameter(
-            "task_directories", [DEFAULT_TASK_DIRECTORY],
-            pd(description="Directories task_bag_path may point into (links and '..' resolved)",
-               read_only=True)).value if d]
-        info = builtin_robot(description)
-        default_open, default_closed = ((info.gripper_open_width, info.gripper_closed_width)
-                                        if info else (0.08, 0.0))
-        self.gripper_open = declare_float(self, "gripper_open_width", default_open,
-                                          "Opening commanded to release [m]", 0.0, 0.5)
-        self.gripper_closed = declare_float(self, "gripper_closed_width", default_closed,
-                                            "Opening commanded to grasp [m]", 0.0, 0.5)
-        d = ExecutionSettings()
-        symmetric = self.declare_parameter(
-            "symmetric_objects", [""],
-            pd(description="Objects symmetric about their z axis (e.g. can, cup): their tracked "
-                           "orientation is ignored, the demonstration's is used",
-               read_only=True)).value
-        finger_axis = self.declare_parameter(
-            "finger_axis", ExecutionSettings.finger_axis,
-            pd(description="Tool axis along which the fingers close: 0 = x, 1 = y, 2 = z",
-               read_only=True, integer_range=[IntegerRange(from_value=0, to_value=2, step=1)])).value
-        self.settings_template = ExecutionSettings(
-            symmetric_objects=tuple(n for n in symmetric if n), finger_axis=int(finger_axis),
-            **{name: declare_float(self, name, getattr(d, name), text, lo, hi)
-               for name, (text, lo, hi) in SETTING_PARAMETERS.items()})
+        arm = declare_settings(self, ArmSettings)
+        own = self.node_settings = declare_settings(self, ExecuteNodeSettings,
+                                                    defaults=_robot_defaults(arm))
+        execution = declare_settings(self, ExecutionSettings,
+                                     exclude=UNDECLARED_EXECUTION_SETTINGS)
+        loop_settings = declare_settings(self, LoopSettings)
+        self.frame_id, self.goal_policy = own.frame_id, own.goal_policy
+        self.task_directories = list(own.task_directories)
+        self.gripper_open, self.gripper_closed = own.gripper_open_width, own.gripper_closed_width
 
         from dmp_lfd.kinematics.ik import CartesianIK
-        self.kinematics = CartesianIK.from_description(description, frame,
-                                                       [j for j in joints if j] or None)
+        self.kinematics = CartesianIK.from_description(arm.robot_description,
+                                                       arm.end_effector_frame,
+                                                       list(own.joint_names) or None)
         self.joint_names = self.kinematics.joint_names
         center, chain_radius = self.kinematics.reach()
-        radius = declare_float(self, "reach_radius", -1.0,
-                               "Goals derived from objects farther than this from the arm's first "
-                               "joint are implausible: OBJECT_IMPLAUSIBLE [m]; -1 = the kinematic "
-                               "chain's bound, 0 = off", -1.0, 100.0)
-        self.settings_template.reach_radius = chain_radius if radius < 0.0 else radius
-        self.settings_template.reach_center = tuple(float(c) for c in center)
-        self.loop = ControlLoop(self.kinematics.forward_kinematics, LoopSettings(
-            control_rate=self.control_rate, feedback_rate=self.feedback_rate,
-            joint_state_timeout=self.joint_state_timeout,
-            joint_state_wall_timeout=self.joint_state_wall_timeout,
-            future_stamp_tolerance=self.settings_template.future_stamp_tolerance))
+        self.settings_template = replace(
+            execution, reach_center=tuple(float(c) for c in center),
+            reach_radius=chain_radius if own.reach_radius is None else own.reach_radius)
+        self.loop = ControlLoop(self.kinematics.forward_kinematics, loop_settings)
         self._types = RclpyTypes()
         self._lock = threading.Lock()
         self._run: _Run | None = None
@@ -290,10 +232,10 @@ class ExecuteNode(Node):
         lean_subscription(self._loop_node, TrackedObjects, "/tracked_objects", self._on_objects, 10)
         lean_subscription(self._loop_node, String, "/cartesian_controller/status",
                           self._on_controller_status, 10)
-        self.pub_target = lean_publisher(self, PoseStamped, target_topic, 10)
+        self.pub_target = lean_publisher(self, PoseStamped, own.target_topic, 10)
         self.pub_goal = lean_publisher(self, PoseStamped, "/execute_dmp_lfd/goal", 10)
-        self.pub_gripper = lean_publisher(self, Float64MultiArray, f"/{gripper_controller}/commands",
-                                          10)
+        self.pub_gripper = lean_publisher(self, Float64MultiArray,
+                                          f"/{own.gripper_controller}/commands", 10)
         self._action = ActionServer(
             self, ExecuteTask, "/execute_task",
             execute_callback=self._execute,
@@ -302,18 +244,19 @@ class ExecuteNode(Node):
             cancel_callback=lambda _goal: CancelResponse.ACCEPT,
             callback_group=ReentrantCallbackGroup(),
         )
-        self._timer = self._loop_node.create_timer(1.0 / self.control_rate, self._tick)
+        self._timer = self._loop_node.create_timer(1.0 / loop_settings.control_rate, self._tick)
         self._timer.cancel()  # runs only while a goal does
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         # On the wall clock, so that it runs when /clock stops (a dead simulator).
-        self._watchdog_timer = self._loop_node.create_timer(WATCHDOG_PERIOD, self._watchdog,
-                                                            clock=self._steady)
+        self._watchdog_timer = self._loop_node.create_timer(loop_settings.watchdog_period,
+                                                            self._watchdog, clock=self._steady)
         self._target_msg = PoseStamped()
         self._target_msg.header.frame_id = self.frame_id
         self._wait_loop = WaitLoop(self._loop_node).start()
         self.get_logger().info(
-            f"/execute_task ready: {description}:{frame} at {self.control_rate:g} Hz, "
-            f"goal policy {self.goal_policy}, targets on {target_topic}")
+            f"/execute_task ready: {arm.robot_description}:{arm.end_effector_frame} at "
+            f"{loop_settings.control_rate:g} Hz, goal policy {self.goal_policy}, targets on "
+            f"{own.target_topic}")
 
     # -- clocks and sensors -----------------------------------------------------------------------
 
@@ -426,10 +369,10 @@ class ExecuteNode(Node):
         # Never two at once: wait until a preempted run has stopped (the timer ends it next tick).
         previous = self._run
         if previous is not None:
-            await self._wait_for(previous.finished, 5.0)
+            await self._wait_for(previous.finished, PREEMPTED_STOP_TIMEOUT)
         goal = goal_handle.request
         # Right after start-up the first joint state may still be on its way.
-        await self._wait_for(self._first_joint_state, 2.0)
+        await self._wait_for(self._first_joint_state, FIRST_JOINT_STATE_TIMEOUT)
         try:
             # Reading a bag takes a second or more: in a worker thread, so that the executor keeps
             # taking /clock, joint states and object poses meanwhile.
@@ -558,19 +501,8 @@ class ExecuteNode(Node):
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ExecuteNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    """Console script ``execute_node``."""
+    run_node(ExecuteNode, args)
 
 
 if __name__ == "__main__":

@@ -6,26 +6,26 @@ the task goes back in the response and, when asked, into a rosbag2 bag (MCAP) in
 ``output_directory`` parameter (an existing bag only with ``overwrite``). Bad input gets
 ``success = false``, an error code and a message naming the problem; the node keeps serving.
 
-Parameters: every entry of thesis Table 4.1 (see :mod:`dmp_lfd.learning.parameters`, read at each request,
-so ``ros2 param set`` applies to the next one), ``roll_axis``, ``put_back_reference``,
-``n_basis``, ``formulation``, ``output_directory``; and, read-only (a client able to change them
-could lift them), the request limits of :data:`dmp_lfd.learning.parameters.LIMIT_SPECS` (``max_samples``,
-``max_message_samples``, ``min_sample_spacing``, ``max_duration``, ``max_joints``,
-``max_objects``, ``max_gripper_width``, ``max_description_size``, ``max_description_joints``)
-and ``model_directories``, the only directories a ``robot_description`` file may be read from
+Parameters (:func:`dmp_lfd.ros.parameters.declare_settings` of the settings dataclasses): every
+entry of thesis Table 4.1 (:class:`~dmp_lfd.learning.parameters.SegmentationParameters`, read at
+each request, so ``ros2 param set`` applies to the next one), ``roll_axis``,
+``put_back_reference``, ``n_basis``, ``formulation``
+(:class:`~dmp_lfd.learning.parameters.DmpSettings`), ``output_directory``; and, read-only (a
+client able to change them could lift them), the request limits of
+:class:`~dmp_lfd.learning.parameters.LearningLimits` (``max_samples``, ``max_message_samples``,
+``min_sample_spacing``, ``max_duration``, ``max_joints``, ``max_objects``,
+``max_gripper_width``, ``max_description_size``, ``max_description_joints``) and
+``model_directories``, the only directories a ``robot_description`` file may be read from
 (default none: built-in robot names and URDF/MJCF text only).
 """
 
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-import rclpy
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 
 from lfd_msgs.srv import LearnDMPLfD
 
@@ -33,13 +33,29 @@ from dmp_lfd.io import bags
 from dmp_lfd.io.conversions import RclpyTypes, demonstration_from_msg, task_msg_from_task
 from dmp_lfd.learning.demonstration import check_sizes
 from dmp_lfd.errors import ErrorCode, LearningError
-from dmp_lfd.learning.parameters import (LIMIT_SPECS, PARAMETER_SPECS, DmpSettings, LearningLimits,
-                         SegmentationParameters)
+from dmp_lfd.learning.parameters import DmpSettings, LearningLimits, SegmentationParameters
 from dmp_lfd.learning.task_learning import check_task_bag_free, learn_task, validate_task_name
+from dmp_lfd.ros.parameters import declare_settings, read_settings
+from dmp_lfd.ros.run import run_node
+from dmp_lfd.settings import spec
 
 NODE_NAME = "learn_dmp_lfd"
 SERVICE_NAME = "learn_dmp_lfd"
-DEFAULT_OUTPUT_DIRECTORY = "~/.ros/dmp_lfd/tasks"
+
+
+@dataclass
+class LearnNodeSettings:
+    """The node's own parameters (besides the segmentation, DMP and limit settings)."""
+
+    output_directory: str = field(default="~/.ros/dmp_lfd/tasks", metadata=spec(
+        "Directory the task bags are saved in (created when needed)", read_only=False))
+    model_directories: tuple | None = field(default=None, metadata=spec(
+        "Directories a robot_description file may be in (links and '..' resolved); empty: "
+        "only built-in robot names and URDF/MJCF text", type=tuple[str, ...]))
+
+
+#: The settings read at each request (their parameters are not read-only).
+PER_REQUEST_SETTINGS = (SegmentationParameters, DmpSettings)
 
 
 class LearnNode(Node):
@@ -47,73 +63,25 @@ class LearnNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
-        for spec in PARAMETER_SPECS:
-            self.declare_parameter(spec.name, float(spec.default), ParameterDescriptor(
-                description=f"{spec.description} [{spec.unit}]",
-                floating_point_range=[FloatingPointRange(
-                    from_value=float(spec.minimum), to_value=float(spec.maximum), step=0.0)],
-            ))
-        self.declare_parameter("roll_axis", 2, ParameterDescriptor(
-            description="End-effector axis whose rotation is the roll: 0 = x, 1 = y, 2 = z "
-                        "(the approach axis of the usual tool frames)",
-            integer_range=[IntegerRange(from_value=0, to_value=2, step=1)]))
-        self.declare_parameter("put_back_reference", SegmentationParameters.put_back_reference,
-                               ParameterDescriptor(
-                                   description="A release may also refer to the place the released "
-                                               "object was grasped from (false: the thesis's "
-                                               "rule, the nearest other object)"))
-        self.declare_parameter("n_basis", DmpSettings.n_basis, ParameterDescriptor(
-            description="Basis functions per DMP dimension",
-            integer_range=[IntegerRange(from_value=2, to_value=1000, step=1)]))
-        self.declare_parameter("formulation", DmpSettings.formulation, ParameterDescriptor(
-            description="DMP transformation system: 'modified' (thesis eq. 2.5) or 'original' "
-                        "(eq. 2.1)"))
-        self.declare_parameter("output_directory", DEFAULT_OUTPUT_DIRECTORY, ParameterDescriptor(
-            description="Directory the task bags are saved in (created when needed)"))
-        for spec in LIMIT_SPECS:
-            if isinstance(spec.default, int):
-                self.declare_parameter(spec.name, spec.default, ParameterDescriptor(
-                    description=f"{spec.description} [{spec.unit}]", read_only=True,
-                    integer_range=[IntegerRange(from_value=int(spec.minimum),
-                                                to_value=int(spec.maximum), step=1)]))
-            else:
-                self.declare_parameter(spec.name, float(spec.default), ParameterDescriptor(
-                    description=f"{spec.description} [{spec.unit}]", read_only=True,
-                    floating_point_range=[FloatingPointRange(
-                        from_value=float(spec.minimum), to_value=float(spec.maximum), step=0.0)]))
-        self.declare_parameter("model_directories", Parameter.Type.STRING_ARRAY,
-                               ParameterDescriptor(
-                                   description="Directories a robot_description file may be in "
-                                               "(links and '..' resolved); empty: only built-in "
-                                               "robot names and URDF/MJCF text",
-                                   read_only=True))
-        directories = self.get_parameter_or(
-            "model_directories", Parameter("model_directories", value=[])).value or []
-        self._limits = LearningLimits(
-            **{spec.name: type(spec.default)(self._parameter(spec.name)) for spec in LIMIT_SPECS},
-            model_directories=tuple(d for d in directories if d))
+        for settings in PER_REQUEST_SETTINGS:
+            declare_settings(self, settings)
+        own = declare_settings(self, LearnNodeSettings)
+        limits = declare_settings(self, LearningLimits)
+        self._limits = replace(limits, model_directories=own.model_directories or ())
         self._types = RclpyTypes()
         self._robot_models: dict = {}
         _warm_up()
         self._service = self.create_service(LearnDMPLfD, SERVICE_NAME, self._on_learn)
         self.get_logger().info(f"serving /{SERVICE_NAME}")
 
-    def _parameter(self, name):
-        return self.get_parameter(name).value
-
     def _settings(self) -> tuple[SegmentationParameters, DmpSettings, LearningLimits, Path]:
-        params = SegmentationParameters(
-            **{spec.name: float(self._parameter(spec.name)) for spec in PARAMETER_SPECS},
-            roll_axis=int(self._parameter("roll_axis")),
-            put_back_reference=bool(self._parameter("put_back_reference")),
-        )
-        formulation = str(self._parameter("formulation"))
-        if formulation not in ("modified", "original"):
-            raise LearningError(ErrorCode.INVALID_PARAMETERS,
-                                f"parameter formulation {formulation!r}: 'modified' or 'original'")
-        dmp = DmpSettings(n_basis=int(self._parameter("n_basis")), formulation=formulation)
-        out = Path(os.path.expanduser(str(self._parameter("output_directory"))))
-        return params, dmp, self._limits, out
+        """The parameters now: segmentation, DMP settings, limits, output directory."""
+        try:
+            params, dmp = (read_settings(self, settings) for settings in PER_REQUEST_SETTINGS)
+        except ValueError as exc:
+            raise LearningError(ErrorCode.INVALID_PARAMETERS, f"parameter {exc}") from exc
+        own = read_settings(self, LearnNodeSettings)
+        return params, dmp, self._limits, Path(os.path.expanduser(own.output_directory))
 
     def _on_learn(self, request, response):
         try:
@@ -183,18 +151,9 @@ def _warm_up() -> None:
     bags.lfd_typestore()
 
 
-def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = LearnNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+def main(args=None) -> None:
+    """Console script ``learn_node``."""
+    run_node(LearnNode, args)
 
 
 if __name__ == "__main__":

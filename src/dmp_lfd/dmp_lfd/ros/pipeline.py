@@ -14,6 +14,7 @@ with the environment of the caller (keep it DDS-isolated:
 
 from __future__ import annotations
 
+import functools
 import os
 import subprocess
 import sys
@@ -50,35 +51,19 @@ def build_nodes(learn: bool = True, execute: bool = True, controller: bool = Tru
 
 def main(args=None) -> None:
     """Console script ``lfd_pipeline``: flags ``--no-learn``, ``--no-execute``, ``--no-controller``."""
-    import rclpy
-    from rclpy._rclpy_pybind11 import RCLError
-    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+    from rclpy.executors import MultiThreadedExecutor
+
+    from dmp_lfd.ros.run import run_node
 
     argv = list(sys.argv[1:] if args is None else args)
     flags = {"--no-learn", "--no-execute", "--no-controller"}
     chosen = {a for a in argv if a in flags}
     rest = [a for a in argv if a not in flags]
-    rclpy.init(args=[sys.argv[0], *rest])
-    nodes = []
-    executor = None
-    try:
-        nodes = build_nodes(learn="--no-learn" not in chosen, execute="--no-execute" not in chosen,
-                            controller="--no-controller" not in chosen)
-        executor = MultiThreadedExecutor(num_threads=4)
-        for node in nodes:
-            executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RCLError:
-        if rclpy.ok():  # a real error, not the context going away under a signal
-            raise
-    finally:
-        if executor is not None:
-            executor.shutdown()
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    nodes = functools.partial(build_nodes, learn="--no-learn" not in chosen,
+                              execute="--no-execute" not in chosen,
+                              controller="--no-controller" not in chosen)
+    run_node(nodes, [sys.argv[0], *rest],
+             executor=functools.partial(MultiThreadedExecutor, num_threads=4))
 
 
 def ros_args(parameters: dict, node: str | None = None) -> list[str]:
