@@ -30,7 +30,7 @@ from dmp_core import CartesianDMP  # noqa: E402
 from dmp_lfd.kinematics.robots import ROBOTS
 from sim_bridge.robots import model_path  # noqa: E402
 
-from dmp_lfd.execution.task_execution import ExecutionSegment, TaskExecution  # noqa: E402
+from dmp_lfd.execution import ExecutionSegment, TaskExecution# noqa: E402
 from dmp_lfd.kinematics.ik import CartesianIK  # noqa: E402
 
 DT = 0.002

@@ -14,7 +14,7 @@ from dmp_lfd.kinematics.robots import ROBOTS  # noqa: E402
 from sim_bridge.simulation import Simulation  # noqa: E402
 
 from dmp_lfd.io.bags import read_demonstration  # noqa: E402
-from dmp_lfd.execution.task_execution import segments_from_task  # noqa: E402
+from dmp_lfd.execution import segments_from_task# noqa: E402
 from sim_bridge.in_process import SimulatedTracker, run_in_simulation  # noqa: E402
 from dmp_lfd.learning.parameters import SegmentationParameters  # noqa: E402
 from dmp_lfd.learning.task_learning import learn_task  # noqa: E402

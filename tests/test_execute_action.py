@@ -17,7 +17,7 @@ from ros_testing import HOME, line_task, panda_world_commands  # noqa: E402
 
 from dmp_lfd.ros.client import LfdClient, TaskResult  # noqa: E402
 from dmp_lfd.ros.processes import start_process, stop_processes  # noqa: E402
-from dmp_lfd.execution.task_execution import ExecuteErrorCode  # noqa: E402
+from dmp_lfd.execution import ExecuteErrorCode# noqa: E402
 
 
 @pytest.fixture(scope="module")

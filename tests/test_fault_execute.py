@@ -22,7 +22,7 @@ from ros_testing import HOME, line_task, panda_world_commands, spin_until  # noq
 from sensor_msgs.msg import JointState  # noqa: E402
 
 from dmp_lfd.ros.client import LfdClient, TaskResult  # noqa: E402
-from dmp_lfd.execution.task_execution import ExecuteErrorCode  # noqa: E402
+from dmp_lfd.execution import ExecuteErrorCode# noqa: E402
 from dmp_lfd.kinematics.robots import ROBOTS  # noqa: E402
 from dmp_lfd.ros.processes import start_process, stop_processes  # noqa: E402
 

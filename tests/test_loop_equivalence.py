@@ -43,8 +43,8 @@ from ros_testing import PYTHON, line_task, spin_until  # noqa: E402
 import dmp_lfd.ros.execute_node as execute_node  # noqa: E402
 import sim_bridge.in_process as in_process  # noqa: E402
 from dmp_lfd.execution.control_loop import ControlLoop, LoopSettings  # noqa: E402
-from dmp_lfd.execution.task_execution import (ExecuteErrorCode, ExecutionError,  # noqa: E402
-                                              TaskExecution, segments_from_task)
+from dmp_lfd.execution import (ExecuteErrorCode, ExecutionError, TaskExecution,  # noqa: E402
+                               segments_from_task)
 from dmp_lfd.io.conversions import task_from_msg  # noqa: E402
 from dmp_lfd.learning.segmentation import GripperAction  # noqa: E402
 from dmp_lfd.ros.client import LfdClient, TaskResult  # noqa: E402

@@ -9,7 +9,7 @@ pytest.importorskip("lfd_msgs")
 from rclpy.parameter import Parameter  # noqa: E402
 
 from dmp_lfd.ros.execute_node import ExecuteNode  # noqa: E402
-from dmp_lfd.execution.task_execution import ExecutionSettings  # noqa: E402
+from dmp_lfd.execution import ExecutionSettings# noqa: E402
 from dmp_lfd.ros.learn_node import LearnNode  # noqa: E402
 
 

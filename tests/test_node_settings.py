@@ -18,7 +18,7 @@ from rclpy.exceptions import InvalidParameterValueException  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
 from dmp_lfd.execution.control_loop import LoopSettings  # noqa: E402
-from dmp_lfd.execution.task_execution import ExecutionSettings  # noqa: E402
+from dmp_lfd.execution import ExecutionSettings# noqa: E402
 from dmp_lfd.kinematics.ik import IKSettings  # noqa: E402
 from dmp_lfd.learning.parameters import (DmpSettings, LearningLimits,  # noqa: E402
                                          SegmentationParameters)

@@ -57,7 +57,7 @@ class CodedError(Exception):
     """An error with a result code and a message; subclasses set ``codes``, their code enum.
 
     The base of :class:`LearningError` and of
-    :class:`dmp_lfd.execution.task_execution.ExecutionError`.
+    :class:`dmp_lfd.execution.ExecutionError`.
 
     Attributes
     ----------

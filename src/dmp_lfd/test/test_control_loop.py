@@ -14,8 +14,7 @@ import pytest
 from dmp_core import CartesianDMP
 
 from dmp_lfd.execution.control_loop import ControlLoop, LoopOutput, LoopSettings
-from dmp_lfd.execution.task_execution import (ExecuteErrorCode, ExecutionError, ExecutionSegment,
-                                              ExecutionState, TaskExecution)
+from dmp_lfd.execution import ExecuteErrorCode, ExecutionError, ExecutionSegment, ExecutionState, TaskExecution
 from dmp_lfd.kinematics.ik_exceptions import IKError
 from dmp_lfd.learning.segmentation import GripperAction
 from dmp_lfd.learning.synthetic_demos import minimum_jerk_path

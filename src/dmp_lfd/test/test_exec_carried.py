@@ -3,8 +3,7 @@ import numpy as np
 import pytest
 from dmp_core import CartesianDMP
 
-from dmp_lfd.execution.task_execution import (ExecuteErrorCode, ExecutionError, ExecutionSegment,
-                               ExecutionSettings, ExecutionState, TaskExecution)
+from dmp_lfd.execution import ExecuteErrorCode, ExecutionError, ExecutionSegment, ExecutionSettings, ExecutionState, TaskExecution
 from dmp_lfd.learning.segmentation import GripperAction
 from dmp_lfd.learning.synthetic_demos import minimum_jerk_path
 

@@ -3,8 +3,8 @@ reference object; a segment that starts free adapts at once."""
 import numpy as np
 from dmp_core import CartesianDMP
 
-from dmp_lfd.execution.task_execution import (ExecutionSegment, ExecutionSettings, ExecutionState,
-                               TaskExecution, departure_profile)
+from dmp_lfd.execution import ExecutionSegment, ExecutionSettings, ExecutionState, TaskExecution
+from dmp_lfd.execution.goals import departure_profile
 from dmp_lfd.learning.segmentation import GripperAction
 from dmp_lfd.learning.synthetic_demos import minimum_jerk_path
 

@@ -2,8 +2,8 @@
 import numpy as np
 from dmp_core import CartesianDMP
 
-from dmp_lfd.execution.task_execution import (ExecutionSegment, ExecutionSettings, ExecutionState,
-                               TaskExecution, descent_profile)
+from dmp_lfd.execution import ExecutionSegment, ExecutionSettings, ExecutionState, TaskExecution
+from dmp_lfd.execution.goals import descent_profile
 from dmp_lfd.learning.segmentation import GripperAction
 from dmp_lfd.learning.synthetic_demos import minimum_jerk_path
 

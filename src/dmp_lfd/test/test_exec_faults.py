@@ -5,9 +5,7 @@ import numpy as np
 import pytest
 from dmp_core import CartesianDMP
 
-from dmp_lfd.execution.task_execution import (TIME_SCALE_RANGE, ExecuteErrorCode, ExecutionError,
-                               ExecutionSegment, ExecutionSettings, ExecutionState, TaskExecution,
-                               observation_fault, segments_from_task)
+from dmp_lfd.execution import TIME_SCALE_RANGE, ExecuteErrorCode, ExecutionError, ExecutionSegment, ExecutionSettings, ExecutionState, TaskExecution, observation_fault, segments_from_task
 from dmp_lfd.kinematics.ik import CartesianIK
 from dmp_lfd.learning.synthetic_demos import minimum_jerk_path
 from dmp_lfd.learning.task_learning import Task, TaskSegment

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from dmp_core import CartesianDMP
 
-from dmp_lfd.execution.task_execution import (ExecutionSegment, ExecutionSettings, TaskExecution, _compose,
-                               grasp_turn)
+from dmp_lfd.execution import ExecutionSegment, ExecutionSettings, TaskExecution, grasp_turn
+from dmp_lfd.execution.goals import compose as _compose
 from dmp_lfd.learning.segmentation import GripperAction
 from dmp_lfd.learning.synthetic_demos import minimum_jerk_path
 

@@ -2,7 +2,7 @@
 import numpy as np
 from dmp_core import CartesianDMP
 
-from dmp_lfd.execution.task_execution import ExecutionSegment, ExecutionSettings, TaskExecution
+from dmp_lfd.execution import ExecutionSegment, ExecutionSettings, TaskExecution
 
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z down (wxyz)
 START = np.array([0.4, 0.0, 0.3])

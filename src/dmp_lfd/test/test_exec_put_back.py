@@ -2,7 +2,7 @@
 import numpy as np
 from dmp_core import CartesianDMP
 
-from dmp_lfd.execution.task_execution import ExecutionSegment, ExecutionState, TaskExecution
+from dmp_lfd.execution import ExecutionSegment, ExecutionState, TaskExecution
 from dmp_lfd.learning.segmentation import GripperAction
 
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z down (wxyz)

@@ -6,8 +6,7 @@ from dataclasses import dataclass, field
 import pytest
 
 from dmp_lfd.execution.control_loop import LoopSettings
-from dmp_lfd.execution.task_execution import (TIME_SCALE_RANGE, ExecuteErrorCode, ExecutionError,
-                                              ExecutionSettings)
+from dmp_lfd.execution import TIME_SCALE_RANGE, ExecuteErrorCode, ExecutionError, ExecutionSettings
 from dmp_lfd.kinematics.ik import IKSettings
 from dmp_lfd.learn_cli import _parser
 from dmp_lfd.learning.parameters import (DEMONSTRATION_LIMIT_NAMES, DmpSettings, LearningLimits,

@@ -26,7 +26,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from dmp_lfd.execution.task_execution import ExecuteErrorCode
+from dmp_lfd.execution import ExecuteErrorCode
 from dmp_lfd.io.conversions import RclpyTypes, pose_msg_from_pose, arrays_from_poses
 from dmp_lfd.ros.pipeline import ros_args, start_pipeline
 from sim_bridge.trials import Scenario, trial_record

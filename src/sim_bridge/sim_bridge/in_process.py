@@ -16,8 +16,7 @@ from typing import Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 from dmp_lfd.execution.control_loop import ControlLoop, LoopOutput, LoopSettings
-from dmp_lfd.execution.task_execution import (ExecuteErrorCode, ExecutionResult, ExecutionSegment,
-                                              ExecutionSettings, TaskExecution)
+from dmp_lfd.execution import ExecuteErrorCode, ExecutionResult, ExecutionSegment, ExecutionSettings, TaskExecution
 from dmp_lfd.kinematics.robots import ROBOTS
 from sim_bridge.tracking import HiddenWindow, ObjectTracker, TrackerConfig
 

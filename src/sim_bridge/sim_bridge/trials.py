@@ -226,7 +226,7 @@ def run_in_process(task, scenario: Scenario, sim, tracking: dict, index: int = 0
     ``tracking`` holds :class:`sim_bridge.in_process.SimulatedTracker`'s ``noise``, ``latency``
     and ``dropout``; ``frames`` (a list) collects rendered frames every 0.25 s.
     """
-    from dmp_lfd.execution.task_execution import ExecutionSettings, segments_from_task
+    from dmp_lfd.execution import ExecutionSettings, segments_from_task
     from sim_bridge.in_process import SimulatedTracker, run_in_simulation
     from sim_bridge.judge import TaskJudge
 

@@ -10,14 +10,8 @@ pytest.importorskip("mujoco")
 sim_mod = pytest.importorskip("sim_bridge.simulation")
 from dmp_core import CartesianDMP  # noqa: E402
 
-from dmp_lfd.execution.task_execution import (  # noqa: E402
-    ExecuteErrorCode,
-    ExecutionError,
-    ExecutionSegment,
-    ExecutionSettings,
-    ExecutionState,
-    TaskExecution,
-)
+from dmp_lfd.execution import (ExecuteErrorCode, ExecutionError, ExecutionSegment,  # noqa: E402
+                               ExecutionSettings, ExecutionState, TaskExecution)
 from dmp_lfd.learning.segmentation import GripperAction  # noqa: E402
 from sim_bridge.in_process import SimulatedTracker, run_in_simulation  # noqa: E402
 

@@ -30,10 +30,11 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from dmp_lfd.execution.task_execution import (ExecuteErrorCode, ExecutionCommand, ExecutionError,
-                                              ExecutionResult, ExecutionSettings, ExecutionState,
-                                              TaskExecution,
-                                              observation_fault)
+from dmp_lfd.execution.codes import ExecuteErrorCode, ExecutionError, ExecutionState
+from dmp_lfd.execution.guards import observation_fault
+from dmp_lfd.execution.segments import ExecutionCommand, ExecutionResult
+from dmp_lfd.execution.settings import ExecutionSettings
+from dmp_lfd.execution.task_execution import TaskExecution
 from dmp_lfd.settings import same_as, spec
 
 __all__ = ["LoopSettings", "LoopOutput", "ControlLoop"]
@@ -43,7 +44,7 @@ __all__ = ["LoopSettings", "LoopOutput", "ControlLoop"]
 class LoopSettings:
     """Timing of the loop. Every field is an ``execute_node`` parameter of the same name
     (:mod:`dmp_lfd.settings` specs; ``future_stamp_tolerance`` is the one of
-    :class:`~dmp_lfd.execution.task_execution.ExecutionSettings`).
+    :class:`~dmp_lfd.execution.ExecutionSettings`).
 
     Attributes
     ----------

@@ -24,7 +24,7 @@ from lfd_msgs.srv import LearnDMPLfD
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 
-from dmp_lfd.execution.task_execution import ExecuteErrorCode
+from dmp_lfd.execution import ExecuteErrorCode
 
 __all__ = ["LfdClient", "TaskResult", "LearnFailed"]
 

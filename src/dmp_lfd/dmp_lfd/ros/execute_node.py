@@ -39,7 +39,7 @@ that does not finish. A cancel stops the targets at the next control tick.
 
 Parameters: :class:`~dmp_lfd.ros.parameters.ArmSettings`, :class:`ExecuteNodeSettings`,
 :class:`~dmp_lfd.execution.control_loop.LoopSettings` and every field of
-:class:`~dmp_lfd.execution.task_execution.ExecutionSettings` but
+:class:`~dmp_lfd.execution.ExecutionSettings` but
 :data:`UNDECLARED_EXECUTION_SETTINGS`, each declared read-only from its spec
 (:func:`dmp_lfd.ros.parameters.declare_settings`).
 
@@ -72,8 +72,7 @@ from std_msgs.msg import Float64MultiArray, String
 from dmp_lfd.io.conversions import (RclpyTypes, arrays_from_poses, pose_msg_from_pose,
                                    seconds_from_time, task_from_msg)
 from dmp_lfd.execution.control_loop import ControlLoop, LoopSettings
-from dmp_lfd.execution.task_execution import (ExecuteErrorCode, ExecutionError, ExecutionSettings,
-                                              TaskExecution, segments_from_task)
+from dmp_lfd.execution import ExecuteErrorCode, ExecutionError, ExecutionSettings, TaskExecution, segments_from_task
 from dmp_lfd.kinematics.robots import builtin_robot
 from dmp_lfd.ros.lean_topics import lean_publisher, lean_subscription
 from dmp_lfd.ros.parameters import ArmSettings, declare_settings
