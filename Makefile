@@ -9,11 +9,12 @@ BUILD_STAMP := install/.lfd_build_stamp
 BUILD_INPUTS := $(shell find src -name package.xml -o -name setup.py -o -name setup.cfg -o -name CMakeLists.txt \
                   -o -name '*.msg' -o -name '*.srv' -o -name '*.action' | sort) colcon.meta
 
-.PHONY: setup build test test-fast demo bench clean help
+.PHONY: setup build test test-fast lint demo bench clean help
 
 help:
 	@echo "make demo   - the adaptive pipeline in simulation (sets up on first use)"
-	@echo "make test   - the whole test suite (sets up on first use)"
+	@echo "make test   - ruff (lint, format) and the whole test suite (sets up on first use)"
+	@echo "make lint   - only ruff check and ruff format --check"
 	@echo "make setup  - only create .venv;  make build - only colcon build;  make clean"
 
 setup: $(SETUP_STAMP)
@@ -29,7 +30,10 @@ $(BUILD_STAMP): $(SETUP_STAMP) $(BUILD_INPUTS)
 	touch $(BUILD_STAMP)
 
 test: $(BUILD_STAMP)
-	$(ENV) && python -m pytest
+	$(ENV) && ruff check . && ruff format --check . && python -m pytest
+
+lint: $(SETUP_STAMP)
+	$(ENV) && ruff check . && ruff format --check .
 
 demo: $(BUILD_STAMP)
 	$(ENV) && python scripts/demo.py $(DEMO_ARGS)

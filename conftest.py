@@ -2,6 +2,7 @@
 
 Loaded before any test module, so before rclpy is initialised anywhere; subprocesses inherit it.
 """
+
 from dmp_lfd.ros.ros_isolation import isolate_ros_environment
 
 ROS_DOMAIN_ID = isolate_ros_environment()

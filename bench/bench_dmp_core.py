@@ -6,20 +6,25 @@ Peers are optional (bench/requirements-peers.txt); a missing peer is skipped.
 Every figure is a median over repeats measured in this run, and every ratio
 compares to a peer measured in the same run. Quaternions are wxyz.
 """
+
 import argparse
+import importlib.util
 import os
 import sys
 import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)),
-                                "..", "src", "dmp_core"))
+sys.path.insert(
+    0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "src", "dmp_core")
+)
 import dmp_core as dc  # noqa: E402
 
 try:
     import movement_primitives.dmp as mp_dmp
-    import pytransform3d.rotations as pr
+
+    if importlib.util.find_spec("pytransform3d") is None:  # CartesianDMP's rotations
+        raise ImportError("pytransform3d")
 except ImportError:  # pragma: no cover
     mp_dmp = None
 try:
@@ -33,12 +38,12 @@ P0 = np.array([0.45, -0.25, 0.30])
 P1 = np.array([0.60, 0.20, 0.55])
 AXIS = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
 ANGLE = np.pi / 2
-GOAL_SHIFT = np.array([0.05, 0.05, 0.05])   # 8.66 cm
+GOAL_SHIFT = np.array([0.05, 0.05, 0.05])  # 8.66 cm
 
 
 def min_jerk(u):
     u = np.clip(u, 0.0, 1.0)
-    return 10 * u ** 3 - 15 * u ** 4 + 6 * u ** 5
+    return 10 * u**3 - 15 * u**4 + 6 * u**5
 
 
 def demo(n):
@@ -94,13 +99,14 @@ def rmse_pose(P, Q, p, q):
 # --------------------------------------------------------------------------
 def bench_learning(quick):
     print("\n== learn a pose DMP, 30 basis functions per dimension ==")
-    print(f"{'samples':>8} {'dmp_core':>12} {'movement_primitives':>20} {'ratio':>9}"
-          f" {'pydmps(3-D pos)':>16} {'ratio':>9}")
-    dc.CartesianDMP(30).fit(*demo(200))   # compile / load caches
+    print(
+        f"{'samples':>8} {'dmp_core':>12} {'movement_primitives':>20} {'ratio':>9}"
+        f" {'pydmps(3-D pos)':>16} {'ratio':>9}"
+    )
+    dc.CartesianDMP(30).fit(*demo(200))  # compile / load caches
     for n in (1000, 10000, 60000):
         t, p, q = demo(n)
-        ours = median_time(lambda: dc.CartesianDMP(30).fit(t, p, q),
-                           5 if quick else 21)
+        ours = median_time(lambda: dc.CartesianDMP(30).fit(t, p, q), 5 if quick else 21)
         mp = None
         if mp_dmp is not None and not (quick and n > 10000):
             Y = np.hstack([p, q])
@@ -108,8 +114,10 @@ def bench_learning(quick):
         pyd = None
         if pydmps is not None:
             pyd = median_time(lambda: pydmps_dmp(p, 1.0 / n), 3)
-        print(f"{n:8d} {fmt_ms(ours)} {fmt_ms(mp):>20} {ratio(mp, ours)}"
-              f" {fmt_ms(pyd):>16} {ratio(pyd, ours)}")
+        print(
+            f"{n:8d} {fmt_ms(ours)} {fmt_ms(mp):>20} {ratio(mp, ours)}"
+            f" {fmt_ms(pyd):>16} {ratio(pyd, ours)}"
+        )
 
 
 def bench_step(quick):
@@ -131,8 +139,10 @@ def bench_step(quick):
             tt.append(time.perf_counter_ns() - a)
         times.append(tt)
     ours = np.array(times[1:], dtype=float).ravel() * 1e-3
-    print(f"dmp_core            median {np.median(ours):7.2f} us   "
-          f"p99 {np.percentile(ours, 99):7.2f} us   ({ours.size} steps)")
+    print(
+        f"dmp_core            median {np.median(ours):7.2f} us   "
+        f"p99 {np.percentile(ours, 99):7.2f} us   ({ours.size} steps)"
+    )
     if mp_dmp is not None:
         d = mp_cartesian_dmp(t, np.hstack([p, q]))
         y0 = np.hstack([p[0], q[0]])
@@ -150,9 +160,11 @@ def bench_step(quick):
                 tt.append(time.perf_counter_ns() - a)
             times.append(tt)
         mp = np.array(times[1:], dtype=float).ravel() * 1e-3
-        print(f"movement_primitives median {np.median(mp):7.2f} us   "
-              f"p99 {np.percentile(mp, 99):7.2f} us   ratio (median) "
-              f"{np.median(mp) / np.median(ours):6.1f}x")
+        print(
+            f"movement_primitives median {np.median(mp):7.2f} us   "
+            f"p99 {np.percentile(mp, 99):7.2f} us   ratio (median) "
+            f"{np.median(mp) / np.median(ours):6.1f}x"
+        )
     if pydmps is not None:
         d = pydmps_dmp(p, 0.001)
         tt = []
@@ -165,9 +177,11 @@ def bench_step(quick):
                 d.step(tau=1.0 / T_DEMO)
                 tt.append(time.perf_counter_ns() - a)
         pyd = np.array(tt[5000:], dtype=float) * 1e-3
-        print(f"pydmps (3-D pos)    median {np.median(pyd):7.2f} us   "
-              f"p99 {np.percentile(pyd, 99):7.2f} us   ratio (median) "
-              f"{np.median(pyd) / np.median(ours):6.1f}x")
+        print(
+            f"pydmps (3-D pos)    median {np.median(pyd):7.2f} us   "
+            f"p99 {np.percentile(pyd, 99):7.2f} us   ratio (median) "
+            f"{np.median(pyd) / np.median(ours):6.1f}x"
+        )
 
 
 def bench_rollout(quick):
@@ -195,15 +209,13 @@ def bench_accuracy():
             dmp = dc.CartesianDMP(n_basis, regression=reg).fit(t, p, q)
             _, P, _, _, Q, _ = dmp.rollout(0.001)
             e_p, e_r = rmse_pose(P, Q, p, q)
-            print(f"dmp_core {reg:5s} n_basis={n_basis:2d}: RMSE {e_p:8.4f} mm"
-                  f" {e_r:8.4f} deg")
+            print(f"dmp_core {reg:5s} n_basis={n_basis:2d}: RMSE {e_p:8.4f} mm {e_r:8.4f} deg")
     if mp_dmp is not None:
         d = mp_cartesian_dmp(t, np.hstack([p, q]))
         _, Y = d.open_loop()
         n = min(len(Y), len(p))
         e_p, e_r = rmse_pose(Y[:n, :3], Y[:n, 3:], p[:n], q[:n])
-        print(f"movement_primitives n_weights=30: RMSE {e_p:8.4f} mm"
-              f" {e_r:8.4f} deg")
+        print(f"movement_primitives n_weights=30: RMSE {e_p:8.4f} mm {e_r:8.4f} deg")
 
 
 def _our_goal_run(dmp, shift, dt=0.001, t_end=T_DEMO + 1.0):
@@ -233,36 +245,41 @@ def bench_goal_change_and_drift():
         base.goal_filter_gain = gain
         P, A = _our_goal_run(base, GOAL_SHIFT)
         err = np.linalg.norm(P[k_after] - new_goal)
-        print(f"dmp_core goal_filter_gain={gain:4.1f}: |p - g_new| 0.5 s after the"
-              f" end {1e3 * err:7.3f} mm, peak acc {A.max() / peak_ref:5.2f}x")
+        print(
+            f"dmp_core goal_filter_gain={gain:4.1f}: |p - g_new| 0.5 s after the"
+            f" end {1e3 * err:7.3f} mm, peak acc {A.max() / peak_ref:5.2f}x"
+        )
     base.goal_filter_gain = 0.0
     base.set_goal(p[-1], q[-1])
     base.reset()
     _, P, _, _, _, _ = base.rollout(0.001, t_end=T_DEMO + 1.0)
     k_end = int(round(T_DEMO / 0.001))
     drift = np.linalg.norm(P[k_end:] - P[k_end], axis=1).max()
-    print(f"dmp_core drift in the 1 s after the end: {1e3 * drift:.4f} mm "
-          f"(distance to goal at the end {1e3 * np.linalg.norm(P[k_end] - p[-1]):.4f} mm)")
+    print(
+        f"dmp_core drift in the 1 s after the end: {1e3 * drift:.4f} mm "
+        f"(distance to goal at the end {1e3 * np.linalg.norm(P[k_end] - p[-1]):.4f} mm)"
+    )
     if mp_dmp is not None:
         d = mp_cartesian_dmp(t, np.hstack([p, q]))
         d.configure(start_y=np.hstack([p[0], q[0]]))
         _, Y = d.open_loop(run_t=T_DEMO + 1.0)
         drift = np.linalg.norm(Y[k_end:, :3] - Y[k_end, :3], axis=1).max()
-        print(f"movement_primitives drift in the 1 s after the end: "
-              f"{1e3 * drift:.4f} mm")
+        print(f"movement_primitives drift in the 1 s after the end: {1e3 * drift:.4f} mm")
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--quick", action="store_true",
-                    help="fewer repeats, skip the 60k-sample peer fit")
-    ap.add_argument("--learning-only", action="store_true",
-                    help="only the learning table")
+    ap.add_argument(
+        "--quick", action="store_true", help="fewer repeats, skip the 60k-sample peer fit"
+    )
+    ap.add_argument("--learning-only", action="store_true", help="only the learning table")
     args = ap.parse_args()
-    print(f"numba: {dc.HAVE_NUMBA}; movement_primitives: {mp_dmp is not None}; "
-          f"pydmps: {pydmps is not None}; load average (1, 5, 15 min): "
-          + ", ".join(f"{x:.2f}" for x in os.getloadavg())
-          + f" on {os.cpu_count()} CPUs")
+    print(
+        f"numba: {dc.HAVE_NUMBA}; movement_primitives: {mp_dmp is not None}; "
+        f"pydmps: {pydmps is not None}; load average (1, 5, 15 min): "
+        + ", ".join(f"{x:.2f}" for x in os.getloadavg())
+        + f" on {os.cpu_count()} CPUs"
+    )
     bench_learning(args.quick)
     if args.learning_only:
         return

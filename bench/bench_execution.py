@@ -6,14 +6,16 @@
 1. Control tick on the Panda: ``CartesianDMP.step`` + ``CartesianIK.step`` at 500 Hz along a
    0.3 m, 3 s movement, 20 repetitions; median and p99 of the wall time of a tick.
 2. Latency from a new object pose to a new target: in-process, the object pose enters
-   :class:`~dmp_lfd.execution.task_execution.TaskExecution` (what the node's /tracked_objects callback does) and
-   the next control tick's target already moves towards the new goal. Through ROS: sim_node and
-   the pipeline run as processes, this script publishes ``/tracked_objects`` with the cup moved
-   and times ``/execute_dmp_lfd/goal`` (published in the tick whose target first uses the new
-   goal) against a relay peer (``bench/latency_echo.py``) that answers the same message from its
-   callback: the difference is what the node adds (``--no-ros`` skips it).
+   :class:`~dmp_lfd.execution.task_execution.TaskExecution` (what the node's /tracked_objects
+   callback does) and the next control tick's target already moves towards the new goal.
+   Through ROS: sim_node and the pipeline run as processes, this script publishes
+   ``/tracked_objects`` with the cup moved and times ``/execute_dmp_lfd/goal`` (published in
+   the tick whose target first uses the new goal) against a relay peer
+   (``bench/latency_echo.py``) that answers the same message from its callback: the difference
+   is what the node adds (``--no-ros`` skips it).
 3. ``make demo`` wall time: read from output/demo_<task>.json when a demo has been run.
 """
+
 import json
 import os
 import sys
@@ -26,12 +28,12 @@ for sub in ("src/dmp_lfd", "src/dmp_core", "src/sim_bridge"):
 
 import numpy as np  # noqa: E402
 import pinocchio as pin  # noqa: E402
-from dmp_core import CartesianDMP  # noqa: E402
-from dmp_lfd.kinematics.robots import ROBOTS
-from sim_bridge.robots import model_path  # noqa: E402
 
-from dmp_lfd.execution import ExecutionSegment, TaskExecution# noqa: E402
+from dmp_core import CartesianDMP  # noqa: E402
+from dmp_lfd.execution import ExecutionSegment, TaskExecution  # noqa: E402
 from dmp_lfd.kinematics.ik import CartesianIK  # noqa: E402
+from dmp_lfd.kinematics.robots import ROBOTS  # noqa: E402
+from sim_bridge.robots import model_path  # noqa: E402
 
 DT = 0.002
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])
@@ -39,8 +41,12 @@ DOWN = np.array([0.0, 1.0, 0.0, 0.0])
 
 def main():
     info = ROBOTS["panda"]
-    ik = CartesianIK(pin.buildModelFromMJCF(model_path("panda")), "tcp", info.arm_joint_names,
-                     posture=info.home_configuration)
+    ik = CartesianIK(
+        pin.buildModelFromMJCF(model_path("panda")),
+        "tcp",
+        info.arm_joint_names,
+        posture=info.home_configuration,
+    )
     home = np.array(info.home_configuration)
     p0, q0 = ik.forward_kinematics(home)
     t = np.linspace(0, 3, 301)
@@ -58,13 +64,19 @@ def main():
             ik.step(pos, quat, DT)
             ticks.append(time.perf_counter() - a)
     ticks = np.array(ticks[1500:]) * 1e6  # first repetition warms up
-    print(f"control tick (DMP step + IK, Panda, {ticks.size} ticks): median {np.median(ticks):.1f} us, "
-          f"p99 {np.percentile(ticks, 99):.1f} us, max {ticks.max():.1f} us")
+    print(
+        f"control tick (DMP step + IK, Panda, {ticks.size} ticks): "
+        f"median {np.median(ticks):.1f} us, "
+        f"p99 {np.percentile(ticks, 99):.1f} us, max {ticks.max():.1f} us"
+    )
 
     # Latency: object update -> next tick's target moves towards the new goal.
-    seg = ExecutionSegment(CartesianDMP(n_basis=30).fit(t, path, np.tile(DOWN, (t.size, 1))),
-                           reference_object="cup", goal_offset_position=np.array([0, 0, 0.2]),
-                           goal_offset_quaternion=DOWN)
+    seg = ExecutionSegment(
+        CartesianDMP(n_basis=30).fit(t, path, np.tile(DOWN, (t.size, 1))),
+        reference_object="cup",
+        goal_offset_position=np.array([0, 0, 0.2]),
+        goal_offset_quaternion=DOWN,
+    )
     ex = TaskExecution([seg], 0.08)
     cup = path[-1] - [0, 0, 0.2]
     ex.update_object("cup", cup, np.array([1.0, 0, 0, 0]), 0.0)
@@ -88,9 +100,11 @@ def main():
         assert np.allclose(ex.goal[0], cup + [0, 0, 0.2]), "goal not updated in the next tick"
         del ref, cmd
     lat = np.array(lat) * 1e6
-    print(f"moved object's pose -> new goal in the next tick: always (200/200); compute "
-          f"median {np.median(lat):.1f} us, p99 {np.percentile(lat, 99):.1f} us; "
-          f"worst-case latency = one control period ({DT * 1e3:.0f} ms at 500 Hz) + compute")
+    print(
+        f"moved object's pose -> new goal in the next tick: always (200/200); compute "
+        f"median {np.median(lat):.1f} us, p99 {np.percentile(lat, 99):.1f} us; "
+        f"worst-case latency = one control period ({DT * 1e3:.0f} ms at 500 Hz) + compute"
+    )
     if "--no-ros" not in sys.argv:
         ros_latency(sim_time=False)
         ros_latency(sim_time=True)
@@ -99,7 +113,9 @@ def main():
         if os.path.exists(path):
             with open(path) as handle:
                 d = json.load(handle)
-            print(f"make demo ({task}): {d['wall_time_s']:.0f} s wall time, success {d['success']}")
+            print(
+                f"make demo ({task}): {d['wall_time_s']:.0f} s wall time, success {d['success']}"
+            )
 
 
 def ros_latency(sim_time: bool, samples: int = 100):
@@ -123,7 +139,8 @@ def ros_latency(sim_time: bool, samples: int = 100):
     isolate_ros_environment()
     os.environ["PYTHONPATH"] = os.pathsep.join(
         [os.path.join(ROOT, s) for s in ("src/dmp_lfd", "src/dmp_core", "src/sim_bridge")]
-        + [os.environ.get("PYTHONPATH", "")])
+        + [os.environ.get("PYTHONPATH", "")]
+    )
     import rclpy
 
     procs = _start_latency_graph(sim_time)
@@ -153,10 +170,19 @@ def _start_latency_graph(sim_time: bool) -> list:
     from dmp_lfd.ros.pipeline import ros_args, start_pipeline
     from dmp_lfd.ros.processes import start_process
 
-    return [start_process([sys.executable, "-m", "sim_bridge.sim_node",
-                           *ros_args({"robot": "panda", "real_time_factor": 1.0})], os.devnull),
-            start_process([sys.executable, os.path.join(HERE, "latency_echo.py")]),
-            *start_pipeline({"use_sim_time": sim_time}, flags=["--no-learn"])]
+    return [
+        start_process(
+            [
+                sys.executable,
+                "-m",
+                "sim_bridge.sim_node",
+                *ros_args({"robot": "panda", "real_time_factor": 1.0}),
+            ],
+            os.devnull,
+        ),
+        start_process([sys.executable, os.path.join(HERE, "latency_echo.py")]),
+        *start_pipeline({"use_sim_time": sim_time}, flags=["--no-learn"]),
+    ]
 
 
 def _latency_task(cup, types):
@@ -169,14 +195,29 @@ def _latency_task(cup, types):
     goal = cup + [0.0, 0.0, 0.25]
     t = np.linspace(0, 60, 301)
     path = home + np.outer(t / 60, goal - home)
-    seg = TaskSegment(dmp=CartesianDMP(n_basis=10).fit(t, path, np.tile(DOWN, (t.size, 1))),
-                      reference_object="cup", offset_position=np.array([0, 0, 0.25]),
-                      offset_quaternion=DOWN, gripper_action=GripperAction.NONE,
-                      event_kind=EventKind.END, held_object="", start_time=0.0, end_time=60.0)
-    task = Task(name="bench", source="bench", robot_description="panda", end_effector_frame="tcp",
-                frame_id="world", stamp=(0, 0), object_names=["cup"],
-                object_positions=cup[None], object_quaternions=np.array([[1.0, 0, 0, 0]]),
-                segments=[seg])
+    seg = TaskSegment(
+        dmp=CartesianDMP(n_basis=10).fit(t, path, np.tile(DOWN, (t.size, 1))),
+        reference_object="cup",
+        offset_position=np.array([0, 0, 0.25]),
+        offset_quaternion=DOWN,
+        gripper_action=GripperAction.NONE,
+        event_kind=EventKind.END,
+        held_object="",
+        start_time=0.0,
+        end_time=60.0,
+    )
+    task = Task(
+        name="bench",
+        source="bench",
+        robot_description="panda",
+        end_effector_frame="tcp",
+        frame_id="world",
+        stamp=(0, 0),
+        object_names=["cup"],
+        object_positions=cup[None],
+        object_quaternions=np.array([[1.0, 0, 0, 0]]),
+        segments=[seg],
+    )
     return task_msg_from_task(task, types)
 
 
@@ -191,15 +232,17 @@ class _LatencyProbe:
     def __init__(self, sim_time: bool):
         import rclpy
         from geometry_msgs.msg import PoseStamped
-        from lfd_msgs.msg import SceneObject, TrackedObjects
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.parameter import Parameter
 
         from dmp_lfd.io.conversions import RclpyTypes, pose_msg_from_pose
         from dmp_lfd.ros.client import LfdClient
+        from lfd_msgs.msg import SceneObject, TrackedObjects
 
-        node = rclpy.create_node("bench_latency", parameter_overrides=[
-            Parameter("use_sim_time", Parameter.Type.BOOL, sim_time)])
+        node = rclpy.create_node(
+            "bench_latency",
+            parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, sim_time)],
+        )
         self.node = node
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(node)
@@ -213,18 +256,32 @@ class _LatencyProbe:
             msg = TrackedObjects()
             msg.header.stamp = node.get_clock().now().to_msg()
             msg.header.frame_id = "world"
-            msg.objects = [SceneObject(name="cup", pose=pose_msg_from_pose(
-                self.types, self.state["cup"], [1.0, 0, 0, 0]))]
+            msg.objects = [
+                SceneObject(
+                    name="cup",
+                    pose=pose_msg_from_pose(self.types, self.state["cup"], [1.0, 0, 0, 0]),
+                )
+            ]
             t_pub = time.time_ns()
             pub.publish(msg)
             return t_pub
 
         self.publish = publish
         node.create_timer(0.02, publish)
-        node.create_subscription(PoseStamped, "/execute_dmp_lfd/goal", lambda m, info: self.state[
-            "goal"].append((info["source_timestamp"], time.time_ns(), _position(m))), 10)
-        node.create_subscription(PoseStamped, "/bench/echo", lambda m, info: self.state[
-            "echo"].append((info["source_timestamp"], _position(m))), 10)
+        node.create_subscription(
+            PoseStamped,
+            "/execute_dmp_lfd/goal",
+            lambda m, info: self.state["goal"].append(
+                (info["source_timestamp"], time.time_ns(), _position(m))
+            ),
+            10,
+        )
+        node.create_subscription(
+            PoseStamped,
+            "/bench/echo",
+            lambda m, info: self.state["echo"].append((info["source_timestamp"], _position(m))),
+            10,
+        )
 
     def spin_for(self, seconds: float) -> None:
         end = time.monotonic() + seconds
@@ -251,9 +308,11 @@ class _LatencyProbe:
         while (answer is None or echo is None) and time.monotonic() < deadline:
             self.executor.spin_once(timeout_sec=0.001)
             answer = answer or next(
-                (g for g in state["goal"] if np.allclose(g[2], expect, atol=1e-6)), None)
+                (g for g in state["goal"] if np.allclose(g[2], expect, atol=1e-6)), None
+            )
             echo = echo or next(
-                (e for e in state["echo"] if np.allclose(e[1], state["cup"], atol=1e-9)), None)
+                (e for e in state["echo"] if np.allclose(e[1], state["cup"], atol=1e-9)), None
+            )
         self.spin_for(0.1)
         if answer is None or echo is None:
             return None
@@ -271,16 +330,22 @@ def _print_latency(sim_time: bool, samples: int, delays: list, names: list, cpu:
     own = node_ms - echo_ms
 
     def stats(v):
-        return (f"median {np.median(v):6.2f} ms, p90 {np.percentile(v, 90):6.2f} ms, "
-                f"max {v.max():6.2f} ms")
+        return (
+            f"median {np.median(v):6.2f} ms, p90 {np.percentile(v, 90):6.2f} ms, "
+            f"max {v.max():6.2f} ms"
+        )
 
     clock = "simulated time (/clock)" if sim_time else "the system clock"
-    print(f"through ROS at 500 Hz on {clock} ({node_ms.size}/{samples} answered; load "
-          f"{os.getloadavg()[0]:.1f}):")
+    print(
+        f"through ROS at 500 Hz on {clock} ({node_ms.size}/{samples} answered; load "
+        f"{os.getloadavg()[0]:.1f}):"
+    )
     print(f"  bench publishes pose -> node publishes target {stats(node_ms)}")
     print(f"  bench publishes pose -> relay peer publishes  {stats(echo_ms)}")
-    print(f"  added by the node (target - relay, per pose)  {stats(own)}  "
-          f"(target: one control period, 2 ms; {np.mean(own <= 2.0) * 100:.0f} % within)")
+    print(
+        f"  added by the node (target - relay, per pose)  {stats(own)}  "
+        f"(target: one control period, 2 ms; {np.mean(own <= 2.0) * 100:.0f} % within)"
+    )
     print(f"  round trip back to the bench                  {stats(trip_ms)}")
     print("  CPU (fraction of a core): " + ", ".join(f"{n} {c:.2f}" for n, c in zip(names, cpu)))
 

@@ -8,6 +8,7 @@ The peer is the textbook constant-velocity Kalman filter (white-noise accelerati
 density ``q`` [m^2/s^3]), with the true measurement noise; it needs a ``q`` large enough to follow
 the push, which is what lets the noise through.
 """
+
 import argparse
 
 import numpy as np
@@ -62,23 +63,35 @@ def main():
     args = parser.parse_args()
     rng = np.random.default_rng(0)
     t = np.arange(0.0, 6.0, 1 / 30)
-    phases = {"still before": (t > 1.0) & (t < 2.0), "during push": (t >= 2.0) & (t <= 3.2),
-              "1 s after": t >= 4.0}
+    phases = {
+        "still before": (t > 1.0) & (t < 2.0),
+        "during push": (t >= 2.0) & (t <= 3.2),
+        "1 s after": t >= 4.0,
+    }
     estimators = {"raw observation": None, "still-object estimate": still_estimate}
-    estimators.update({f"Kalman CV q={q:g}": (lambda o, s, q=q: kalman_cv(o, s, args.noise, q))
-                       for q in (0.01, 0.1, 1.0)})
+    estimators.update(
+        {
+            f"Kalman CV q={q:g}": (lambda o, s, q=q: kalman_cv(o, s, args.noise, q))
+            for q in (0.01, 0.1, 1.0)
+        }
+    )
     errors = {name: {p: [] for p in phases} for name in estimators}
     for _ in range(args.tracks):
         observed = truth(t - 0.1) + rng.normal(0.0, args.noise, (t.size, 3))
         obs = [None if rng.random() < 0.2 else o for o in observed]
         for name, f in estimators.items():
-            est = np.array([o if o is not None else np.full(3, np.nan) for o in obs]) if f is None \
+            est = (
+                np.array([o if o is not None else np.full(3, np.nan) for o in obs])
+                if f is None
                 else f(obs, t)
+            )
             err = np.linalg.norm(est - truth(t), axis=1) * 1e3
             for p, mask in phases.items():
                 errors[name][p].append(np.nanmedian(err[mask]))
-    print(f"median position error [mm], {args.tracks} tracks, {args.noise * 1e3:g} mm noise, "
-          "100 ms latency, 20 % dropouts")
+    print(
+        f"median position error [mm], {args.tracks} tracks, {args.noise * 1e3:g} mm noise, "
+        "100 ms latency, 20 % dropouts"
+    )
     print(f"{'':24s}" + "".join(f"{p:>15s}" for p in phases))
     for name in estimators:
         print(f"{name:24s}" + "".join(f"{np.median(errors[name][p]):15.2f}" for p in phases))

@@ -64,7 +64,10 @@ def main():
     parser.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per trial")
     args = parser.parse_args()
     _isolate_dds()
-    print(f"{'robot':<6} {'mode':<9} {'median RTF':>10}  (trials: {args.trials} x {args.seconds:g} s simulated)")
+    print(
+        f"{'robot':<6} {'mode':<9} {'median RTF':>10}  "
+        f"(trials: {args.trials} x {args.seconds:g} s simulated)"
+    )
     for robot in ("ur5e", "panda"):
         for mode, fn in (("headless", bench_headless), ("node", bench_node)):
             values = [fn(robot, args.seconds) for _ in range(args.trials)]

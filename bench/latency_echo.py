@@ -7,11 +7,12 @@ SingleThreadedExecutor. Its publish time minus the bench's publish time is what 
 callback cost on this machine under the same load: the floor below which no Python node can
 answer, measured in the same run as the execution node.
 """
+
 import rclpy
 from geometry_msgs.msg import PoseStamped
-from lfd_msgs.msg import TrackedObjects
 
 from dmp_lfd.ros.run import run_node
+from lfd_msgs.msg import TrackedObjects
 
 
 def echo_node():

@@ -6,11 +6,13 @@ saved as a task bag, and the real processes run it on the Panda: ``sim_node``, `
 the Cartesian controller and ``execute_node``, each goal sent as ``task_bag_path`` through
 ``/execute_task``. Before each goal ``/reset_scene`` puts the arm home and the can and the cup up
 to ``--displacement`` from the demonstrated scene (the clock restarts at 0 each time, which the
-nodes must survive). The simulator's ground truth judges each run (:class:`sim_bridge.judge.TaskJudge`).
+nodes must survive). The simulator's ground truth judges each run \
+(:class:`sim_bridge.judge.TaskJudge`).
 
 Prints the success count, the result codes, and each node's resident memory (``VmRSS``) after
 and after the first goal and after the last, and writes them to ``output/soak/summary.json``.
 """
+
 import argparse
 import collections
 import json
@@ -38,12 +40,11 @@ def rss_mib(pid: int) -> float:
 
 def learn_task_bag(task_dir: str) -> str:
     """The teacher's demonstration learned into a task bag under ``task_dir``; its path."""
-    from dmp_lfd.kinematics.robots import ROBOTS
-    from sim_bridge.teacher import ROLL_AXIS, record_demonstration
-
     from dmp_lfd.io.bags import read_demonstration, write_task
+    from dmp_lfd.kinematics.robots import ROBOTS
     from dmp_lfd.learning.parameters import SegmentationParameters
     from dmp_lfd.learning.task_learning import learn_task
+    from sim_bridge.teacher import ROLL_AXIS, record_demonstration
 
     bag, _ = record_demonstration("coke_in_cup", 0, os.path.join(task_dir, "demos"))
     demo = read_demonstration(bag, "ur5e", "tcp", joint_names=ROBOTS["ur5e"].arm_joint_names)
@@ -52,16 +53,27 @@ def learn_task_bag(task_dir: str) -> str:
 
 
 def parse_args(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--goals", type=int, default=50)
-    parser.add_argument("--displacement", type=float, default=0.03,
-                        help="largest object displacement per axis at each reset [m]")
+    parser.add_argument(
+        "--displacement",
+        type=float,
+        default=0.03,
+        help="largest object displacement per axis at each reset [m]",
+    )
     parser.add_argument("--real-time-factor", type=float, default=2.0)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--output", default=os.path.join(ROOT, "output", "soak"))
-    parser.add_argument("--execute-parameter", nargs=2, action="append", default=[],
-                        metavar=("NAME", "VALUE"), help="an execute_node parameter (a float)")
+    parser.add_argument(
+        "--execute-parameter",
+        nargs=2,
+        action="append",
+        default=[],
+        metavar=("NAME", "VALUE"),
+        help="an execute_node parameter (a float)",
+    )
     return parser.parse_args(argv)
 
 
@@ -69,12 +81,12 @@ def main(argv=None) -> int:
     args = parse_args(argv)
 
     import rclpy
-    from lfd_msgs.msg import TrackedObjects
-    from lfd_msgs.srv import ResetScene
-    from sim_bridge.scene import SceneConfig
 
     from dmp_lfd.ros.client import LfdClient
     from dmp_lfd.ros.processes import stop_processes
+    from lfd_msgs.msg import TrackedObjects
+    from lfd_msgs.srv import ResetScene
+    from sim_bridge.scene import SceneConfig
 
     os.makedirs(args.output, exist_ok=True)
     task_dir = tempfile.mkdtemp(prefix="soak_tasks_")
@@ -86,8 +98,9 @@ def main(argv=None) -> int:
     rclpy.init()
     client = LfdClient()
     latest = {}
-    client.node.create_subscription(TrackedObjects, "/sim/object_poses",
-                                    lambda m: latest.__setitem__("objects", m), 10)
+    client.node.create_subscription(
+        TrackedObjects, "/sim/object_poses", lambda m: latest.__setitem__("objects", m), 10
+    )
     reset = client.node.create_client(ResetScene, "/reset_scene")
     rng = np.random.default_rng(args.seed)
     runs, rss = [], {}
@@ -99,8 +112,11 @@ def main(argv=None) -> int:
         for k in range(args.goals):
             reset_scene(client, reset, scene, rng, args.displacement)
             runs.append(run_goal(client, latest, bag, k))
-            print(f"goal {k + 1:3d}/{args.goals}: {'ok  ' if runs[-1]['success'] else 'FAIL'} "
-                  f"{client.result_code.name} {client.result_message[:80]}", flush=True)
+            print(
+                f"goal {k + 1:3d}/{args.goals}: {'ok  ' if runs[-1]['success'] else 'FAIL'} "
+                f"{client.result_code.name} {client.result_message[:80]}",
+                flush=True,
+            )
             if k == 0:
                 rss["after_first"] = {n: rss_mib(p.pid) for n, p in procs.items()}
         rss["after_last"] = {n: rss_mib(p.pid) for n, p in procs.items()}
@@ -118,35 +134,53 @@ def start_graph(args, task_dir: str) -> dict:
 
     procs = {
         "sim_node": start_process(
-            [sys.executable, "-m", "sim_bridge.sim_node",
-             *ros_args({"robot": "panda", "real_time_factor": args.real_time_factor})],
-            os.path.join(args.output, "sim.log")),
+            [
+                sys.executable,
+                "-m",
+                "sim_bridge.sim_node",
+                *ros_args({"robot": "panda", "real_time_factor": args.real_time_factor}),
+            ],
+            os.path.join(args.output, "sim.log"),
+        ),
         "track_object": start_process(
-            [sys.executable, "-m", "sim_bridge.track_object_node",
-             *ros_args({"use_sim_time": True})], os.path.join(args.output, "track.log")),
+            [
+                sys.executable,
+                "-m",
+                "sim_bridge.track_object_node",
+                *ros_args({"use_sim_time": True}),
+            ],
+            os.path.join(args.output, "track.log"),
+        ),
     }
     controller, execute = start_pipeline(
-        {"use_sim_time": True, "symmetric_objects": ["can", "cup"],
-         "task_directories": [task_dir],
-         **{f"execute_dmp_lfd:{name}": float(value) for name, value in args.execute_parameter}},
-        flags=["--no-learn"], log_path=os.path.join(args.output, "pipeline.log"))
+        {
+            "use_sim_time": True,
+            "symmetric_objects": ["can", "cup"],
+            "task_directories": [task_dir],
+            **{f"execute_dmp_lfd:{name}": float(value) for name, value in args.execute_parameter},
+        },
+        flags=["--no-learn"],
+        log_path=os.path.join(args.output, "pipeline.log"),
+    )
     procs.update(cartesian_controller=controller, execute_node=execute)
     return procs
 
 
 def reset_scene(client, reset, scene, rng, displacement: float) -> None:
     """``/reset_scene`` with the can and the cup up to ``displacement`` [m] off their places."""
+    from dmp_lfd.io.conversions import RclpyTypes, pose_msg_from_pose
     from lfd_msgs.msg import SceneObject
     from lfd_msgs.srv import ResetScene
-
-    from dmp_lfd.io.conversions import RclpyTypes, pose_msg_from_pose
 
     types = RclpyTypes()
     request = ResetScene.Request()
     for name, (x, y) in (("can", scene.can_position), ("cup", scene.cup_position)):
         dx, dy = rng.uniform(-displacement, displacement, 2)
-        request.objects.append(SceneObject(
-            name=name, pose=pose_msg_from_pose(types, [x + dx, y + dy, 0.0], [1.0, 0, 0, 0])))
+        request.objects.append(
+            SceneObject(
+                name=name, pose=pose_msg_from_pose(types, [x + dx, y + dy, 0.0], [1.0, 0, 0, 0])
+            )
+        )
     future = reset.call_async(request)
     client.executor.spin_until_future_complete(future, timeout_sec=10.0)
     assert future.done() and future.result().success, "reset_scene failed"
@@ -157,10 +191,9 @@ def reset_scene(client, reset, scene, rng, displacement: float) -> None:
 
 def run_goal(client, latest: dict, bag: str, k: int) -> dict:
     """Goal ``k``: execute the task bag (canceled after 120 s), judged by the simulator."""
-    from sim_bridge.judge import TaskJudge
-
     from dmp_lfd.io.conversions import arrays_from_poses
     from dmp_lfd.ros.client import TaskResult
+    from sim_bridge.judge import TaskJudge
 
     judge = TaskJudge("coke_in_cup")
     t0 = time.monotonic()
@@ -175,24 +208,36 @@ def run_goal(client, latest: dict, bag: str, k: int) -> dict:
         client.executor.spin_once(timeout_sec=0.05)
     judged, _ = judge.verdict(_poses(latest["objects"], arrays_from_poses))
     ok = client.result == TaskResult.SUCCEEDED and judged
-    return dict(goal=k, success=bool(ok), code=client.result_code.name, judged=bool(judged),
-                wall_s=round(time.monotonic() - t0, 2), message=client.result_message)
+    return dict(
+        goal=k,
+        success=bool(ok),
+        code=client.result_code.name,
+        judged=bool(judged),
+        wall_s=round(time.monotonic() - t0, 2),
+        message=client.result_message,
+    )
 
 
 def report(runs: list, rss: dict, names: list, output: str, wall0: float) -> int:
     """Print the successes, codes and resident memory, write ``summary.json``; the exit code."""
     successes = sum(r["success"] for r in runs)
     codes = collections.Counter(r["code"] for r in runs)
-    print(f"\n{successes}/{len(runs)} goals succeeded (judged by the simulator); codes: "
-          f"{dict(codes)}; {time.monotonic() - wall0:.0f} s wall time")
-    print("resident memory [MiB]   before goal 1  after goal 1  after the last  "
-          "change from goal 1")
+    print(
+        f"\n{successes}/{len(runs)} goals succeeded (judged by the simulator); codes: "
+        f"{dict(codes)}; {time.monotonic() - wall0:.0f} s wall time"
+    )
+    print(
+        "resident memory [MiB]   before goal 1  after goal 1  after the last  change from goal 1"
+    )
     for name in names:
         s, a, b = (rss[k][name] for k in ("before_first", "after_first", "after_last"))
         print(f"  {name:22s} {s:10.1f}  {a:12.1f}  {b:14.1f}  {b - a:+12.1f}")
     with open(os.path.join(output, "summary.json"), "w") as handle:
-        json.dump(dict(goals=len(runs), successes=successes, codes=dict(codes), rss_mib=rss,
-                       runs=runs), handle, indent=2)
+        json.dump(
+            dict(goals=len(runs), successes=successes, codes=dict(codes), rss_mib=rss, runs=runs),
+            handle,
+            indent=2,
+        )
     return 0 if successes == len(runs) else 1
 
 

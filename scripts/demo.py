@@ -28,12 +28,22 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def parse_args(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--task", choices=("coke_in_cup", "pouring"), default="coke_in_cup")
-    parser.add_argument("--seed", type=int, default=0, help="teacher seed (placements, speed, tremor)")
-    parser.add_argument("--push", type=float, default=0.10, help="how far the cup is pushed [m] (0 = not)")
-    parser.add_argument("--real-time-factor", type=float, default=1.5,
-                        help="simulated seconds per wall second of sim_node")
+    parser.add_argument(
+        "--seed", type=int, default=0, help="teacher seed (placements, speed, tremor)"
+    )
+    parser.add_argument(
+        "--push", type=float, default=0.10, help="how far the cup is pushed [m] (0 = not)"
+    )
+    parser.add_argument(
+        "--real-time-factor",
+        type=float,
+        default=1.5,
+        help="simulated seconds per wall second of sim_node",
+    )
     parser.add_argument("--output", default=os.path.join(ROOT, "output"))
     parser.add_argument("--no-gif", action="store_true")
     return parser.parse_args(argv)
@@ -51,19 +61,22 @@ def main(argv=None) -> int:
     os.makedirs(logs, exist_ok=True)
 
     import rclpy
-    from sim_bridge.scene import SceneConfig
-    from sim_bridge.teacher import record_demonstration
 
     from dmp_lfd.ros.client import LfdClient, TaskResult
     from dmp_lfd.ros.processes import stop_processes
+    from sim_bridge.scene import SceneConfig
+    from sim_bridge.teacher import record_demonstration
 
     # 1. Demonstration on the UR5e.
     say(f"teacher demonstrates {args.task} on the UR5e (seed {args.seed}) ...")
     bag, truth = record_demonstration(args.task, args.seed, os.path.join(args.output, "demos"))
     say(f"recorded {bag} ({truth['duration']:.1f} s, teacher succeeded: {truth['success']})")
 
-    scene = SceneConfig() if args.task == "coke_in_cup" else SceneConfig(
-        can_position=(0.45, -0.12), cup_position=(0.42, 0.14))
+    scene = (
+        SceneConfig()
+        if args.task == "coke_in_cup"
+        else SceneConfig(can_position=(0.45, -0.12), cup_position=(0.42, 0.14))
+    )
     procs = _start_graph(scene, args.real_time_factor, logs)
     rclpy.init()
     client = None
@@ -102,24 +115,45 @@ def main(argv=None) -> int:
 
 def _start_graph(scene, real_time_factor: float, logs: str) -> list:
     """sim_node (Panda), track_object and the pipeline as processes, logging under ``logs``."""
-    from sim_bridge.teacher import ROLL_AXIS
-
     from dmp_lfd.ros.learn_node import NODE_NAME as LEARN_NODE
     from dmp_lfd.ros.pipeline import ros_args, start_pipeline
     from dmp_lfd.ros.processes import start_process
+    from sim_bridge.teacher import ROLL_AXIS
 
     return [
-        start_process([sys.executable, "-m", "sim_bridge.sim_node",
-                       *ros_args({"robot": "panda", "real_time_factor": real_time_factor,
-                                  "can_position": list(scene.can_position),
-                                  "cup_position": list(scene.cup_position)})],
-                      os.path.join(logs, "sim_node.log")),
-        start_process([sys.executable, "-m", "sim_bridge.track_object_node",
-                       *ros_args({"use_sim_time": True, "noise": 0.001})],
-                      os.path.join(logs, "track_object.log")),
-        *start_pipeline({"use_sim_time": True, "symmetric_objects": ["can", "cup"],
-                         f"{LEARN_NODE}:roll_axis": ROLL_AXIS},
-                        log_path=os.path.join(logs, "pipeline.log")),
+        start_process(
+            [
+                sys.executable,
+                "-m",
+                "sim_bridge.sim_node",
+                *ros_args(
+                    {
+                        "robot": "panda",
+                        "real_time_factor": real_time_factor,
+                        "can_position": list(scene.can_position),
+                        "cup_position": list(scene.cup_position),
+                    }
+                ),
+            ],
+            os.path.join(logs, "sim_node.log"),
+        ),
+        start_process(
+            [
+                sys.executable,
+                "-m",
+                "sim_bridge.track_object_node",
+                *ros_args({"use_sim_time": True, "noise": 0.001}),
+            ],
+            os.path.join(logs, "track_object.log"),
+        ),
+        *start_pipeline(
+            {
+                "use_sim_time": True,
+                "symmetric_objects": ["can", "cup"],
+                f"{LEARN_NODE}:roll_axis": ROLL_AXIS,
+            },
+            log_path=os.path.join(logs, "pipeline.log"),
+        ),
     ]
 
 
@@ -132,16 +166,18 @@ class _Watch:
     """
 
     def __init__(self, client, task_name: str):
+        from sensor_msgs.msg import JointState
+
         from lfd_msgs.msg import TrackedObjects
         from lfd_msgs.srv import MoveObject
-        from sensor_msgs.msg import JointState
         from sim_bridge.judge import TaskJudge
 
         self.latest = {}
         self.judge = TaskJudge(task_name)
         node = client.node
-        node.create_subscription(JointState, "/joint_states",
-                                 lambda m: self.latest.__setitem__("q", m), 10)
+        node.create_subscription(
+            JointState, "/joint_states", lambda m: self.latest.__setitem__("q", m), 10
+        )
         node.create_subscription(TrackedObjects, "/sim/object_poses", self._on_objects, 10)
         self.mover = node.create_client(MoveObject, "/move_object")
 
@@ -151,9 +187,8 @@ class _Watch:
 
     def push_cup(self, distance: float) -> None:
         """Ask sim_node to move the cup ``distance`` [m] along +y within 1 s."""
-        from lfd_msgs.srv import MoveObject
-
         from dmp_lfd.io.conversions import RclpyTypes, arrays_from_poses, pose_msg_from_pose
+        from lfd_msgs.srv import MoveObject
 
         cup = next(o for o in self.latest["objects"].objects if o.name == "cup")
         p, q = arrays_from_poses([cup.pose])
@@ -166,23 +201,24 @@ class _Watch:
 
 def _learn(client, bag: str, task_name: str):
     """2. Learning through ``/learn_dmp_lfd``: ``(task message, task bag path, task)``."""
+    from dmp_lfd.io.conversions import task_from_msg
     from sim_bridge.teacher import ROLL_AXIS
 
-    from dmp_lfd.io.conversions import task_from_msg
-
     say(f"learning through /learn_dmp_lfd (roll_axis {ROLL_AXIS}) ...")
-    task_msg, task_bag = client.learn(bag, task_name, save=True, robot_description="ur5e",
-                                      overwrite=True)  # the previous run's task bag
+    task_msg, task_bag = client.learn(
+        bag, task_name, save=True, robot_description="ur5e", overwrite=True
+    )  # the previous run's task bag
     task = task_from_msg(task_msg)
     say(f"learned {len(task.segments)} segments:")
     for i, s in enumerate(task.segments):
-        say(f"  {i}: {s.dmp.tau:4.1f} s  reference {s.reference_object or '-':4s} "
-            f"gripper {s.gripper_action.name:7s} held {s.held_object or '-'}")
+        say(
+            f"  {i}: {s.dmp.tau:4.1f} s  reference {s.reference_object or '-':4s} "
+            f"gripper {s.gripper_action.name:7s} held {s.held_object or '-'}"
+        )
     return task_msg, task_bag, task
 
 
-def _execute(client, watch: _Watch, task_msg, task_bag, task, push: float,
-             states: list) -> bool:
+def _execute(client, watch: _Watch, task_msg, task_bag, task, push: float, states: list) -> bool:
     """3. Execution on the Panda through ``/execute_task``, the cup pushed ``push`` [m] on the way.
 
     Appends ``(joint states, object poses)`` to ``states`` while it runs; returns whether the cup
@@ -191,8 +227,14 @@ def _execute(client, watch: _Watch, task_msg, task_bag, task, push: float,
     latest = watch.latest
     # The last segment that refers to the cup or holds the can (a pouring put-back refers to
     # the can's place while the cup may still be moved).
-    push_segment = max((i for i, s in enumerate(task.segments)
-                        if s.reference_object == "cup" or s.held_object == "can"), default=None)
+    push_segment = max(
+        (
+            i
+            for i, s in enumerate(task.segments)
+            if s.reference_object == "cup" or s.held_object == "can"
+        ),
+        default=None,
+    )
     say("executing on the Panda through /execute_task ...")
     client.execute(task=task_msg) if not task_bag else client.execute(task_bag_path=task_bag)
     pushed = False
@@ -204,10 +246,18 @@ def _execute(client, watch: _Watch, task_msg, task_bag, task, push: float,
             states.append((latest["q"], latest["objects"]))
         if fb is not None and fb.segment_index != last_seg:
             last_seg = fb.segment_index
-            say(f"segment {fb.segment_index + 1}/{fb.segment_count}, goal updates so far "
-                f"{fb.goal_updates}")
-        if (push > 0 and not pushed and fb is not None and push_segment is not None
-                and fb.segment_index == push_segment and fb.phase < 0.8):
+            say(
+                f"segment {fb.segment_index + 1}/{fb.segment_count}, goal updates so far "
+                f"{fb.goal_updates}"
+            )
+        if (
+            push > 0
+            and not pushed
+            and fb is not None
+            and push_segment is not None
+            and fb.segment_index == push_segment
+            and fb.phase < 0.8
+        ):
             watch.push_cup(push)
             pushed = True
             say(f"pushing the cup {push * 100:.0f} cm aside (+y) while the arm approaches it")
@@ -217,18 +267,27 @@ def _execute(client, watch: _Watch, task_msg, task_bag, task, push: float,
     r = client.result_msg
     say(f"execution: {client.result.name}, code {client.result_code.name} {client.result_message}")
     if r is not None:
-        say(f"  segments completed {r.segments_completed}, final error "
+        say(
+            f"  segments completed {r.segments_completed}, final error "
             f"{r.final_position_error * 1e3:.1f} mm / "
-            f"{np.degrees(r.final_orientation_error):.2f} deg")
+            f"{np.degrees(r.final_orientation_error):.2f} deg"
+        )
     return pushed
 
 
-def _summary(args, success: bool, detail: str, action_result: str, pushed: bool,
-             wall0: float) -> None:
+def _summary(
+    args, success: bool, detail: str, action_result: str, pushed: bool, wall0: float
+) -> None:
     """Write ``output/demo_<task>.json`` (what ``bench_execution.py`` reads) and the wall time."""
-    summary = dict(task=args.task, seed=args.seed, success=bool(success), detail=detail,
-                   action_result=action_result, pushed_cm=args.push * 100 if pushed else 0.0,
-                   wall_time_s=round(time.monotonic() - wall0, 1))
+    summary = dict(
+        task=args.task,
+        seed=args.seed,
+        success=bool(success),
+        detail=detail,
+        action_result=action_result,
+        pushed_cm=args.push * 100 if pushed else 0.0,
+        wall_time_s=round(time.monotonic() - wall0, 1),
+    )
     with open(os.path.join(args.output, f"demo_{args.task}.json"), "w") as handle:
         json.dump(summary, handle, indent=2)
     say(f"done in {summary['wall_time_s']:.0f} s wall time")
@@ -240,12 +299,11 @@ def _figures(bag, task_name, output):
     except ImportError:
         say("dmp_lfd.learning.figures is not installed: no segmentation figure")
         return
-    from dmp_lfd.kinematics.robots import ROBOTS
-    from sim_bridge.teacher import ROLL_AXIS
-
     from dmp_lfd.io.bags import read_demonstration
+    from dmp_lfd.kinematics.robots import ROBOTS
     from dmp_lfd.learning.parameters import SegmentationParameters
     from dmp_lfd.learning.task_learning import learn_task
+    from sim_bridge.teacher import ROLL_AXIS
 
     demo = read_demonstration(bag, "ur5e", "tcp", joint_names=ROBOTS["ur5e"].arm_joint_names)
     learned = learn_task(demo, task_name, SegmentationParameters(roll_axis=ROLL_AXIS))
@@ -261,8 +319,6 @@ def _object_poses(msg):
 
     p, q = arrays_from_poses([o.pose for o in msg.objects])
     return {o.name: (p[i], q[i]) for i, o in enumerate(msg.objects)}
-
-
 
 
 def _replay_gif(states, scene, path, every=3):

@@ -3,10 +3,14 @@
 Distributions without an install record are skipped: the ROS wheels ship the egg-info of the ROS
 packages inside them, which are not installable from an index.
 """
+
 import importlib.metadata
 import sys
 
-HEADER = "# Every transitive package, pinned. Regenerate: .venv/bin/python scripts/freeze_constraints.py\n"
+HEADER = (
+    "# Every transitive package, pinned. "
+    "Regenerate: .venv/bin/python scripts/freeze_constraints.py\n"
+)
 SKIP = {"pip", "setuptools"}
 
 pins = set()

@@ -50,12 +50,11 @@ _worker = {}
 
 
 def learn(task: str, out_dir: str, seed: int = 0):
-    from sim_bridge.teacher import ROLL_AXIS, record_demonstration
-
     from dmp_lfd.io.bags import read_demonstration
     from dmp_lfd.kinematics.robots import ROBOTS
     from dmp_lfd.learning.parameters import SegmentationParameters
     from dmp_lfd.learning.task_learning import learn_task
+    from sim_bridge.teacher import ROLL_AXIS, record_demonstration
 
     bag = os.path.join(out_dir, f"{task}_seed{seed}")
     if not os.path.exists(bag):
@@ -74,18 +73,19 @@ def run_trial(args):
         _worker[robot] = Simulation(robot)
     task = _worker["tasks"][task_name]
     scenario = sample_scenario(task, task_name, robot, seed)
-    return run_in_process(task, scenario, _worker[robot], _worker["tracking"], index,
-                          frames=_worker.get("frames"))
+    return run_in_process(
+        task, scenario, _worker[robot], _worker["tracking"], index, frames=_worker.get("frames")
+    )
 
 
 def run_graph_trials(jobs, tasks, tracking, output):
-    """The jobs through the ROS graph, one arm's processes at a time (see sim_bridge.graph_trials)."""
+    """The jobs through the ROS graph, one arm's processes at a time (see
+    sim_bridge.graph_trials)."""
     import tempfile
 
+    from dmp_lfd.io.bags import write_task
     from sim_bridge.graph_trials import GraphTrials
     from sim_bridge.trials import sample_scenario
-
-    from dmp_lfd.io.bags import write_task
 
     task_dir = tempfile.mkdtemp(prefix="trial_tasks_")
     bags = {name: write_task(task, os.path.join(task_dir, name)) for name, task in tasks.items()}
@@ -100,8 +100,11 @@ def run_graph_trials(jobs, tasks, tracking, output):
                 scenario = sample_scenario(tasks[name], name, robot, seed)
                 results.append(graph.run(scenario, bags[name], index))
                 r = results[-1]
-                print(f"{robot} {name} {k + 1}/{len(mine)}: {'ok  ' if r['success'] else 'FAIL'} "
-                      f"{r['error_code']} {r['error_msg'][:70]}", flush=True)
+                print(
+                    f"{robot} {name} {k + 1}/{len(mine)}: {'ok  ' if r['success'] else 'FAIL'} "
+                    f"{r['error_code']} {r['error_msg'][:70]}",
+                    flush=True,
+                )
         finally:
             graph.close()
     return results
@@ -112,54 +115,97 @@ def _init_worker(tasks, tracking):
     _worker["tracking"] = tracking
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def _parse_args(argv):
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--trials", type=int, default=100, help="trials per task on the Panda")
-    parser.add_argument("--ur5e-trials", type=int, default=20,
-                        help="trials per task on the UR5e (same-arm reproduction)")
+    parser.add_argument(
+        "--ur5e-trials",
+        type=int,
+        default=20,
+        help="trials per task on the UR5e (same-arm reproduction)",
+    )
     parser.add_argument("--tasks", nargs="+", default=["coke_in_cup", "pouring"])
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=1000)
     parser.add_argument("--output", default=os.path.join(ROOT, "output", "trials"))
-    parser.add_argument("--noise", type=float, default=0.001,
-                        help="standard deviation of the tracked positions' noise [m]")
+    parser.add_argument(
+        "--noise",
+        type=float,
+        default=0.001,
+        help="standard deviation of the tracked positions' noise [m]",
+    )
     parser.add_argument("--latency", type=float, default=0.03, help="tracking latency [s]")
-    parser.add_argument("--dropout", type=float, default=0.05,
-                        help="probability that a tracked observation is lost")
-    parser.add_argument("--through-ros", action="store_true",
-                        help="run the trials through the ROS graph (sim_node, track_object, the "
-                             "controller and execute_node, via the action) instead of in-process")
-    parser.add_argument("--replay", nargs=3, metavar=("TASK", "ROBOT", "SEED"),
-                        help="run one trial again and write a GIF of it")
-    args = parser.parse_args(argv)
+    parser.add_argument(
+        "--dropout",
+        type=float,
+        default=0.05,
+        help="probability that a tracked observation is lost",
+    )
+    parser.add_argument(
+        "--through-ros",
+        action="store_true",
+        help="run the trials through the ROS graph (sim_node, track_object, the "
+        "controller and execute_node, via the action) instead of in-process",
+    )
+    parser.add_argument(
+        "--replay",
+        nargs=3,
+        metavar=("TASK", "ROBOT", "SEED"),
+        help="run one trial again and write a GIF of it",
+    )
+    return parser.parse_args(argv)
+
+
+def _replay(args, tracking) -> int:
+    """Run one trial again (``--replay TASK ROBOT SEED``) and write a GIF of it."""
+    name, robot, seed = args.replay[0], args.replay[1], int(args.replay[2])
+    _init_worker({name: learn(name, os.path.join(args.output, "demos"))}, tracking)
+    _worker["frames"] = []
+    res = run_trial((name, robot, 0, seed))
+    print(json.dumps(res, indent=1))
+    from sim_bridge.render import save_gif
+
+    print(
+        save_gif(
+            _worker["frames"],
+            os.path.join(args.output, f"replay_{name}_{robot}_{seed}.gif"),
+            fps=8,
+        )
+    )
+    return 0
+
+
+def main(argv=None) -> int:
+    args = _parse_args(argv)
     tracking = dict(noise=args.noise, latency=args.latency, dropout=args.dropout)
     if args.replay:
-        name, robot, seed = args.replay[0], args.replay[1], int(args.replay[2])
-        _init_worker({name: learn(name, os.path.join(args.output, "demos"))}, tracking)
-        _worker["frames"] = []
-        res = run_trial((name, robot, 0, seed))
-        print(json.dumps(res, indent=1))
-        from sim_bridge.render import save_gif
-        print(save_gif(_worker["frames"], os.path.join(args.output, f"replay_{name}_{robot}_{seed}.gif"), fps=8))
-        return 0
+        return _replay(args, tracking)
     os.makedirs(args.output, exist_ok=True)
     t0 = time.perf_counter()
     tasks = {name: learn(name, os.path.join(args.output, "demos")) for name in args.tasks}
-    print(f"learned {', '.join(f'{n}: {len(t.segments)} segments' for n, t in tasks.items())} "
-          f"in {time.perf_counter() - t0:.0f} s", flush=True)
+    print(
+        f"learned {', '.join(f'{n}: {len(t.segments)} segments' for n, t in tasks.items())} "
+        f"in {time.perf_counter() - t0:.0f} s",
+        flush=True,
+    )
     jobs = []
     for name in args.tasks:
         for robot, n in (("panda", args.trials), ("ur5e", args.ur5e_trials)):
-            jobs += [(name, robot, i, args.seed + 7919 * i + (0 if robot == "panda" else 1))
-                     for i in range(n)]
+            jobs += [
+                (name, robot, i, args.seed + 7919 * i + (0 if robot == "panda" else 1))
+                for i in range(n)
+            ]
     results = []
     if args.through_ros:
         results = run_graph_trials(jobs, tasks, tracking, args.output)
     elif args.workers > 1:
         import multiprocessing as mp
 
-        with mp.get_context("fork").Pool(args.workers, initializer=_init_worker,
-                                                 initargs=(tasks, tracking)) as pool:
+        with mp.get_context("fork").Pool(
+            args.workers, initializer=_init_worker, initargs=(tasks, tracking)
+        ) as pool:
             for i, res in enumerate(pool.imap_unordered(run_trial, jobs)):
                 results.append(res)
                 if (i + 1) % 20 == 0:
@@ -169,14 +215,20 @@ def main(argv=None) -> int:
         for job in jobs:
             results.append(run_trial(job))
     summary = _summarise(results, args.tasks)
-    out = dict(summary=summary, wall_time_s=round(time.perf_counter() - t0, 1),
-               settings=vars(args), trials=sorted(results, key=lambda r: (r["task"], r["robot"], r["trial"])))
+    out = dict(
+        summary=summary,
+        wall_time_s=round(time.perf_counter() - t0, 1),
+        settings=vars(args),
+        trials=sorted(results, key=lambda r: (r["task"], r["robot"], r["trial"])),
+    )
     path = os.path.join(args.output, "summary_ros.json" if args.through_ros else "summary.json")
     with open(path, "w") as handle:
         json.dump(out, handle, indent=1)
     for k, v in summary.items():
-        print(f"{k:32s} {v['successes']:4d}/{v['trials']:<4d} = {100 * v['success_rate']:5.1f} %  "
-              f"failures {v['failures_by_code']}")
+        print(
+            f"{k:32s} {v['successes']:4d}/{v['trials']:<4d} = {100 * v['success_rate']:5.1f} %  "
+            f"failures {v['failures_by_code']}"
+        )
     print(f"wrote {path} ({out['wall_time_s']:.0f} s)")
     if not args.through_ros:
         _plot(summary, os.path.join(args.output, "success_rates.png"))
@@ -197,9 +249,12 @@ def _summarise(results, task_names) -> dict:
                 if not r["success"]:
                     failures[r["error_code"]] = failures.get(r["error_code"], 0) + 1
             summary[f"{name}/ur5e_demo->{robot}"] = dict(
-                trials=len(rs), successes=ok, success_rate=round(ok / len(rs), 4),
+                trials=len(rs),
+                successes=ok,
+                success_rate=round(ok / len(rs), 4),
                 failures_by_code=failures,
-                mean_goal_updates=round(float(np.mean([r["goal_updates"] for r in rs])), 1))
+                mean_goal_updates=round(float(np.mean([r["goal_updates"] for r in rs])), 1),
+            )
     return summary
 
 
@@ -214,8 +269,13 @@ def _plot(summary, path):
     fig, ax = plt.subplots(figsize=(7, 3.2))
     bars = ax.barh(names, rates, color="tab:green")
     for bar, n in zip(bars, names):
-        ax.text(bar.get_width() + 0.5, bar.get_y() + bar.get_height() / 2,
-                f"{summary[n]['successes']}/{summary[n]['trials']}", va="center", fontsize=8)
+        ax.text(
+            bar.get_width() + 0.5,
+            bar.get_y() + bar.get_height() / 2,
+            f"{summary[n]['successes']}/{summary[n]['trials']}",
+            va="center",
+            fontsize=8,
+        )
     ax.axvline(95, color="k", lw=0.8, ls="--")
     ax.set_xlim(0, 110)
     ax.set_xlabel("success [%] (simulator judged)")

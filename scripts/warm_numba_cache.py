@@ -4,6 +4,7 @@ numba compiles a kernel on its first call and caches the machine code beside the
 (``__pycache__``); a node that compiled inside its first control tick would miss its deadlines,
 and a test waiting for a node would time out. `make build` runs this after colcon.
 """
+
 import time
 
 import numpy as np
@@ -22,13 +23,20 @@ def exercise_dmps() -> None:
     quaternions = np.stack([np.cos(angle / 2), 0 * angle, 0 * angle, np.sin(angle / 2)], axis=1)
     for formulation in ("modified", "original"):
         for regression in ("ridge", "lwr"):
-            dmp = CartesianDMP(n_basis=10, formulation=formulation, regression=regression,
-                               goal_filter_gain=25.0, phase_stop_gain=1.0).fit(t, positions, quaternions)
+            dmp = CartesianDMP(
+                n_basis=10,
+                formulation=formulation,
+                regression=regression,
+                goal_filter_gain=25.0,
+                phase_stop_gain=1.0,
+            ).fit(t, positions, quaternions)
             dmp.rollout(dt=0.01)
             dmp.reset()
             dmp.set_goal(position=positions[-1] + 0.01)
             dmp.step(0.002, current_position=positions[0], current_quaternion=quaternions[0])
-            point = DMP(n_basis=10, formulation=formulation, regression=regression).fit(t, positions)
+            point = DMP(n_basis=10, formulation=formulation, regression=regression).fit(
+                t, positions
+            )
             point.rollout(dt=0.01)
             point.reset()
             point.step(0.002, current_position=positions[0])

@@ -1,4 +1,5 @@
 """Fixtures for tests that talk to ROS nodes: a private rclpy context and node processes."""
+
 import os
 import subprocess
 
@@ -37,12 +38,19 @@ def ros_node():
 
 @pytest.fixture
 def start_process():
-    """Start ROS processes that inherit this run's DDS isolation; SIGTERM (then kill) them after."""
+    """Start ROS processes that inherit this run's DDS isolation; SIGTERM (then kill) them
+    after."""
     processes = []
 
     def start(*args, **kwargs):
-        process = subprocess.Popen([*args], env=dict(os.environ), stdout=subprocess.PIPE,
-                                   stderr=subprocess.STDOUT, text=True, **kwargs)
+        process = subprocess.Popen(
+            [*args],
+            env=dict(os.environ),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            **kwargs,
+        )
         processes.append(process)
         return process
 

@@ -3,6 +3,7 @@
 Serves ``/learn_dmp_lfd`` (answers with the request's task name and a NO_GRIPPER_EVENT error) and
 ``/execute_task`` (two feedback messages, then a result naming the goal's task). Exits on SIGTERM.
 """
+
 import time
 
 from rclpy.action import ActionServer
@@ -22,7 +23,9 @@ class InterfacePeer(Node):
     def _learn(self, request, response):
         response.success = False
         response.error_code = LearnDMPLfD.Response.NO_GRIPPER_EVENT
-        response.error_msg = f"echo {request.task_name} with {len(request.demonstration.gripper_width)} samples"
+        response.error_msg = (
+            f"echo {request.task_name} with {len(request.demonstration.gripper_width)} samples"
+        )
         response.task.name = request.task_name
         return response
 
@@ -39,8 +42,9 @@ class InterfacePeer(Node):
         # The client drops feedback that arrives after the result; let the feedback land first.
         time.sleep(0.5)
         goal_handle.succeed()
-        return ExecuteTask.Result(success=True, error_msg=goal_handle.request.task.name,
-                                  segments_completed=count)
+        return ExecuteTask.Result(
+            success=True, error_msg=goal_handle.request.task.name, segments_completed=count
+        )
 
 
 def ready_peer() -> InterfacePeer:

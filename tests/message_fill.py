@@ -1,4 +1,6 @@
-"""Build ROS messages with every field set to a distinct non-default value (for round-trip tests)."""
+"""Build ROS messages with every field set to a distinct non-default value (for round-trip
+tests)."""
+
 import importlib
 import itertools
 import re
@@ -6,15 +8,26 @@ import re
 _counter = itertools.count(1)
 _SEQUENCE = re.compile(r"^sequence<(.+?)(?:, \d+)?>$")
 _ARRAY = re.compile(r"^(.+)\[(\d+)\]$")
-_INTEGER_MAX = {"octet": 255, "uint8": 255, "int8": 127, "uint16": 65535, "int16": 32767,
-                "uint32": 2**32 - 1, "int32": 2**31 - 1, "uint64": 2**63, "int64": 2**62, "char": 127, "byte": 255}
+_INTEGER_MAX = {
+    "octet": 255,
+    "uint8": 255,
+    "int8": 127,
+    "uint16": 65535,
+    "int16": 32767,
+    "uint32": 2**32 - 1,
+    "int32": 2**31 - 1,
+    "uint64": 2**63,
+    "int64": 2**62,
+    "char": 127,
+    "byte": 255,
+}
 
 
 def _value(field_type: str):
     n = next(_counter)
-    if (m := _SEQUENCE.match(field_type)):
+    if m := _SEQUENCE.match(field_type):
         return [_value(m.group(1)) for _ in range(2)]
-    if (m := _ARRAY.match(field_type)):
+    if m := _ARRAY.match(field_type):
         return [_value(m.group(1)) for _ in range(int(m.group(2)))]
     if field_type in ("float", "double", "float32", "float64"):
         return n + 0.25

@@ -1,4 +1,5 @@
 """Helpers for tests that talk to ROS nodes (fixtures are in conftest.py)."""
+
 import sys
 
 import numpy as np
@@ -7,7 +8,7 @@ import numpy as np
 PYTHON = sys.executable
 
 HOME = np.array([0.39983, 0.0, 0.34873])  # Panda tcp at the home configuration
-DOWN = np.array([0.0, 1.0, 0.0, 0.0])      # tcp pointing down, wxyz
+DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tcp pointing down, wxyz
 
 
 def spin_until(node, future, timeout_sec=30.0):
@@ -34,14 +35,29 @@ def line_task(goal, duration, reference="", offset=(0.0, 0.0, 0.0), start=HOME):
     p = np.asarray(start) + np.outer(s, np.asarray(goal) - np.asarray(start))
     dmp = CartesianDMP(n_basis=15).fit(t, p, np.tile(DOWN, (t.size, 1)))
     # With a reference (upright in the world), the offset keeps the tool pointing down.
-    seg = TaskSegment(dmp=dmp, reference_object=reference,
-                      offset_position=np.asarray(offset, dtype=float),
-                      offset_quaternion=DOWN if reference else np.array([1.0, 0, 0, 0]),
-                      gripper_action=GripperAction.NONE, event_kind=EventKind.END, held_object="",
-                      start_time=0.0, end_time=duration)
-    task = Task(name="t", source="test", robot_description="panda", end_effector_frame="tcp",
-                frame_id="world", stamp=(0, 0), object_names=[], object_positions=np.zeros((0, 3)),
-                object_quaternions=np.zeros((0, 4)), segments=[seg])
+    seg = TaskSegment(
+        dmp=dmp,
+        reference_object=reference,
+        offset_position=np.asarray(offset, dtype=float),
+        offset_quaternion=DOWN if reference else np.array([1.0, 0, 0, 0]),
+        gripper_action=GripperAction.NONE,
+        event_kind=EventKind.END,
+        held_object="",
+        start_time=0.0,
+        end_time=duration,
+    )
+    task = Task(
+        name="t",
+        source="test",
+        robot_description="panda",
+        end_effector_frame="tcp",
+        frame_id="world",
+        stamp=(0, 0),
+        object_names=[],
+        object_positions=np.zeros((0, 3)),
+        object_quaternions=np.zeros((0, 4)),
+        segments=[seg],
+    )
     return task_msg_from_task(task, RclpyTypes())
 
 
@@ -50,11 +66,19 @@ def panda_world_commands(execute_parameters=None):
     Cartesian controller and execute_node (``execute_parameters`` added to its own)."""
     from dmp_lfd.ros.pipeline import ros_args
 
-    execute = {"use_sim_time": True, "object_timeout": 0.5, "control_rate": 250.0,
-               **(execute_parameters or {})}
+    execute = {
+        "use_sim_time": True,
+        "object_timeout": 0.5,
+        "control_rate": 250.0,
+        **(execute_parameters or {}),
+    }
     return {
-        "sim": [PYTHON, "-m", "sim_bridge.sim_node",
-                *ros_args({"robot": "panda", "real_time_factor": 2.0})],
+        "sim": [
+            PYTHON,
+            "-m",
+            "sim_bridge.sim_node",
+            *ros_args({"robot": "panda", "real_time_factor": 2.0}),
+        ],
         "track": [PYTHON, "-m", "sim_bridge.track_object_node", *ros_args({"use_sim_time": True})],
         "controller": [PYTHON, "-m", "dmp_lfd.ros.cartesian_controller_node"],
         "execute": [PYTHON, "-m", "dmp_lfd.ros.execute_node", *ros_args(execute)],

@@ -3,6 +3,7 @@
 One sim_node (Panda, faster than real time), one track_object node and the pipeline without the
 learning node run for the whole module; each test sends short hand-made tasks through LfdClient.
 """
+
 import signal
 import time
 
@@ -15,16 +16,18 @@ pytest.importorskip("sim_bridge.sim_node")
 
 from ros_testing import HOME, line_task, panda_world_commands  # noqa: E402
 
+from dmp_lfd.execution import ExecuteErrorCode  # noqa: E402
 from dmp_lfd.ros.client import LfdClient, TaskResult  # noqa: E402
 from dmp_lfd.ros.processes import start_process, stop_processes  # noqa: E402
-from dmp_lfd.execution import ExecuteErrorCode# noqa: E402
 
 
 @pytest.fixture(scope="module")
 def system(tmp_path_factory):
     logs = tmp_path_factory.mktemp("logs")
-    procs = {k: start_process(v, logs / f"{k}.log", append=True)
-             for k, v in panda_world_commands().items()}
+    procs = {
+        k: start_process(v, logs / f"{k}.log", append=True)
+        for k, v in panda_world_commands().items()
+    }
     yield procs
     stop_processes(procs.values(), signal.SIGINT)
 
@@ -70,8 +73,10 @@ def test_cancel_stops_the_arm(client, ros_node):
     while time.monotonic() < end and moving < 0.02:  # let it get going
         client.executor.spin_once(timeout_sec=0.05)
         moving = max((np.abs(m.velocity[:7]).max() for m in states[-20:]), default=0.0)
-    assert client.cancel(), (f"cancel refused; goal over: {client.is_task_complete(0.1)} "
-                             f"{client.result_code} {client.result_message}")
+    assert client.cancel(), (
+        f"cancel refused; goal over: {client.is_task_complete(0.1)} "
+        f"{client.result_code} {client.result_message}"
+    )
     assert client.wait(20) == TaskResult.CANCELED
     assert client.result_code == ExecuteErrorCode.CANCELED
     states.clear()

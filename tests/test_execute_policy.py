@@ -1,4 +1,5 @@
 """The goal policy of the execute node, in-process (no simulator): reject or preempt."""
+
 import pytest
 
 rclpy = pytest.importorskip("rclpy")
@@ -30,8 +31,10 @@ class _New:
 
 
 def _node(context, policy):
-    return ExecuteNode(context=context, parameter_overrides=[
-        Parameter("goal_policy", Parameter.Type.STRING, policy)])
+    return ExecuteNode(
+        context=context,
+        parameter_overrides=[Parameter("goal_policy", Parameter.Type.STRING, policy)],
+    )
 
 
 def test_reject_policy_refuses_a_second_goal(context):

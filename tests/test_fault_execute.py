@@ -3,8 +3,10 @@ implausible tracking. Each test reproduces a defect of the fault-injection run a
 result a user sees (an error code within a bounded time, an arm that holds still).
 
 One simulated Panda cell (sim_node at 2x real time, track_object, the Cartesian controller,
-execute_node) runs for the whole module; the dead-simulator test kills sim_node and starts a new one.
+execute_node) runs for the whole module; the dead-simulator test kills sim_node and starts a new
+one.
 """
+
 import re
 import signal
 import time
@@ -16,15 +18,15 @@ rclpy = pytest.importorskip("rclpy")
 pytest.importorskip("lfd_msgs")
 pytest.importorskip("sim_bridge.sim_node")
 
-from lfd_msgs.msg import SceneObject, TrackedObjects  # noqa: E402
-from lfd_msgs.srv import ResetScene  # noqa: E402
 from ros_testing import HOME, line_task, panda_world_commands, spin_until  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
-from dmp_lfd.ros.client import LfdClient, TaskResult  # noqa: E402
-from dmp_lfd.execution import ExecuteErrorCode# noqa: E402
+from dmp_lfd.execution import ExecuteErrorCode  # noqa: E402
 from dmp_lfd.kinematics.robots import ROBOTS  # noqa: E402
+from dmp_lfd.ros.client import LfdClient, TaskResult  # noqa: E402
 from dmp_lfd.ros.processes import start_process, stop_processes  # noqa: E402
+from lfd_msgs.msg import SceneObject, TrackedObjects  # noqa: E402
+from lfd_msgs.srv import ResetScene  # noqa: E402
 
 ABOVE_CAN = np.array([0.0, 0.0, 0.25])  # goal offset in the can's frame [m]
 
@@ -47,10 +49,14 @@ def cell(world, ros_node):
     seen = {"joints": [], "objects": []}
     subs = [
         ros_node.create_subscription(
-            JointState, "/joint_states",
-            lambda m: seen["joints"].append((time.monotonic(), m)), 100),
-        ros_node.create_subscription(TrackedObjects, "/tracked_objects",
-                                     seen["objects"].append, 10),
+            JointState,
+            "/joint_states",
+            lambda m: seen["joints"].append((time.monotonic(), m)),
+            100,
+        ),
+        ros_node.create_subscription(
+            TrackedObjects, "/tracked_objects", seen["objects"].append, 10
+        ),
     ]
     seen["client"], seen["node"] = client, ros_node
     seen["spin"] = lambda t: _spin_for(client, t)
@@ -112,7 +118,10 @@ def test_time_scale_out_of_range_is_refused_at_once(cell):
         start = time.monotonic()
         assert client.execute(task=line_task(HOME + [0, 0.05, 0], 1.0), time_scale=scale)
         assert client.wait(10) == TaskResult.FAILED
-        assert client.result_code == ExecuteErrorCode.INVALID_TIME_SCALE, (scale, client.result_message)
+        assert client.result_code == ExecuteErrorCode.INVALID_TIME_SCALE, (
+            scale,
+            client.result_message,
+        )
         assert "0.25 .. 4" in client.result_message
         assert time.monotonic() - start < 2.0
 
@@ -153,8 +162,9 @@ def test_nan_and_future_object_poses_are_dropped_and_counted(cell):
     try:
         _spin_for(client, 0.5)  # the execution node discovers the publisher
         stamp, can = _can(cell)
-        assert client.execute(task=line_task(can + ABOVE_CAN, 3.0, reference="can",
-                                             offset=ABOVE_CAN))
+        assert client.execute(
+            task=line_task(can + ABOVE_CAN, 3.0, reference="can", offset=ABOVE_CAN)
+        )
         _wait_for_motion(cell)
         bad = TrackedObjects()
         bad.header.stamp.sec = stamp.sec + 1000  # far in the future
@@ -187,8 +197,9 @@ def test_an_object_jumping_away_holds_the_arm(cell):
     try:
         _spin_for(client, 0.5)
         stamp, can = _can(cell)
-        assert client.execute(task=line_task(can + ABOVE_CAN, 6.0, reference="can",
-                                             offset=ABOVE_CAN))
+        assert client.execute(
+            task=line_task(can + ABOVE_CAN, 6.0, reference="can", offset=ABOVE_CAN)
+        )
         _wait_for_motion(cell)
         stamp, can = _can(cell)
         jump = TrackedObjects()
@@ -211,7 +222,9 @@ def test_an_object_jumping_away_holds_the_arm(cell):
         _spin_for(client, 1.0)
         during = [s for s in cell["joints"] if s[0] <= ended]
         after = [s for s in cell["joints"] if s[0] > ended + 0.5]
-        assert np.all(_max_speed(during) <= np.asarray(ROBOTS["panda"].velocity_limits)), _max_speed(during)
+        assert np.all(_max_speed(during) <= np.asarray(ROBOTS["panda"].velocity_limits)), (
+            _max_speed(during)
+        )
         assert _max_speed(after).max() < 0.01  # it holds still
     finally:
         node.destroy_publisher(publisher)

@@ -6,6 +6,7 @@ checks what a client sees: the specific error code, an answer within 2 s, a node
 One learn_node (default limits, a model directory and an output directory of its own) serves the
 whole module.
 """
+
 import copy
 import hashlib
 import os
@@ -18,15 +19,15 @@ import pytest
 rclpy = pytest.importorskip("rclpy")
 pytest.importorskip("lfd_msgs")
 
-from lfd_msgs.srv import LearnDMPLfD  # noqa: E402
 from ros_testing import PYTHON, spin_until  # noqa: E402
 
+from dmp_lfd.io.conversions import RclpyTypes, demonstration_msg_from_demonstration  # noqa: E402
+from dmp_lfd.kinematics.robot_model import RobotModel  # noqa: E402
 from dmp_lfd.learning import synthetic_demos as sd  # noqa: E402
 from dmp_lfd.ros.client import LearnFailed, LfdClient  # noqa: E402
-from dmp_lfd.io.conversions import RclpyTypes, demonstration_msg_from_demonstration  # noqa: E402
 from dmp_lfd.ros.pipeline import ros_args  # noqa: E402
 from dmp_lfd.ros.processes import start_process, stop_processes  # noqa: E402
-from dmp_lfd.kinematics.robot_model import RobotModel  # noqa: E402
+from lfd_msgs.srv import LearnDMPLfD  # noqa: E402
 
 R = LearnDMPLfD.Response
 FAST = 2.0  # [s] a generous bound: a refusal is checked before any work
@@ -40,8 +41,12 @@ def service(tmp_path_factory):
     models, tasks = root / "models", root / "tasks"
     models.mkdir()
     (models / "arm.urdf").write_text(URDF)
-    command = [PYTHON, "-m", "dmp_lfd.ros.learn_node",
-               *ros_args({"output_directory": str(tasks), "model_directories": [str(models)]})]
+    command = [
+        PYTHON,
+        "-m",
+        "dmp_lfd.ros.learn_node",
+        *ros_args({"output_directory": str(tasks), "model_directories": [str(models)]}),
+    ]
     process = start_process(command, root / "learn_node.log", append=True)
     yield {"root": root, "models": models, "tasks": tasks, "process": process}
     stop_processes([process], signal.SIGINT)
@@ -57,7 +62,10 @@ def learn(service, ros_node):
     def call(demo, name="t", save=False, overwrite=False):
         request = LearnDMPLfD.Request(
             demonstration=demonstration_msg_from_demonstration(demo, types),
-            task_name=name, save=save, overwrite=overwrite)
+            task_name=name,
+            save=save,
+            overwrite=overwrite,
+        )
         t0 = time.monotonic()
         response = spin_until(ros_node, client.call_async(request), timeout_sec=60.0)
         return response, time.monotonic() - t0
@@ -112,15 +120,30 @@ def test_unbounded_requests_are_refused_fast(service, learn, small):
     _refused(learn, small, crowd, R.DEMONSTRATION_TOO_LARGE, "max_objects")
     big_file = service["models"] / "big.urdf"
     big_file.write_text(URDF.replace("<robot", "<!--" + "x" * (2 << 20) + "--><robot"))
-    _refused(learn, small, _joint_demo(small, str(big_file)), R.ROBOT_DESCRIPTION_TOO_LARGE,
-             "max_description_size")
+    _refused(
+        learn,
+        small,
+        _joint_demo(small, str(big_file)),
+        R.ROBOT_DESCRIPTION_TOO_LARGE,
+        "max_description_size",
+    )
     text = URDF.replace("<robot", "<!--" + "x" * (2 << 20) + "--><robot")
-    _refused(learn, small, _joint_demo(small, text), R.ROBOT_DESCRIPTION_TOO_LARGE,
-             "max_description_size")
+    _refused(
+        learn,
+        small,
+        _joint_demo(small, text),
+        R.ROBOT_DESCRIPTION_TOO_LARGE,
+        "max_description_size",
+    )
     bodies = "".join(f'<body name="b{k}"><joint name="j{k}"/>' for k in range(301))
     mjcf = f"<mujoco><worldbody>{bodies}<site name='tool'/>{'</body>' * 301}</worldbody></mujoco>"
-    _refused(learn, small, _joint_demo(small, mjcf), R.ROBOT_DESCRIPTION_TOO_LARGE,
-             "max_description_joints")  # 14 kB that Pinocchio's MJCF parser needs 1 GB for
+    _refused(
+        learn,
+        small,
+        _joint_demo(small, mjcf),
+        R.ROBOT_DESCRIPTION_TOO_LARGE,
+        "max_description_joints",
+    )  # 14 kB that Pinocchio's MJCF parser needs 1 GB for
     assert service["process"].poll() is None
 
 
@@ -142,13 +165,18 @@ def test_existing_task_bag_is_kept(service, learn, small, ros_node):
     try:
         t0 = time.monotonic()
         with pytest.raises(LearnFailed) as info:
-            client.learn(demonstration_msg_from_demonstration(other, learn.types), "kept",
-                         save=True)
+            client.learn(
+                demonstration_msg_from_demonstration(other, learn.types), "kept", save=True
+            )
         assert info.value.code == R.TASK_EXISTS, str(info.value)
         assert time.monotonic() - t0 < FAST
         assert _digest(first.bag_path) == before  # byte for byte
-        _, bag = client.learn(demonstration_msg_from_demonstration(other, learn.types), "kept",
-                              save=True, overwrite=True)  # still serving, and replaces when asked
+        _, bag = client.learn(
+            demonstration_msg_from_demonstration(other, learn.types),
+            "kept",
+            save=True,
+            overwrite=True,
+        )  # still serving, and replaces when asked
         assert bag == first.bag_path and _digest(bag) != before
     finally:
         client.close()
@@ -158,10 +186,19 @@ def test_description_paths_do_not_probe_files(service, learn, small):
     outside = service["root"] / "outside.urdf"
     outside.write_text(URDF)
     messages = []
-    for description in (str(outside), str(service["root"] / "missing.urdf"),
-                        f"{service['models']}/../outside.urdf", "../outside.urdf"):
-        response = _refused(learn, small, _joint_demo(small, description),
-                            R.INVALID_ROBOT_DESCRIPTION, str(service["models"]))
+    for description in (
+        str(outside),
+        str(service["root"] / "missing.urdf"),
+        f"{service['models']}/../outside.urdf",
+        "../outside.urdf",
+    ):
+        response = _refused(
+            learn,
+            small,
+            _joint_demo(small, description),
+            R.INVALID_ROBOT_DESCRIPTION,
+            str(service["models"]),
+        )
         messages.append(response.error_msg)
     assert len(set(messages)) == 1, messages  # existing or not: the same answer
     for description in ("arm.urdf", str(service["models"] / "arm.urdf"), URDF):
@@ -179,7 +216,10 @@ def test_missing_or_duplicate_joint(learn, small):
     demo = sd.joint_space_demo(robot, duration=12.0, rate=50.0, seed=0).demonstration
     demo.robot_description = "panda"
     dropped = copy.deepcopy(demo)  # an arm joint left out: learned at its neutral position before
-    dropped.joint_names, dropped.joint_positions = demo.joint_names[1:], demo.joint_positions[:, 1:]
+    dropped.joint_names, dropped.joint_positions = (
+        demo.joint_names[1:],
+        demo.joint_positions[:, 1:],
+    )
     _refused(learn, small, dropped, R.MISSING_JOINT, "joint1")
     doubled = copy.deepcopy(demo)
     doubled.joint_names = demo.joint_names + ["joint3"]

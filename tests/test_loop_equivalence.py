@@ -18,6 +18,7 @@ recording subclass; its recording replays just as exactly into a
 plain ControlLoop (with a fresh IK, so the joint commands match too). Both paths therefore drive
 the same object, and a trial figure is a figure of the code the node runs.
 """
+
 import copy
 import dataclasses
 import enum
@@ -37,23 +38,35 @@ pytest.importorskip("sim_bridge.sim_node")
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
-from lfd_msgs.srv import MoveObject  # noqa: E402
 from ros_testing import PYTHON, line_task, spin_until  # noqa: E402
 
 import dmp_lfd.ros.execute_node as execute_node  # noqa: E402
 import sim_bridge.in_process as in_process  # noqa: E402
+from dmp_lfd.execution import (
+    ExecuteErrorCode,
+    ExecutionError,
+    TaskExecution,  # noqa: E402
+    segments_from_task,
+)
 from dmp_lfd.execution.control_loop import ControlLoop, LoopSettings  # noqa: E402
-from dmp_lfd.execution import (ExecuteErrorCode, ExecutionError, TaskExecution,  # noqa: E402
-                               segments_from_task)
 from dmp_lfd.io.conversions import task_from_msg  # noqa: E402
 from dmp_lfd.learning.segmentation import GripperAction  # noqa: E402
 from dmp_lfd.ros.client import LfdClient, TaskResult  # noqa: E402
 from dmp_lfd.ros.pipeline import ros_args  # noqa: E402
 from dmp_lfd.ros.processes import start_process, stop_processes  # noqa: E402
+from lfd_msgs.srv import MoveObject  # noqa: E402
 
 #: The ControlLoop methods a caller feeds; every call of them is recorded.
-INPUTS = ("on_joint_state", "on_gripper_width", "on_objects", "on_controller_error", "begin",
-          "tick", "watchdog", "stop")
+INPUTS = (
+    "on_joint_state",
+    "on_gripper_width",
+    "on_objects",
+    "on_controller_error",
+    "begin",
+    "tick",
+    "watchdog",
+    "stop",
+)
 ABOVE_CAN = np.array([0.0, 0.0, 0.25])  # goal offset in the can's frame [m]
 PUSH = np.array([0.0, 0.06, 0.0])  # how far the can is pushed during the node's run [m]
 CONTROL_RATE = 250.0  # [Hz] of the node (as in tests/ros_testing.panda_world_commands)
@@ -91,8 +104,10 @@ class Recorder:
             with self._lock:
                 if name == "begin":
                     self.executions.append(args[0] if args else kwargs["execution"])
-                frozen = (tuple(_frozen(a) for a in args),
-                          {k: _frozen(v) for k, v in kwargs.items()})
+                frozen = (
+                    tuple(_frozen(a) for a in args),
+                    {k: _frozen(v) for k, v in kwargs.items()},
+                )
                 outcome = ("raised", None, "not an ExecutionError")
                 try:
                     value = method(*args, **kwargs)
@@ -104,6 +119,7 @@ class Recorder:
                     return value
                 finally:
                     self.calls.append((name, *frozen, outcome))
+
         return recorded
 
     def snapshot(self):
@@ -115,8 +131,9 @@ def replay(calls, loop: ControlLoop, make_execution):
     """Feed recorded ``calls`` in order into ``loop``; the outcomes, like ``Recorder.calls``."""
     outcomes = []
     for name, args, kwargs, _ in calls:
-        args = tuple(make_execution() if isinstance(a, _Execution) else copy.deepcopy(a)
-                     for a in args)
+        args = tuple(
+            make_execution() if isinstance(a, _Execution) else copy.deepcopy(a) for a in args
+        )
         try:
             value = getattr(loop, name)(*args, **copy.deepcopy(kwargs))
             outcomes.append(("returned", _frozen(value)))
@@ -132,8 +149,11 @@ def _same(a, b, path="") -> list[str]:
         same = a.shape == b.shape and a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True)
         return [] if same else [f"{path}: {a!r} != {b!r}"]
     if dataclasses.is_dataclass(a) and type(a) is type(b):
-        return [d for f in dataclasses.fields(a)
-                for d in _same(getattr(a, f.name), getattr(b, f.name), f"{path}.{f.name}")]
+        return [
+            d
+            for f in dataclasses.fields(a)
+            for d in _same(getattr(a, f.name), getattr(b, f.name), f"{path}.{f.name}")
+        ]
     if isinstance(a, (tuple, list)) and type(a) is type(b) and len(a) == len(b):
         return [d for i, (x, y) in enumerate(zip(a, b)) for d in _same(x, y, f"{path}[{i}]")]
     if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
@@ -162,7 +182,8 @@ def _push(node, name, position, quaternion_wxyz, duration):
         assert client.wait_for_service(timeout_sec=10.0), "no /move_object"
         request = MoveObject.Request(name=name, duration=float(duration))
         request.pose.position.x, request.pose.position.y, request.pose.position.z = (
-            float(v) for v in position)
+            float(v) for v in position
+        )
         w, x, y, z = (float(v) for v in quaternion_wxyz)
         request.pose.orientation.x, request.pose.orientation.y = x, y
         request.pose.orientation.z, request.pose.orientation.w = z, w
@@ -187,10 +208,18 @@ def world(tmp_path):
     """sim_node (Panda, 2x real time), track_object (2 mm noise, 20 ms late) and the Cartesian
     controller."""
     commands = {
-        "sim": [PYTHON, "-m", "sim_bridge.sim_node",
-                *ros_args({"robot": "panda", "real_time_factor": 2.0})],
-        "track": [PYTHON, "-m", "sim_bridge.track_object_node",
-                  *ros_args({"use_sim_time": True, "noise_std": 0.002, "latency": 0.02})],
+        "sim": [
+            PYTHON,
+            "-m",
+            "sim_bridge.sim_node",
+            *ros_args({"robot": "panda", "real_time_factor": 2.0}),
+        ],
+        "track": [
+            PYTHON,
+            "-m",
+            "sim_bridge.track_object_node",
+            *ros_args({"use_sim_time": True, "noise_std": 0.002, "latency": 0.02}),
+        ],
         "controller": [PYTHON, "-m", "dmp_lfd.ros.cartesian_controller_node"],
     }
     procs = {k: start_process(v, tmp_path / f"{k}.log", append=True) for k, v in commands.items()}
@@ -201,11 +230,15 @@ def world(tmp_path):
 @pytest.fixture
 def recorded_node(world, context):
     """An ExecuteNode in this process, its loop recorded from its construction on."""
-    node = execute_node.ExecuteNode(context=context, parameter_overrides=[
-        Parameter("use_sim_time", Parameter.Type.BOOL, True),
-        Parameter("control_rate", Parameter.Type.DOUBLE, CONTROL_RATE),
-        # A busy machine must not lose the can: the test is about equal outputs, not timeouts.
-        Parameter("object_timeout", Parameter.Type.DOUBLE, 2.0)])
+    node = execute_node.ExecuteNode(
+        context=context,
+        parameter_overrides=[
+            Parameter("use_sim_time", Parameter.Type.BOOL, True),
+            Parameter("control_rate", Parameter.Type.DOUBLE, CONTROL_RATE),
+            # A busy machine must not lose the can: the test is about equal outputs, not timeouts.
+            Parameter("object_timeout", Parameter.Type.DOUBLE, 2.0),
+        ],
+    )
     # Wrapped before its executor spins; sensor data that came meanwhile is overwritten by the
     # next messages (each joint state, width and object pose replaces the one before).
     recorder = Recorder(node.loop)
@@ -236,11 +269,26 @@ def _wait_for_sensors(recorder, timeout=20.0):
         calls = recorder.snapshot()
         objects = [c for c in calls if c[0] == "on_objects" and "can" in c[1][0]]
         if len(objects) >= 10 and any(c[0] == "on_joint_state" for c in calls):
-            seen = [(args[1][list(args[0]).index("can")], args[2][list(args[0]).index("can")])
-                    for _, args, _, _ in objects[-10:]]
+            seen = [
+                (args[1][list(args[0]).index("can")], args[2][list(args[0]).index("can")])
+                for _, args, _, _ in objects[-10:]
+            ]
             return np.mean([p for p, _ in seen], axis=0), np.asarray(seen[-1][1])
         time.sleep(0.05)
     pytest.fail("no joint states or tracked can reached the execute node")
+
+
+def _wait_for_controller(ros_node, timeout=30.0):
+    """On a loaded machine the controller process may come up after the node: wait until it
+    subscribes to the targets and the joint states (else IK_FAILED, no joint states)."""
+    end = time.monotonic() + timeout
+    while (
+        ros_node.count_subscribers("/cartesian_controller/target") < 2
+        or ros_node.count_subscribers("/joint_states") < 2
+    ):
+        assert time.monotonic() < end, "the controller did not subscribe"
+        time.sleep(0.05)
+    time.sleep(1.0)  # its first joint states arrive
 
 
 def test_the_node_commands_only_what_its_control_loop_returns(recorded_node, ros_node):
@@ -248,15 +296,21 @@ def test_the_node_commands_only_what_its_control_loop_returns(recorded_node, ros
     assert type(node.loop) is ControlLoop and node.loop.ik is None
     assert execute_node.ControlLoop is ControlLoop
     assert node.loop.settings == LoopSettings(
-        control_rate=CONTROL_RATE, feedback_rate=20.0, joint_state_timeout=0.25,
-        joint_state_wall_timeout=0.5, future_stamp_tolerance=0.2)
+        control_rate=CONTROL_RATE,
+        feedback_rate=20.0,
+        joint_state_timeout=0.25,
+        joint_state_wall_timeout=0.5,
+        future_stamp_tolerance=0.2,
+    )
     client = LfdClient(node=ros_node, executor=ros_node.executor_for_test)
     targets = []
-    sub = ros_node.create_subscription(PoseStamped, "/cartesian_controller/target",
-                                       targets.append, 1000)
+    sub = ros_node.create_subscription(
+        PoseStamped, "/cartesian_controller/target", targets.append, 1000
+    )
     try:
         assert client.wait_for_servers(30.0, learn=False), "execute_task server did not come up"
         can, can_quaternion = _wait_for_sensors(recorder)
+        _wait_for_controller(ros_node)
         assert client.execute(task=_task_message(can))
         end = time.monotonic() + 20.0
         while client.feedback is None:  # the arm is on its way: push the can 6 cm aside
@@ -304,7 +358,8 @@ def test_the_node_commands_only_what_its_control_loop_returns(recorded_node, ros
         p, o = msg.pose.position, msg.pose.orientation
         pose = np.array([p.x, p.y, p.z, o.w, o.x, o.y, o.z])
         while k < len(commands) and not np.array_equal(
-                np.r_[commands[k].position, commands[k].quaternion], pose):
+            np.r_[commands[k].position, commands[k].quaternion], pose
+        ):
             k += 1
         assert k < len(commands), f"published target {pose} is no output of the loop"
         k += 1
@@ -313,12 +368,17 @@ def test_the_node_commands_only_what_its_control_loop_returns(recorded_node, ros
 
 def test_every_loop_setting_is_a_node_parameter(context):
     """LoopSettings: "Every field is an ``execute_node`` parameter of the same name"."""
-    node = execute_node.ExecuteNode(context=context, parameter_overrides=[
-        Parameter(f.name, Parameter.Type.DOUBLE, f.default * 0.5)
-        for f in dataclasses.fields(LoopSettings)])
+    node = execute_node.ExecuteNode(
+        context=context,
+        parameter_overrides=[
+            Parameter(f.name, Parameter.Type.DOUBLE, f.default * 0.5)
+            for f in dataclasses.fields(LoopSettings)
+        ],
+    )
     try:
-        settings = {f.name: getattr(node.loop.settings, f.name)
-                    for f in dataclasses.fields(LoopSettings)}
+        settings = {
+            f.name: getattr(node.loop.settings, f.name) for f in dataclasses.fields(LoopSettings)
+        }
         halved = {f.name: f.default * 0.5 for f in dataclasses.fields(LoopSettings)}
         missing = [name for name in halved if not node.has_parameter(name)]
         assert not missing, f"not parameters of execute_node: {missing}"
@@ -352,8 +412,9 @@ def test_the_in_process_runner_drives_the_same_control_loop(monkeypatch):
         task = task_from_msg(_task_message(can))
         push = (0.3, lambda s: s.move_object("can", can + PUSH, can_quaternion, duration=0.5))
         tracker = in_process.SimulatedTracker(noise=0.002, latency=0.02, seed=1)
-        run = in_process.run_in_simulation(sim, segments_from_task(task), tracker=tracker,
-                                           events=[push], settle_after=0.0)
+        run = in_process.run_in_simulation(
+            sim, segments_from_task(task), tracker=tracker, events=[push], settle_after=0.0
+        )
         open_width, closed_width = sim.gripper_open_width, sim.gripper_closed_width
     finally:
         sim.close()
@@ -373,7 +434,8 @@ def test_the_in_process_runner_drives_the_same_control_loop(monkeypatch):
 
     ik = in_process.arm_ik("panda")  # fresh: the IK's warm start is part of the loop's state
     fresh = ControlLoop(ik.forward_kinematics, copy.deepcopy(loop.settings), ik=ik)
-    outcomes = replay(calls, fresh, lambda: TaskExecution(segments_from_task(task), open_width,
-                                                          closed_width))
+    outcomes = replay(
+        calls, fresh, lambda: TaskExecution(segments_from_task(task), open_width, closed_width)
+    )
     _assert_replay_matches(calls, outcomes)
     assert fresh.summary() == loop.summary()

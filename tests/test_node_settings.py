@@ -5,6 +5,7 @@ the schema (:mod:`dmp_lfd.settings`) replaced the hand-written declarations, plu
 parameters added since (``max_tick_gap``, ``watchdog_period``): a change to a name, default,
 type or range fails here.
 """
+
 import array
 from dataclasses import dataclass, field
 
@@ -17,25 +18,42 @@ from rcl_interfaces.msg import ParameterType  # noqa: E402
 from rclpy.exceptions import InvalidParameterValueException  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
+from dmp_lfd.execution import ExecutionSettings  # noqa: E402
 from dmp_lfd.execution.control_loop import LoopSettings  # noqa: E402
-from dmp_lfd.execution import ExecutionSettings# noqa: E402
 from dmp_lfd.kinematics.ik import IKSettings  # noqa: E402
-from dmp_lfd.learning.parameters import (DmpSettings, LearningLimits,  # noqa: E402
-                                         SegmentationParameters)
-from dmp_lfd.ros.cartesian_controller_node import (CartesianControllerNode,  # noqa: E402
-                                                   ControllerSettings)
-from dmp_lfd.ros.execute_node import (UNDECLARED_EXECUTION_SETTINGS, ExecuteNode,  # noqa: E402
-                                      ExecuteNodeSettings)
+from dmp_lfd.learning.parameters import (
+    DmpSettings,
+    LearningLimits,  # noqa: E402
+    SegmentationParameters,
+)
+from dmp_lfd.ros.cartesian_controller_node import (
+    CartesianControllerNode,  # noqa: E402
+    ControllerSettings,
+)
+from dmp_lfd.ros.execute_node import (
+    UNDECLARED_EXECUTION_SETTINGS,
+    ExecuteNode,  # noqa: E402
+    ExecuteNodeSettings,
+)
 from dmp_lfd.ros.learn_node import LearnNode, LearnNodeSettings  # noqa: E402
-from dmp_lfd.ros.parameters import (ArmSettings, declare_settings, descriptor,  # noqa: E402
-                                    parameter_type, read_settings)
+from dmp_lfd.ros.parameters import (
+    ArmSettings,
+    declare_settings,
+    descriptor,  # noqa: E402
+    parameter_type,
+    read_settings,
+)
 from dmp_lfd.settings import spec, specs  # noqa: E402
 from sim_bridge.sim_node import SimNode, SimNodeSettings  # noqa: E402
 from sim_bridge.track_object_node import TrackObjectNode, TrackObjectSettings  # noqa: E402
 from sim_bridge.tracking import TrackerConfig  # noqa: E402
 
-B, I, D, S = (ParameterType.PARAMETER_BOOL, ParameterType.PARAMETER_INTEGER,
-              ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_STRING)
+B, INT, D, S = (
+    ParameterType.PARAMETER_BOOL,
+    ParameterType.PARAMETER_INTEGER,
+    ParameterType.PARAMETER_DOUBLE,
+    ParameterType.PARAMETER_STRING,
+)
 SA, DA = ParameterType.PARAMETER_STRING_ARRAY, ParameterType.PARAMETER_DOUBLE_ARRAY
 #: rclpy's own parameters, on every node.
 BUILTIN = {"use_sim_time", "start_type_description_service"}
@@ -53,7 +71,7 @@ PARAMETERS = {
         "descent_tolerance": (D, 0.003, True, (0.0, 0.1)),
         "end_effector_frame": (S, "tcp", True, None),
         "feedback_rate": (D, 20.0, True, (0.1, 500.0)),
-        "finger_axis": (I, 1, True, (0, 2)),
+        "finger_axis": (INT, 1, True, (0, 2)),
         "frame_id": (S, "world", True, None),
         "future_stamp_tolerance": (D, 0.2, True, (0.0, 10.0)),
         "goal_angle_tolerance": (D, 0.03, True, (0.001, 1.0)),
@@ -111,18 +129,18 @@ PARAMETERS = {
         "gripper_change_distance_duration": (D, 1.5, False, (0.0, 60.0)),
         "gripper_change_min_duration": (D, 0.1, False, (0.0, 60.0)),
         "gripper_change_threshold": (D, 0.01, False, (1e-06, 10.0)),
-        "max_description_joints": (I, 128, True, (1, 256)),
-        "max_description_size": (I, 1048576, True, (1024, 67108864)),
+        "max_description_joints": (INT, 128, True, (1, 256)),
+        "max_description_size": (INT, 1048576, True, (1024, 67108864)),
         "max_duration": (D, 3600.0, True, (1.0, 86400.0)),
         "max_gripper_width": (D, 0.5, True, (0.001, 10.0)),
-        "max_joints": (I, 16, True, (1, 1000)),
-        "max_message_samples": (I, 25000, True, (2, 100000000)),
-        "max_objects": (I, 32, True, (1, 1000)),
-        "max_samples": (I, 200000, True, (2, 100000000)),
+        "max_joints": (INT, 16, True, (1, 1000)),
+        "max_message_samples": (INT, 25000, True, (2, 100000000)),
+        "max_objects": (INT, 32, True, (1, 1000)),
+        "max_samples": (INT, 200000, True, (2, 100000000)),
         "min_sample_spacing": (D, 0.0001, True, (1e-06, 1.0)),
         "min_segment_duration": (D, 1.0, False, (0.0, 60.0)),
         "model_directories": (SA, None, True, None),  # declared by type only: unset
-        "n_basis": (I, 30, False, (2, 1000)),
+        "n_basis": (INT, 30, False, (2, 1000)),
         "object_distance_threshold": (D, 0.13, False, (0.0, 10.0)),
         "output_directory": (S, "~/.ros/dmp_lfd/tasks", False, None),
         "put_back_radius": (D, 0.05, False, (0.0, 1.0)),
@@ -130,7 +148,7 @@ PARAMETERS = {
         "roll_angle_change_distance_duration": (D, 1.0, False, (0.0, 60.0)),
         "roll_angle_change_min_duration": (D, 0.5, False, (0.0, 60.0)),
         "roll_angle_change_threshold": (D, 0.2, False, (1e-06, 100.0)),
-        "roll_axis": (I, 2, False, (0, 2)),
+        "roll_axis": (INT, 2, False, (0, 2)),
         "smoothing_sigma": (D, 0.05, False, (0.0, 10.0)),
     },
     "sim_node": {
@@ -142,7 +160,7 @@ PARAMETERS = {
         "pacing_period": (D, 0.0, True, (0.0, 0.05)),
         "real_time_factor": (D, 1.0, True, (0.0, 100.0)),
         "robot": (S, "panda", True, None),
-        "seed": (I, 0, True, (0, 2147483647)),
+        "seed": (INT, 0, True, (0, 2147483647)),
         "timestep": (D, 0.001, True, (0.0002, 0.005)),
     },
     "track_object": {
@@ -152,20 +170,37 @@ PARAMETERS = {
         "noise_std": (D, 0.0, True, (0.0, 1.0)),
         "objects": (SA, ["can", "cup"], True, None),
         "rate": (D, 30.0, True, (0.1, 1000.0)),
-        "seed": (I, 0, True, (0, 2147483647)),
+        "seed": (INT, 0, True, (0, 2147483647)),
     },
 }
 
 #: node name -> (class, constructor keywords, [(settings dataclass, fields not declared)]).
 NODES = {
-    "execute_dmp_lfd": (ExecuteNode, {}, [
-        (ArmSettings, ()), (ExecuteNodeSettings, ()),
-        (ExecutionSettings, UNDECLARED_EXECUTION_SETTINGS), (LoopSettings, ())]),
-    "cartesian_controller": (CartesianControllerNode, {}, [
-        (ArmSettings, ()), (ControllerSettings, ()), (IKSettings, ())]),
-    "learn_dmp_lfd": (LearnNode, {}, [
-        (SegmentationParameters, ()), (DmpSettings, ()), (LearnNodeSettings, ()),
-        (LearningLimits, ())]),
+    "execute_dmp_lfd": (
+        ExecuteNode,
+        {},
+        [
+            (ArmSettings, ()),
+            (ExecuteNodeSettings, ()),
+            (ExecutionSettings, UNDECLARED_EXECUTION_SETTINGS),
+            (LoopSettings, ()),
+        ],
+    ),
+    "cartesian_controller": (
+        CartesianControllerNode,
+        {},
+        [(ArmSettings, ()), (ControllerSettings, ()), (IKSettings, ())],
+    ),
+    "learn_dmp_lfd": (
+        LearnNode,
+        {},
+        [
+            (SegmentationParameters, ()),
+            (DmpSettings, ()),
+            (LearnNodeSettings, ()),
+            (LearningLimits, ()),
+        ],
+    ),
     "sim_node": (SimNode, {"run_loop": False}, [(SimNodeSettings, ())]),
     "track_object": (TrackObjectNode, {}, [(TrackObjectSettings, ()), (TrackerConfig, ())]),
 }
@@ -208,8 +243,10 @@ def test_node_parameters_are_the_specs_of_its_settings(nodes, name):
             if s.name not in exclude:
                 expected.setdefault(s.name, s)
     declared = set(node.list_parameters([], 0).names) - BUILTIN
-    assert declared == set(expected), (sorted(declared - set(expected)),
-                                       sorted(set(expected) - declared))
+    assert declared == set(expected), (
+        sorted(declared - set(expected)),
+        sorted(set(expected) - declared),
+    )
     for pname, s in expected.items():
         got, want = node.describe_parameter(pname), descriptor(s)
         assert got.description == want.description == s.text, pname
@@ -233,10 +270,16 @@ def test_node_parameters_are_those_users_know(nodes, name):
 
 
 def test_execute_node_settings_reach_the_loop_and_the_execution(context):
-    node = ExecuteNode(context=context, parameter_overrides=[
-        Parameter("max_tick_gap", value=0.02), Parameter("watchdog_period", value=0.01),
-        Parameter("reach_radius", value=0.7), Parameter("symmetric_objects", value=["can", ""]),
-        Parameter("goal_policy", value="reject")])
+    node = ExecuteNode(
+        context=context,
+        parameter_overrides=[
+            Parameter("max_tick_gap", value=0.02),
+            Parameter("watchdog_period", value=0.01),
+            Parameter("reach_radius", value=0.7),
+            Parameter("symmetric_objects", value=["can", ""]),
+            Parameter("goal_policy", value="reject"),
+        ],
+    )
     try:
         assert node.loop.settings.max_tick_gap == 0.02
         assert node.loop.settings.watchdog_period == 0.01
@@ -260,8 +303,13 @@ def test_controller_posture_gain_minus_one_is_the_automatic_gain(context):
         assert node.ik.settings.posture_gain == 2.0  # the Panda is redundant
     finally:
         node.destroy_node()
-    node = CartesianControllerNode(context=context, parameter_overrides=[
-        Parameter("posture_gain", value=0.5), Parameter("velocity_scale", value=0.5)])
+    node = CartesianControllerNode(
+        context=context,
+        parameter_overrides=[
+            Parameter("posture_gain", value=0.5),
+            Parameter("velocity_scale", value=0.5),
+        ],
+    )
     try:
         assert node.ik.settings.posture_gain == 0.5
     finally:
@@ -274,15 +322,17 @@ class _Toy:
     count: int = field(default=3, metadata=spec("Count", "1", 0, 5))
     mode: str = field(default="a", metadata=spec("Mode", choices=("a", "b"), read_only=False))
     names: tuple = field(default=(), metadata=spec("Names", type=tuple[str, ...]))
-    gain: float | None = field(default=None, metadata=spec(
-        "Gain; -1 = automatic", "1/s", 0.0, 1.0, none=-1.0, type=float))
+    gain: float | None = field(
+        default=None, metadata=spec("Gain; -1 = automatic", "1/s", 0.0, 1.0, none=-1.0, type=float)
+    )
     paths: tuple | None = field(default=None, metadata=spec("Paths", type=tuple[str, ...]))
     internal: int = 7
 
 
 def test_declare_and_read_settings(context):
-    node = rclpy.create_node("toy", context=context, parameter_overrides=[
-        Parameter("toy.count", value=4)])
+    node = rclpy.create_node(
+        "toy", context=context, parameter_overrides=[Parameter("toy.count", value=4)]
+    )
     try:
         toy = declare_settings(node, _Toy, defaults={"names": ("x",)}, prefix="toy.")
         assert toy == _Toy(count=4, names=("x",))
@@ -303,8 +353,9 @@ def test_declare_and_read_settings(context):
 
 
 def test_out_of_range_overrides_are_refused(context):
-    node = rclpy.create_node("toy", context=context, parameter_overrides=[
-        Parameter("rate", value=20.0)])
+    node = rclpy.create_node(
+        "toy", context=context, parameter_overrides=[Parameter("rate", value=20.0)]
+    )
     try:
         with pytest.raises(InvalidParameterValueException):
             declare_settings(node, _Toy)

@@ -4,13 +4,13 @@ import time
 
 import numpy as np
 from geometry_msgs.msg import Pose
-from lfd_msgs.msg import TrackedObjects
-from lfd_msgs.srv import MoveObject, ResetScene
+from ros_testing import PYTHON, spin_until
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from ros_testing import PYTHON, spin_until
+from lfd_msgs.msg import TrackedObjects
+from lfd_msgs.srv import MoveObject, ResetScene
 
 
 def _spin_for(node, seconds):
@@ -32,16 +32,44 @@ def _stamp(msg):
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
-def test_sim_node_topics_commands_and_services(ros_node, start_process):
+def _start_nodes(start_process):
+    """sim_node (the Panda, 500 Hz joint states, real time) and track_object (the can, 20 Hz,
+    0.2 s latency, 2 mm noise) as processes."""
     sim = start_process(
-        PYTHON, "-m", "sim_bridge.sim_node", "--ros-args",
-        "-p", "robot:=panda", "-p", "joint_state_rate:=500.0", "-p", "real_time_factor:=1.0",
+        PYTHON,
+        "-m",
+        "sim_bridge.sim_node",
+        "--ros-args",
+        "-p",
+        "robot:=panda",
+        "-p",
+        "joint_state_rate:=500.0",
+        "-p",
+        "real_time_factor:=1.0",
     )
     tracker = start_process(
-        PYTHON, "-m", "sim_bridge.track_object_node", "--ros-args",
-        "-p", "use_sim_time:=true", "-p", "objects:=['can']", "-p", "rate:=20.0",
-        "-p", "latency:=0.2", "-p", "noise_std:=0.002", "-p", "seed:=1",
+        PYTHON,
+        "-m",
+        "sim_bridge.track_object_node",
+        "--ros-args",
+        "-p",
+        "use_sim_time:=true",
+        "-p",
+        "objects:=['can']",
+        "-p",
+        "rate:=20.0",
+        "-p",
+        "latency:=0.2",
+        "-p",
+        "noise_std:=0.002",
+        "-p",
+        "seed:=1",
     )
+    return sim, tracker
+
+
+def test_sim_node_topics_commands_and_services(ros_node, start_process):
+    sim, tracker = _start_nodes(start_process)
     joints, widths, truth, tracked, clocks = [], [], [], [], []
     ros_node.create_subscription(JointState, "/joint_states", joints.append, 100)
     ros_node.create_subscription(JointState, "/gripper_width", widths.append, 100)
@@ -60,7 +88,9 @@ def test_sim_node_topics_commands_and_services(ros_node, start_process):
 
     # Rate in simulated time, from the stamps (robust to a busy test process).
     stamps = np.array([_stamp(m) for m in joints[-200:]])
-    assert abs(np.median(np.diff(stamps)) - 0.002) < 1e-6, "joint states every 2 ms of simulated time"
+    assert abs(np.median(np.diff(stamps)) - 0.002) < 1e-6, (
+        "joint states every 2 ms of simulated time"
+    )
     assert clocks and widths and list(widths[-1].name) == ["gripper_width"]
     assert 0.07 < widths[-1].position[0] < 0.09, "the Panda hand starts open (8 cm)"
 
@@ -69,7 +99,9 @@ def test_sim_node_topics_commands_and_services(ros_node, start_process):
     arm_pub.publish(Float64MultiArray(data=target.tolist()))
     grip_pub.publish(Float64MultiArray(data=[0.02]))
     assert _spin_until_true(
-        ros_node, lambda: abs(joints[-1].position[0] - target[0]) < 0.01 and widths[-1].position[0] < 0.025, 10.0
+        ros_node,
+        lambda: abs(joints[-1].position[0] - target[0]) < 0.01 and widths[-1].position[0] < 0.025,
+        10.0,
     ), f"joint1 at {joints[-1].position[0]:.3f}, wanted {target[0]:.3f}"
 
     # move_object teleports the cup; the ground truth shows it there.
@@ -104,7 +136,9 @@ def test_sim_node_topics_commands_and_services(ros_node, start_process):
     assert reset.wait_for_service(timeout_sec=5.0)
     assert spin_until(ros_node, reset.call_async(ResetScene.Request())).success
     joints.clear()
-    assert _spin_until_true(ros_node, lambda: any(_stamp(m) < 0.5 for m in joints), 5.0), "time restarted"
+    assert _spin_until_true(ros_node, lambda: any(_stamp(m) < 0.5 for m in joints), 5.0), (
+        "time restarted"
+    )
     after = [m for m in joints if _stamp(m) < 0.5]
     assert abs(after[-1].position[0]) < 0.01, "the arm is back home"
     assert sim.poll() is None and tracker.poll() is None

@@ -1,4 +1,6 @@
-"""dmp_lfd.ros.wait_loop: the fixed wait set that serves the 500 Hz nodes' subscriptions and timers."""
+"""dmp_lfd.ros.wait_loop: the fixed wait set that serves the 500 Hz nodes' subscriptions and
+timers."""
+
 import threading
 import time
 
@@ -71,8 +73,11 @@ def test_a_timer_reset_from_another_thread_runs_and_a_canceled_one_does_not(cont
 def test_on_simulated_time_timers_follow_clock_and_the_owner_clock_follows_too(context):
     """A ROS-time timer on the loop node ticks as /clock moves; the owner's clock is set from the
     loop node's /clock, and the owner no longer subscribes /clock itself."""
-    owner = Node("wait_loop_sim_owner", context=context,
-                 parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, True)])
+    owner = Node(
+        "wait_loop_sim_owner",
+        context=context,
+        parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, True)],
+    )
     loop = loop_node(owner)
     assert not [s for s in owner.subscriptions if s.topic_name == "/clock"]
     assert owner.get_parameter("use_sim_time").value is True

@@ -29,6 +29,6 @@ setup(
             "execute_node = dmp_lfd.ros.execute_node:main",
             "cartesian_controller_node = dmp_lfd.ros.cartesian_controller_node:main",
             "lfd_pipeline = dmp_lfd.ros.pipeline:main",
-        ],
+        ]
     },
 )

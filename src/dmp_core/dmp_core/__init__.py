@@ -48,34 +48,62 @@ Usage
 The kernels are compiled with numba when it is installed (otherwise they run
 as plain Python, identical results, slower).
 """
-from ._basis import basis_centers, basis_widths, normalized_basis, forcing_term
+
+from ._basis import basis_centers, basis_widths, forcing_term, normalized_basis
 from ._canonical_system import canonical_system_alpha, phase, phase_step
 from ._cartesian_dmp import CartesianDMP
 from ._dmp import DMP
 from ._jit import HAVE_NUMBA, jit
 from ._lwr import lwr_weights, ridge_weights
-from ._quaternion import (angular_velocities_from_quaternions,
-                          quaternion_conjugate, quaternion_continuous,
-                          quaternion_error, quaternion_exp,
-                          quaternion_from_rotvec, quaternion_log,
-                          quaternion_multiply, quaternion_wxyz_from_xyzw,
-                          quaternion_xyzw_from_wxyz, rotvec_from_quaternion)
-from ._transformation import (critical_damping, derivatives_from_positions,
-                              forcing_target_modified, forcing_target_original)
+from ._quaternion import (
+    angular_velocities_from_quaternions,
+    quaternion_conjugate,
+    quaternion_continuous,
+    quaternion_error,
+    quaternion_exp,
+    quaternion_from_rotvec,
+    quaternion_log,
+    quaternion_multiply,
+    quaternion_wxyz_from_xyzw,
+    quaternion_xyzw_from_wxyz,
+    rotvec_from_quaternion,
+)
+from ._transformation import (
+    critical_damping,
+    derivatives_from_positions,
+    forcing_target_modified,
+    forcing_target_original,
+)
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "DMP", "CartesianDMP",
-    "canonical_system_alpha", "phase", "phase_step",
-    "basis_centers", "basis_widths", "normalized_basis", "forcing_term",
-    "lwr_weights", "ridge_weights",
-    "critical_damping", "derivatives_from_positions",
-    "forcing_target_modified", "forcing_target_original",
-    "quaternion_multiply", "quaternion_conjugate", "quaternion_log",
-    "quaternion_exp", "rotvec_from_quaternion", "quaternion_from_rotvec",
-    "quaternion_error", "quaternion_continuous",
-    "quaternion_xyzw_from_wxyz", "quaternion_wxyz_from_xyzw",
+    "DMP",
+    "CartesianDMP",
+    "canonical_system_alpha",
+    "phase",
+    "phase_step",
+    "basis_centers",
+    "basis_widths",
+    "normalized_basis",
+    "forcing_term",
+    "lwr_weights",
+    "ridge_weights",
+    "critical_damping",
+    "derivatives_from_positions",
+    "forcing_target_modified",
+    "forcing_target_original",
+    "quaternion_multiply",
+    "quaternion_conjugate",
+    "quaternion_log",
+    "quaternion_exp",
+    "rotvec_from_quaternion",
+    "quaternion_from_rotvec",
+    "quaternion_error",
+    "quaternion_continuous",
+    "quaternion_xyzw_from_wxyz",
+    "quaternion_wxyz_from_xyzw",
     "angular_velocities_from_quaternions",
-    "HAVE_NUMBA", "jit",
+    "HAVE_NUMBA",
+    "jit",
 ]

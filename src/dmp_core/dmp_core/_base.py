@@ -1,17 +1,18 @@
 """Configuration and learning shared by :class:`DMP` and :class:`CartesianDMP`."""
+
 import math
 
 import numpy as np
 
 from . import _fit_kernels as fk
 from . import _kernels as kn
-from ._basis import basis_centers, basis_widths, WIDTH_HEURISTICS
+from ._basis import WIDTH_HEURISTICS, basis_centers, basis_widths
 from ._canonical_system import canonical_system_alpha
 from ._transformation import FORMULATIONS, critical_damping
 from ._validation import check_scalar
 
 REGRESSIONS = ("ridge", "lwr")
-DEFAULT_K = 156.25          # = 25^2 / 4, critically damped with D = 25
+DEFAULT_K = 156.25  # = 25^2 / 4, critically damped with D = 25
 DEFAULT_ALPHA_S = canonical_system_alpha(1e-3)
 
 
@@ -28,7 +29,7 @@ def sample_arrays(n, widths):
     out = []
     start = 0
     for w in widths:
-        out.append(buf[start:start + n * w].reshape(n, w))
+        out.append(buf[start : start + n * w].reshape(n, w))
         start += n * w
     return out
 
@@ -36,45 +37,50 @@ def sample_arrays(n, widths):
 class DMPBase:
     """Common configuration; see :class:`DMP` for the parameters."""
 
-    REST_EXTENSION = 0.5   # virtual rest after the demo, in units of tau
+    REST_EXTENSION = 0.5  # virtual rest after the demo, in units of tau
     REST_SAMPLES = 200
 
-    def __init__(self, n_basis: int = 30, formulation: str = "modified",
-                 k: float = DEFAULT_K, d: float = None,
-                 alpha_s: float = DEFAULT_ALPHA_S,
-                 width_heuristic: str = "overlap", basis_overlap: float = 0.5,
-                 regression: str = "ridge", regularization: float = 1e-10,
-                 goal_filter_gain: float = 0.0, phase_stop_gain: float = 0.0):
+    def __init__(
+        self,
+        n_basis: int = 30,
+        formulation: str = "modified",
+        k: float = DEFAULT_K,
+        d: float = None,
+        alpha_s: float = DEFAULT_ALPHA_S,
+        width_heuristic: str = "overlap",
+        basis_overlap: float = 0.5,
+        regression: str = "ridge",
+        regularization: float = 1e-10,
+        goal_filter_gain: float = 0.0,
+        phase_stop_gain: float = 0.0,
+    ):
         if isinstance(n_basis, bool) or int(n_basis) != n_basis or n_basis < 1:
             raise ValueError(f"n_basis must be a positive integer, got {n_basis!r}")
         if formulation not in FORMULATIONS:
-            raise ValueError(
-                f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
+            raise ValueError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
         if regression not in REGRESSIONS:
-            raise ValueError(
-                f"regression must be one of {REGRESSIONS}, got {regression!r}")
+            raise ValueError(f"regression must be one of {REGRESSIONS}, got {regression!r}")
         if width_heuristic not in WIDTH_HEURISTICS:
-            raise ValueError(f"width_heuristic must be one of {WIDTH_HEURISTICS}, "
-                             f"got {width_heuristic!r}")
+            raise ValueError(
+                f"width_heuristic must be one of {WIDTH_HEURISTICS}, got {width_heuristic!r}"
+            )
         self.n_basis = int(n_basis)
         self.formulation = formulation
         self.k = check_scalar(k, "k", positive=True)
-        self.d = critical_damping(self.k) if d is None else check_scalar(
-            d, "d", nonnegative=True)
+        self.d = critical_damping(self.k) if d is None else check_scalar(d, "d", nonnegative=True)
         self.alpha_s = check_scalar(alpha_s, "alpha_s", positive=True)
         self.width_heuristic = width_heuristic
-        self.basis_overlap = check_scalar(basis_overlap, "basis_overlap",
-                                          positive=True)
+        self.basis_overlap = check_scalar(basis_overlap, "basis_overlap", positive=True)
         self.regression = regression
-        self.regularization = check_scalar(regularization, "regularization",
-                                           nonnegative=True)
+        self.regularization = check_scalar(regularization, "regularization", nonnegative=True)
         self._goal_filter_gain = check_scalar(
-            goal_filter_gain, "goal_filter_gain", nonnegative=True)
-        self._phase_stop_gain = check_scalar(
-            phase_stop_gain, "phase_stop_gain", nonnegative=True)
+            goal_filter_gain, "goal_filter_gain", nonnegative=True
+        )
+        self._phase_stop_gain = check_scalar(phase_stop_gain, "phase_stop_gain", nonnegative=True)
         self.centers_ = basis_centers(self.n_basis, self.alpha_s)
-        self.widths_ = basis_widths(self.centers_, self.width_heuristic,
-                                    self.basis_overlap, self.alpha_s)
+        self.widths_ = basis_widths(
+            self.centers_, self.width_heuristic, self.basis_overlap, self.alpha_s
+        )
         self._params = None
         self._state = None
 
@@ -111,8 +117,7 @@ class DMPBase:
         touch costs page faults on long demonstrations.
         """
         m = goal_error.shape[1]
-        sig_e = 1.0 + self.REST_EXTENSION * np.arange(
-            1, self.REST_SAMPLES + 1) / self.REST_SAMPLES
+        sig_e = 1.0 + self.REST_EXTENSION * np.arange(1, self.REST_SAMPLES + 1) / self.REST_SAMPLES
         nb = self.n_basis
         gram = np.zeros((nb, nb))
         rhs = np.zeros((nb, m))
@@ -121,21 +126,30 @@ class DMPBase:
         modified = self.formulation == "modified"
         amplitude = np.ascontiguousarray(amplitude, dtype=float)
         at_rest = np.zeros((self.REST_SAMPLES, m))
-        for sig, ge, v, a in ((sigma, goal_error, yd, ydd),
-                              (sig_e, np.zeros_like(at_rest), at_rest,
-                               at_rest)):
+        for sig, ge, v, a in (
+            (sigma, goal_error, yd, ydd),
+            (sig_e, np.zeros_like(at_rest), at_rest, at_rest),
+        ):
             s = np.exp(-self.alpha_s * sig)
             # C-contiguous inputs keep to the kernels compiled at build time
             f = np.ascontiguousarray(ge)
-            fk.forcing_targets(f, np.ascontiguousarray(v),
-                               np.ascontiguousarray(a), s, amplitude, tau,
-                               self.k, self.d, modified, f)
+            fk.forcing_targets(
+                f,
+                np.ascontiguousarray(v),
+                np.ascontiguousarray(a),
+                s,
+                amplitude,
+                tau,
+                self.k,
+                self.d,
+                modified,
+                f,
+            )
             sw = np.empty(sig.shape[0])
             sw[1:-1] = 0.5 * (sig[2:] - sig[:-2])
             sw[0] = 0.5 * (sig[1] - sig[0])
             sw[-1] = 0.5 * (sig[-1] - sig[-2])
-            fk.regression_sums(s, f, sw, self.centers_, self.widths_, ridge,
-                               gram, rhs, den)
+            fk.regression_sums(s, f, sw, self.centers_, self.widths_, ridge, gram, rhs, den)
         return self._finish_weights(gram, rhs, den, ridge)
 
     def _finish_weights(self, gram, rhs, den, ridge):
@@ -153,8 +167,7 @@ class DMPBase:
 
     def _check_fitted(self):
         if self._params is None:
-            raise RuntimeError(
-                f"{type(self).__name__} is not configured: call fit() first")
+            raise RuntimeError(f"{type(self).__name__} is not configured: call fit() first")
 
     def _rollout_steps(self, dt, t_end):
         """Checked ``dt`` [s] and the number of steps to ``t_end`` [s].
@@ -164,8 +177,7 @@ class DMPBase:
         """
         self._check_fitted()
         dt = check_scalar(dt, "dt", positive=True)
-        t_end = self.tau if t_end is None else check_scalar(
-            t_end, "t_end", nonnegative=True)
+        t_end = self.tau if t_end is None else check_scalar(t_end, "t_end", nonnegative=True)
         return dt, int(round(t_end / dt))
 
     # ------------------------------------------------------------------
@@ -235,8 +247,7 @@ class DMPBase:
         keeps converging to the goal (and stays there) if stepped further.
         """
         self._check_fitted()
-        return bool(self._state[self._s_index]
-                    <= math.exp(-self.alpha_s) * (1.0 + 1e-9))
+        return bool(self._state[self._s_index] <= math.exp(-self.alpha_s) * (1.0 + 1e-9))
 
     def _config_dict(self):
         return {
@@ -258,17 +269,23 @@ class DMPBase:
     @classmethod
     def _from_config(cls, d):
         try:
-            obj = cls(n_basis=int(d["n_basis"]), formulation=d["formulation"],
-                      k=d["k"], d=d["d"], alpha_s=d["alpha_s"],
-                      width_heuristic=d.get("width_heuristic", "overlap"),
-                      basis_overlap=d.get("basis_overlap", 0.5),
-                      regression=d.get("regression", "ridge"),
-                      regularization=d.get("regularization", 1e-10),
-                      goal_filter_gain=d.get("goal_filter_gain", 0.0),
-                      phase_stop_gain=d.get("phase_stop_gain", 0.0))
+            obj = cls(
+                n_basis=int(d["n_basis"]),
+                formulation=d["formulation"],
+                k=d["k"],
+                d=d["d"],
+                alpha_s=d["alpha_s"],
+                width_heuristic=d.get("width_heuristic", "overlap"),
+                basis_overlap=d.get("basis_overlap", 0.5),
+                regression=d.get("regression", "ridge"),
+                regularization=d.get("regularization", 1e-10),
+                goal_filter_gain=d.get("goal_filter_gain", 0.0),
+                phase_stop_gain=d.get("phase_stop_gain", 0.0),
+            )
         except KeyError as exc:
             raise ValueError(f"d is missing the key {exc.args[0]!r}") from None
         from ._validation import check_array
+
         obj.centers_ = check_array(d["centers"], "d['centers']", (obj.n_basis,))
         obj.widths_ = check_array(d["widths"], "d['widths']", (obj.n_basis,))
         return obj

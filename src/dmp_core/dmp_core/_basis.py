@@ -1,4 +1,5 @@
 """Normalised Gaussian basis functions in phase (thesis eq. 2.3)."""
+
 import numpy as np
 
 from ._validation import check_scalar
@@ -30,8 +31,7 @@ def basis_centers(n_basis: int, alpha_s: float):
     return np.exp(-alpha_s * np.linspace(0.0, 1.0, n_basis))
 
 
-def basis_widths(centers, heuristic: str = "overlap", overlap: float = 0.5,
-                 alpha_s: float = None):
+def basis_widths(centers, heuristic: str = "overlap", overlap: float = 0.5, alpha_s: float = None):
     """Widths ``h_i`` of ``psi_i(s) = exp(-h_i (s - c_i)^2)``.
 
     Parameters
@@ -61,14 +61,13 @@ def basis_widths(centers, heuristic: str = "overlap", overlap: float = 0.5,
         if n == 1:
             return np.array([1.0])
         d = np.diff(centers)
-        h = -4.0 * np.log(overlap) / d ** 2
+        h = -4.0 * np.log(overlap) / d**2
         return np.append(h, h[-1])
     if heuristic == "ijspeert":
         if alpha_s is None:
             raise ValueError("alpha_s is required for the 'ijspeert' heuristic")
-        return n ** 1.5 / centers / alpha_s
-    raise ValueError(
-        f"width_heuristic must be one of {WIDTH_HEURISTICS}, got {heuristic!r}")
+        return n**1.5 / centers / alpha_s
+    raise ValueError(f"width_heuristic must be one of {WIDTH_HEURISTICS}, got {heuristic!r}")
 
 
 def normalized_basis(s, centers, widths):

@@ -5,6 +5,7 @@ The phase ``s`` obeys ``tau * ds/dt = -alpha_s * s`` with ``s(0) = 1``
 ``1 + alpha_e * ||y_measured - y_desired||^2`` so that the phase slows down
 while the robot lags behind the DMP (Ijspeert et al. 2013, Sec. 3.3).
 """
+
 import math
 
 import numpy as np
@@ -52,8 +53,9 @@ def phase(t, alpha_s: float, tau: float):
     return np.exp(-alpha_s * np.asarray(t, dtype=float) / tau)
 
 
-def phase_step(s: float, dt: float, tau: float, alpha_s: float,
-               error_sq: float = 0.0, alpha_e: float = 0.0) -> float:
+def phase_step(
+    s: float, dt: float, tau: float, alpha_s: float, error_sq: float = 0.0, alpha_e: float = 0.0
+) -> float:
     """Advance the phase by ``dt`` exactly, holding the tracking error.
 
     ``tau * ds/dt = -alpha_s * s / (1 + alpha_e * error_sq)``

@@ -11,13 +11,66 @@ the formulation chosen for the positions:
 
 Quaternions are **wxyz (scalar first)** in every argument and result.
 """
+
 import numpy as np
 
 from . import _fit_kernels as fk
 from . import _kernels as kn
 from ._base import DMPBase, sample_arrays
-from ._validation import (check_array, check_measurement,
-                          check_quaternion_array, check_scalar, check_times)
+from ._validation import (
+    check_array,
+    check_measurement,
+    check_quaternion_array,
+    check_scalar,
+    check_times,
+)
+
+
+def _fill_derivatives(
+    t, p, q, yd, ydd, velocities, angular_velocities, accelerations, angular_accelerations
+):
+    """Fill the demonstration's velocities and accelerations in place.
+
+    Given values are checked and copied; missing ones are estimated by
+    differences (on the rotation group for the angular velocity).
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Checked time stamps [s].
+    p : ndarray, shape (n, 3)
+        Checked positions [m].
+    q : ndarray, shape (n, 4)
+        Normalised, sign-continuous quaternions, wxyz.
+    yd, ydd : ndarray, shape (n, 6)
+        Output: linear then angular velocities and accelerations.
+    velocities, angular_velocities, accelerations, angular_accelerations : array or None
+        As in :meth:`CartesianDMP.fit`.
+
+    Raises
+    ------
+    ValueError
+        On a given array of wrong shape or with NaN/inf.
+    """
+    n = t.shape[0]
+    if velocities is None:
+        fk.gradient(t, p, yd, 0)
+    else:
+        yd[:, :3] = check_array(velocities, "velocities", (n, 3))
+    if angular_velocities is None:
+        fk.angular_velocity(t, q, yd, 3)
+    else:
+        yd[:, 3:] = check_array(angular_velocities, "angular_velocities", (n, 3))
+    if accelerations is not None:
+        ydd[:, :3] = check_array(accelerations, "accelerations", (n, 3))
+    if angular_accelerations is not None:
+        ydd[:, 3:] = check_array(angular_accelerations, "angular_accelerations", (n, 3))
+    if accelerations is None and angular_accelerations is None:
+        fk.gradient(t, yd, ydd, 0)  # all six columns in one pass
+    elif accelerations is None:
+        fk.gradient(t, yd[:, :3], ydd, 0)
+    elif angular_accelerations is None:
+        fk.gradient(t, yd[:, 3:], ydd, 3)
 
 
 class CartesianDMP(DMPBase):
@@ -56,9 +109,16 @@ regularization, goal_filter_gain :
     _s_index = kn.CS_S  # phase slot of the flat state
 
     # ------------------------------------------------------------------
-    def fit(self, t, positions, quaternions, velocities=None,
-            angular_velocities=None, accelerations=None,
-            angular_accelerations=None):
+    def fit(
+        self,
+        t,
+        positions,
+        quaternions,
+        velocities=None,
+        angular_velocities=None,
+        accelerations=None,
+        angular_accelerations=None,
+    ):
         """Learn from one demonstration (thesis Sec. 2.2.1, Ude et al. 2014).
 
         Parameters
@@ -95,28 +155,10 @@ regularization, goal_filter_gain :
         q, yd, ydd, g_err = sample_arrays(n, (4, 6, 6, 6))
         q_in = check_array(quaternions, "quaternions", (n, 4))
         if not fk.unit_quaternions(np.ascontiguousarray(q_in), q):
-            raise ValueError(
-                "quaternions contains a quaternion with zero norm")
-        if velocities is None:
-            fk.gradient(t, p, yd, 0)
-        else:
-            yd[:, :3] = check_array(velocities, "velocities", (n, 3))
-        if angular_velocities is None:
-            fk.angular_velocity(t, q, yd, 3)
-        else:
-            yd[:, 3:] = check_array(angular_velocities, "angular_velocities",
-                                    (n, 3))
-        if accelerations is not None:
-            ydd[:, :3] = check_array(accelerations, "accelerations", (n, 3))
-        if angular_accelerations is not None:
-            ydd[:, 3:] = check_array(angular_accelerations,
-                                     "angular_accelerations", (n, 3))
-        if accelerations is None and angular_accelerations is None:
-            fk.gradient(t, yd, ydd, 0)   # all six columns in one pass
-        elif accelerations is None:
-            fk.gradient(t, yd[:, :3], ydd, 0)
-        elif angular_accelerations is None:
-            fk.gradient(t, yd[:, 3:], ydd, 3)
+            raise ValueError("quaternions contains a quaternion with zero norm")
+        _fill_derivatives(
+            t, p, q, yd, ydd, velocities, angular_velocities, accelerations, angular_accelerations
+        )
         tau = float(t[-1] - t[0])
         sigma = (t - t[0]) / tau
         np.subtract(p[-1], p, out=g_err[:, :3])
@@ -125,25 +167,46 @@ regularization, goal_filter_gain :
         weights = self._learn_weights(sigma, g_err, yd, ydd, amp, tau)
         pd = yd[:, :3]
         w = yd[:, 3:]
-        self._configure(p[0].copy(), q[0].copy(), p[-1].copy(), q[-1].copy(),
-                        tau, weights, pd[0].copy(), w[0].copy())
+        self._configure(
+            p[0].copy(),
+            q[0].copy(),
+            p[-1].copy(),
+            q[-1].copy(),
+            tau,
+            weights,
+            pd[0].copy(),
+            w[0].copy(),
+        )
         return self
 
-    def initialize(self, start_position, start_quaternion, goal_position,
-                   goal_quaternion, duration, weights=None):
+    def initialize(
+        self,
+        start_position,
+        start_quaternion,
+        goal_position,
+        goal_quaternion,
+        duration,
+        weights=None,
+    ):
         """Configure without a demonstration (``weights=None``: zeros).
 
         Quaternions are wxyz; ``weights`` has shape (6, n_basis).
         """
-        weights = np.zeros((6, self.n_basis)) if weights is None else \
-            check_array(weights, "weights", (6, self.n_basis)).copy()
+        weights = (
+            np.zeros((6, self.n_basis))
+            if weights is None
+            else check_array(weights, "weights", (6, self.n_basis)).copy()
+        )
         self._configure(
             check_array(start_position, "start_position", (3,)).copy(),
             check_quaternion_array(start_quaternion, "start_quaternion", (4,)),
             check_array(goal_position, "goal_position", (3,)).copy(),
             check_quaternion_array(goal_quaternion, "goal_quaternion", (4,)),
-            check_scalar(duration, "duration", positive=True), weights,
-            np.zeros(3), np.zeros(3))
+            check_scalar(duration, "duration", positive=True),
+            weights,
+            np.zeros(3),
+            np.zeros(3),
+        )
         return self
 
     def _configure(self, p0, q0, g, gq, tau, weights, v0, w0):
@@ -157,27 +220,25 @@ regularization, goal_filter_gain :
         self.start_angular_velocity_ = w0
         self._params, self._state, self._meas = kn.new_cartesian_buffers()
         self._head(self._params, tau)
-        self._params[kn.CP_X0:kn.CP_X0 + 3] = p0
-        self._params[kn.CP_Q0:kn.CP_Q0 + 4] = q0
-        self._params[kn.CP_GT:kn.CP_GT + 3] = g
-        self._params[kn.CP_QT:kn.CP_QT + 4] = gq
+        self._params[kn.CP_X0 : kn.CP_X0 + 3] = p0
+        self._params[kn.CP_Q0 : kn.CP_Q0 + 4] = q0
+        self._params[kn.CP_GT : kn.CP_GT + 3] = g
+        self._params[kn.CP_QT : kn.CP_QT + 4] = gq
         self._basis = self._make_basis(weights)
         st = self._state
         views = []
-        for a, b in ((kn.CS_P, 3), (kn.CS_V, 3), (kn.CS_A, 3), (kn.CS_Q, 4),
-                     (kn.CS_W, 3)):
-            v = st[a:a + b].view()
+        for a, b in ((kn.CS_P, 3), (kn.CS_V, 3), (kn.CS_A, 3), (kn.CS_Q, 4), (kn.CS_W, 3)):
+            v = st[a : a + b].view()
             v.flags.writeable = False
             views.append(v)
         self._views = tuple(views)
-        wd = st[kn.CS_WD:kn.CS_WD + 3].view()
+        wd = st[kn.CS_WD : kn.CS_WD + 3].view()
         wd.flags.writeable = False
         self._wd_view = wd
         self.reset()
 
     # ------------------------------------------------------------------
-    def reset(self, position=None, quaternion=None, velocity=None,
-              angular_velocity=None):
+    def reset(self, position=None, quaternion=None, velocity=None, angular_velocity=None):
         """Start a new movement from any state.
 
         The given pose also becomes the start (``x0``, ``q0``) of the
@@ -202,22 +263,33 @@ regularization, goal_filter_gain :
             Start angular velocity, world frame [rad/s].
         """
         self._check_fitted()
-        p = self.start_position_ if position is None else check_array(
-            position, "position", (3,))
-        q = self.start_quaternion_ if quaternion is None else \
-            check_quaternion_array(quaternion, "quaternion", (4,))
+        p = self.start_position_ if position is None else check_array(position, "position", (3,))
+        q = (
+            self.start_quaternion_
+            if quaternion is None
+            else check_quaternion_array(quaternion, "quaternion", (4,))
+        )
         sc = self.duration_ / self.tau
         self._default_v = (velocity is None, angular_velocity is None)
-        v = self.start_velocity_ * sc if velocity is None else check_array(
-            velocity, "velocity", (3,))
-        w = self.start_angular_velocity_ * sc if angular_velocity is None \
+        v = (
+            self.start_velocity_ * sc
+            if velocity is None
+            else check_array(velocity, "velocity", (3,))
+        )
+        w = (
+            self.start_angular_velocity_ * sc
+            if angular_velocity is None
             else check_array(angular_velocity, "angular_velocity", (3,))
-        self._params[kn.CP_X0:kn.CP_X0 + 3] = p
-        self._params[kn.CP_Q0:kn.CP_Q0 + 4] = q
-        self._reset_state = (np.array(p, dtype=float), np.array(v, dtype=float),
-                             np.array(q, dtype=float), np.array(w, dtype=float))
-        kn.cartesian_init_state(self._state, self._params, self._basis,
-                                *self._reset_state)
+        )
+        self._params[kn.CP_X0 : kn.CP_X0 + 3] = p
+        self._params[kn.CP_Q0 : kn.CP_Q0 + 4] = q
+        self._reset_state = (
+            np.array(p, dtype=float),
+            np.array(v, dtype=float),
+            np.array(q, dtype=float),
+            np.array(w, dtype=float),
+        )
+        kn.cartesian_init_state(self._state, self._params, self._basis, *self._reset_state)
 
     def set_goal(self, position=None, quaternion=None):
         """Change the goal pose at any step (``None`` keeps that part).
@@ -235,42 +307,49 @@ regularization, goal_filter_gain :
         self._check_fitted()
         pr = self._params
         if position is not None:
-            if type(position) is np.ndarray and position.shape == (3,) and \
-                    np.isfinite(position).all():
-                pr[kn.CP_GT:kn.CP_GT + 3] = position
+            if (
+                type(position) is np.ndarray
+                and position.shape == (3,)
+                and np.isfinite(position).all()
+            ):
+                pr[kn.CP_GT : kn.CP_GT + 3] = position
             else:
-                pr[kn.CP_GT:kn.CP_GT + 3] = check_array(position, "position", (3,))
+                pr[kn.CP_GT : kn.CP_GT + 3] = check_array(position, "position", (3,))
         if quaternion is not None:
-            pr[kn.CP_QT:kn.CP_QT + 4] = check_quaternion_array(
-                quaternion, "quaternion", (4,))
+            pr[kn.CP_QT : kn.CP_QT + 4] = check_quaternion_array(quaternion, "quaternion", (4,))
         st = self._state
         if st[kn.CS_T] == 0.0:
             kn.cartesian_init_state(
-                st, pr, self._basis, st[kn.CS_P:kn.CS_P + 3].copy(),
-                st[kn.CS_V:kn.CS_V + 3].copy(), st[kn.CS_Q:kn.CS_Q + 4].copy(),
-                st[kn.CS_W:kn.CS_W + 3].copy())
+                st,
+                pr,
+                self._basis,
+                st[kn.CS_P : kn.CS_P + 3].copy(),
+                st[kn.CS_V : kn.CS_V + 3].copy(),
+                st[kn.CS_Q : kn.CS_Q + 4].copy(),
+                st[kn.CS_W : kn.CS_W + 3].copy(),
+            )
 
     def set_start(self, position=None, quaternion=None):
         """Change the start pose ``x0``/``q0`` (wxyz) without a reset."""
         self._check_fitted()
         if position is not None:
-            self._params[kn.CP_X0:kn.CP_X0 + 3] = check_array(
-                position, "position", (3,))
+            self._params[kn.CP_X0 : kn.CP_X0 + 3] = check_array(position, "position", (3,))
         if quaternion is not None:
-            self._params[kn.CP_Q0:kn.CP_Q0 + 4] = check_quaternion_array(
-                quaternion, "quaternion", (4,))
+            self._params[kn.CP_Q0 : kn.CP_Q0 + 4] = check_quaternion_array(
+                quaternion, "quaternion", (4,)
+            )
 
     @property
     def goal_position(self):
         """Current goal position target [m], shape (3,) (copy)."""
         self._check_fitted()
-        return self._params[kn.CP_GT:kn.CP_GT + 3].copy()
+        return self._params[kn.CP_GT : kn.CP_GT + 3].copy()
 
     @property
     def goal_quaternion(self):
         """Current goal orientation target, wxyz, shape (4,) (copy)."""
         self._check_fitted()
-        return self._params[kn.CP_QT:kn.CP_QT + 4].copy()
+        return self._params[kn.CP_QT : kn.CP_QT + 4].copy()
 
     @property
     def angular_acceleration(self):
@@ -322,14 +401,21 @@ regularization, goal_filter_gain :
             m[0] = 0.0
         else:
             st = self._state
-            m[1:4] = st[kn.CS_P:kn.CS_P + 3] if current_position is None else \
-                check_measurement(current_position, "current_position", 3)
-            m[4:8] = st[kn.CS_Q:kn.CS_Q + 4] if current_quaternion is None else \
-                check_measurement(current_quaternion, "current_quaternion", 4)
+            m[1:4] = (
+                st[kn.CS_P : kn.CS_P + 3]
+                if current_position is None
+                else check_measurement(current_position, "current_position", 3)
+            )
+            m[4:8] = (
+                st[kn.CS_Q : kn.CS_Q + 4]
+                if current_quaternion is None
+                else check_measurement(current_quaternion, "current_quaternion", 4)
+            )
             m[0] = 1.0
         if kn.cartesian_step(dt, self._state, self._params, self._basis, m):
-            raise ValueError("current_position or current_quaternion contains "
-                             "NaN or infinite values")
+            raise ValueError(
+                "current_position or current_quaternion contains NaN or infinite values"
+            )
         return self._views
 
     def rollout(self, dt: float, t_end: float = None):
@@ -363,8 +449,8 @@ regularization, goal_filter_gain :
             v = self.start_velocity_ * sc
         if self._default_v[1]:
             w = self.start_angular_velocity_ * sc
-        params[kn.CP_X0:kn.CP_X0 + 3] = p
-        params[kn.CP_Q0:kn.CP_Q0 + 4] = q
+        params[kn.CP_X0 : kn.CP_X0 + 3] = p
+        params[kn.CP_Q0 : kn.CP_Q0 + 4] = q
         state = np.zeros(kn.CS_SIZE)
         kn.cartesian_init_state(state, params, self._basis, p, v, q, w)
         n1 = n_steps + 1
@@ -374,9 +460,20 @@ regularization, goal_filter_gain :
         quat = np.empty((n1, 4))
         omega = np.empty((n1, 3))
         omegad = np.empty((n1, 3))
-        kn.cartesian_rollout(dt, n_steps, state, params, self._basis,
-                             np.zeros(kn.CM_SIZE), pos, vel, acc, quat, omega,
-                             omegad)
+        kn.cartesian_rollout(
+            dt,
+            n_steps,
+            state,
+            params,
+            self._basis,
+            np.zeros(kn.CM_SIZE),
+            pos,
+            vel,
+            acc,
+            quat,
+            omega,
+            omegad,
+        )
         self.rollout_angular_accelerations_ = omegad
         return np.arange(n1) * dt, pos, vel, acc, quat, omega
 
@@ -392,24 +489,25 @@ regularization, goal_filter_gain :
         self._check_fitted()
         d = {"type": "CartesianDMP", "quaternion_order": "wxyz"}
         d.update(self._config_dict())
-        d.update({
-            "weights": self.weights_.tolist(),
-            "start_position": self.start_position_.tolist(),
-            "start_quaternion": self.start_quaternion_.tolist(),
-            "goal_position": self.goal_position_.tolist(),
-            "goal_quaternion": self.goal_quaternion_.tolist(),
-            "start_velocity": self.start_velocity_.tolist(),
-            "start_angular_velocity": self.start_angular_velocity_.tolist(),
-            "duration": float(self.duration_),
-        })
+        d.update(
+            {
+                "weights": self.weights_.tolist(),
+                "start_position": self.start_position_.tolist(),
+                "start_quaternion": self.start_quaternion_.tolist(),
+                "goal_position": self.goal_position_.tolist(),
+                "goal_quaternion": self.goal_quaternion_.tolist(),
+                "start_velocity": self.start_velocity_.tolist(),
+                "start_angular_velocity": self.start_angular_velocity_.tolist(),
+                "duration": float(self.duration_),
+            }
+        )
         return d
 
     @classmethod
     def from_dict(cls, d: dict) -> "CartesianDMP":
         """Inverse of :meth:`to_dict`; the rollout is reproduced bit for bit."""
         if d.get("type", "CartesianDMP") != "CartesianDMP":
-            raise ValueError(
-                f"d['type'] must be 'CartesianDMP', got {d.get('type')!r}")
+            raise ValueError(f"d['type'] must be 'CartesianDMP', got {d.get('type')!r}")
         if d.get("quaternion_order", "wxyz") != "wxyz":
             raise ValueError("d['quaternion_order'] must be 'wxyz'")
         obj = cls._from_config(d)
@@ -419,10 +517,14 @@ regularization, goal_filter_gain :
                 raise ValueError(f"d is missing the key {key!r}")
             return check_array(d[key], f"d[{key!r}]", shape).copy()
 
-        obj._configure(arr("start_position", (3,)), arr("start_quaternion", (4,)),
-                       arr("goal_position", (3,)), arr("goal_quaternion", (4,)),
-                       check_scalar(d["duration"], "d['duration']", positive=True),
-                       arr("weights", (6, obj.n_basis)),
-                       arr("start_velocity", (3,)),
-                       arr("start_angular_velocity", (3,)))
+        obj._configure(
+            arr("start_position", (3,)),
+            arr("start_quaternion", (4,)),
+            arr("goal_position", (3,)),
+            arr("goal_quaternion", (4,)),
+            check_scalar(d["duration"], "d['duration']", positive=True),
+            arr("weights", (6, obj.n_basis)),
+            arr("start_velocity", (3,)),
+            arr("start_angular_velocity", (3,)),
+        )
         return obj

@@ -1,11 +1,11 @@
 """N-dimensional positional DMP (thesis chapter 2)."""
+
 import numpy as np
 
 from . import _kernels as kn
 from ._base import DMPBase
 from ._transformation import derivatives_from_positions
-from ._validation import (check_array, check_measurement, check_scalar,
-                          check_times)
+from ._validation import check_array, check_measurement, check_scalar, check_times
 
 
 class DMP(DMPBase):
@@ -91,12 +91,10 @@ class DMP(DMPBase):
 
         def as2d(a, name):
             a = np.asarray(a, dtype=float)
-            return check_array(a[:, None] if one_d and a.ndim == 1 else a,
-                               name, (n, nd))
+            return check_array(a[:, None] if one_d and a.ndim == 1 else a, name, (n, nd))
 
         yd = None if velocities is None else as2d(velocities, "velocities")
-        yd2 = None if accelerations is None else as2d(accelerations,
-                                                      "accelerations")
+        yd2 = None if accelerations is None else as2d(accelerations, "accelerations")
         if yd is None:
             yd, ydd_fd = derivatives_from_positions(t, y)
             if yd2 is None:
@@ -111,8 +109,7 @@ class DMP(DMPBase):
         self._configure(start, goal, tau, w, yd[0].copy())
         return self
 
-    def initialize(self, start, goal, duration, weights=None,
-                   start_velocity=None):
+    def initialize(self, start, goal, duration, weights=None, start_velocity=None):
         """Configure without a demonstration (e.g. ``weights=0``: plain spring).
 
         Parameters
@@ -132,12 +129,17 @@ class DMP(DMPBase):
         nd = start.shape[0]
         goal = check_array(goal, "goal", (nd,))
         duration = check_scalar(duration, "duration", positive=True)
-        weights = np.zeros((nd, self.n_basis)) if weights is None else \
-            check_array(weights, "weights", (nd, self.n_basis))
-        v0 = np.zeros(nd) if start_velocity is None else \
-            check_array(start_velocity, "start_velocity", (nd,))
-        self._configure(start.copy(), goal.copy(), duration, weights.copy(),
-                        v0.copy())
+        weights = (
+            np.zeros((nd, self.n_basis))
+            if weights is None
+            else check_array(weights, "weights", (nd, self.n_basis))
+        )
+        v0 = (
+            np.zeros(nd)
+            if start_velocity is None
+            else check_array(start_velocity, "start_velocity", (nd,))
+        )
+        self._configure(start.copy(), goal.copy(), duration, weights.copy(), v0.copy())
         return self
 
     def _configure(self, start, goal, tau, weights, v0):
@@ -151,14 +153,13 @@ class DMP(DMPBase):
         self._s_index = 5 * nd
         self._params = np.zeros(kn.P_HEAD + 2 * nd)
         self._head(self._params, tau)
-        self._params[kn.P_HEAD:kn.P_HEAD + nd] = start
-        self._params[kn.P_HEAD + nd:] = goal
+        self._params[kn.P_HEAD : kn.P_HEAD + nd] = start
+        self._params[kn.P_HEAD + nd :] = goal
         self._basis = self._make_basis(weights)
         self._state = np.zeros(5 * nd + 8)
         self._meas = np.zeros(1 + nd)
         st = self._state
-        self._views = tuple(v.view() for v in (st[0:nd], st[nd:2 * nd],
-                                               st[2 * nd:3 * nd]))
+        self._views = tuple(v.view() for v in (st[0:nd], st[nd : 2 * nd], st[2 * nd : 3 * nd]))
         for v in self._views:
             v.flags.writeable = False
         self.reset()
@@ -171,7 +172,8 @@ class DMP(DMPBase):
         system. Defaults: the learned start ``start_`` and the demonstration's
         own start velocity ``start_velocity_ * duration_ / tau`` (zero for a
         demo from rest), so a demo cut out of a longer motion is reproduced
-        from its first sample at any ``tau``. Phase is set to 1, time to 0, the filtered goal to the goal.
+        from its first sample at any ``tau``. Phase is set to 1, time to 0, the filtered goal to
+        the goal.
 
         Parameters
         ----------
@@ -182,16 +184,17 @@ class DMP(DMPBase):
         """
         self._check_fitted()
         nd = self.n_dims_
-        x = self.start_ if position is None else check_array(
-            position, "position", (nd,))
+        x = self.start_ if position is None else check_array(position, "position", (nd,))
         self._default_v = velocity is None
-        v = self._learned_velocity() if velocity is None else check_array(
-            velocity, "velocity", (nd,))
-        self._params[kn.P_HEAD:kn.P_HEAD + nd] = x
+        v = (
+            self._learned_velocity()
+            if velocity is None
+            else check_array(velocity, "velocity", (nd,))
+        )
+        self._params[kn.P_HEAD : kn.P_HEAD + nd] = x
         self._reset_x = np.array(x, dtype=float)
         self._reset_v = np.array(v, dtype=float)
-        kn.dmp_init_state(self._state, self._params, self._basis,
-                          self._reset_x, self._reset_v)
+        kn.dmp_init_state(self._state, self._params, self._basis, self._reset_x, self._reset_v)
 
     def _learned_velocity(self):
         # the demo's start velocity in normalised time, replayed at speed tau
@@ -206,24 +209,27 @@ class DMP(DMPBase):
         self._check_fitted()
         nd = self.n_dims_
         g = check_array(position, "position", (nd,))
-        self._params[kn.P_HEAD + nd:] = g
+        self._params[kn.P_HEAD + nd :] = g
         if self._state[self._s_index + 1] == 0.0:
-            kn.dmp_init_state(self._state, self._params, self._basis,
-                              self._state[:nd].copy(),
-                              self._state[nd:2 * nd].copy())
+            kn.dmp_init_state(
+                self._state,
+                self._params,
+                self._basis,
+                self._state[:nd].copy(),
+                self._state[nd : 2 * nd].copy(),
+            )
 
     def set_start(self, position):
         """Change the start ``x0`` [m] of the transformation system (no reset)."""
         self._check_fitted()
         nd = self.n_dims_
-        self._params[kn.P_HEAD:kn.P_HEAD + nd] = check_array(
-            position, "position", (nd,))
+        self._params[kn.P_HEAD : kn.P_HEAD + nd] = check_array(position, "position", (nd,))
 
     @property
     def goal(self):
         """Current goal target [m], shape (n_dims,) (copy)."""
         self._check_fitted()
-        return self._params[kn.P_HEAD + self.n_dims_:].copy()
+        return self._params[kn.P_HEAD + self.n_dims_ :].copy()
 
     # ------------------------------------------------------------------
     def step(self, dt: float, current_position=None):
@@ -250,8 +256,7 @@ class DMP(DMPBase):
         if current_position is None:
             m[0] = 0.0
         else:
-            m[1:] = check_measurement(current_position, "current_position",
-                                      self.n_dims_)
+            m[1:] = check_measurement(current_position, "current_position", self.n_dims_)
             m[0] = 1.0
         if kn.dmp_step(dt, self._state, self._params, self._basis, m):
             raise ValueError("current_position contains NaN or infinite values")
@@ -279,14 +284,13 @@ class DMP(DMPBase):
         nd = self.n_dims_
         state = np.zeros_like(self._state)
         params = self._params.copy()
-        params[kn.P_HEAD:kn.P_HEAD + nd] = self._reset_x
+        params[kn.P_HEAD : kn.P_HEAD + nd] = self._reset_x
         v0 = self._learned_velocity() if self._default_v else self._reset_v
         kn.dmp_init_state(state, params, self._basis, self._reset_x, v0)
         pos = np.empty((n_steps + 1, nd))
         vel = np.empty_like(pos)
         acc = np.empty_like(pos)
-        kn.dmp_rollout(dt, n_steps, state, params, self._basis,
-                       np.zeros(1 + nd), pos, vel, acc)
+        kn.dmp_rollout(dt, n_steps, state, params, self._basis, np.zeros(1 + nd), pos, vel, acc)
         return np.arange(n_steps + 1) * dt, pos, vel, acc
 
     # ------------------------------------------------------------------
@@ -295,14 +299,16 @@ class DMP(DMPBase):
         self._check_fitted()
         d = {"type": "DMP"}
         d.update(self._config_dict())
-        d.update({
-            "n_dims": int(self.n_dims_),
-            "weights": self.weights_.tolist(),
-            "start": self.start_.tolist(),
-            "goal": self.goal_.tolist(),
-            "start_velocity": self.start_velocity_.tolist(),
-            "duration": float(self.duration_),
-        })
+        d.update(
+            {
+                "n_dims": int(self.n_dims_),
+                "weights": self.weights_.tolist(),
+                "start": self.start_.tolist(),
+                "goal": self.goal_.tolist(),
+                "start_velocity": self.start_velocity_.tolist(),
+                "duration": float(self.duration_),
+            }
+        )
         return d
 
     @classmethod
@@ -317,5 +323,6 @@ class DMP(DMPBase):
             check_array(d["goal"], "d['goal']", (nd,)).copy(),
             check_scalar(d["duration"], "d['duration']", positive=True),
             check_array(d["weights"], "d['weights']", (nd, obj.n_basis)).copy(),
-            check_array(d["start_velocity"], "d['start_velocity']", (nd,)).copy())
+            check_array(d["start_velocity"], "d['start_velocity']", (nd,)).copy(),
+        )
         return obj

@@ -9,6 +9,7 @@ They compute the same quantities as the numpy reference functions
 :func:`dmp_core.ridge_weights` / :func:`dmp_core.lwr_weights`) without
 temporaries; quaternions are wxyz.
 """
+
 import math
 
 import numpy as np
@@ -59,23 +60,30 @@ def unit_quaternions(q, out):
     incomplete).
     """
     for k in range(q.shape[0]):
-        nrm = math.sqrt(q[k, 0] * q[k, 0] + q[k, 1] * q[k, 1]
-                        + q[k, 2] * q[k, 2] + q[k, 3] * q[k, 3])
+        nrm = math.sqrt(
+            q[k, 0] * q[k, 0] + q[k, 1] * q[k, 1] + q[k, 2] * q[k, 2] + q[k, 3] * q[k, 3]
+        )
         if not nrm >= 1e-12:
             return False
         for j in range(4):
             out[k, j] = q[k, j] / nrm
-        if k > 0 and (out[k, 0] * out[k - 1, 0] + out[k, 1] * out[k - 1, 1]
-                      + out[k, 2] * out[k - 1, 2]
-                      + out[k, 3] * out[k - 1, 3]) < 0.0:
+        if (
+            k > 0
+            and (
+                out[k, 0] * out[k - 1, 0]
+                + out[k, 1] * out[k - 1, 1]
+                + out[k, 2] * out[k - 1, 2]
+                + out[k, 3] * out[k - 1, 3]
+            )
+            < 0.0
+        ):
             for j in range(4):
                 out[k, j] = -out[k, j]
     return True
 
 
 @jit
-def forcing_targets(goal_error, yd, ydd, s, amplitude, tau, k, d, modified,
-                    out):
+def forcing_targets(goal_error, yd, ydd, s, amplitude, tau, k, d, modified, out):
     """Target forcing term (n, m) of every sample into ``out``.
 
     modified (thesis eq. 2.6):
@@ -93,14 +101,14 @@ def forcing_targets(goal_error, yd, ydd, s, amplitude, tau, k, d, modified,
     if modified:
         for i in range(n):
             for j in range(m):
-                out[i, j] = ((tt * ydd[i, j] + dt * yd[i, j]) / k
-                             - goal_error[i, j] + amplitude[j] * s[i])
+                out[i, j] = (
+                    (tt * ydd[i, j] + dt * yd[i, j]) / k - goal_error[i, j] + amplitude[j] * s[i]
+                )
         return
     for i in range(n):
         for j in range(m):
             if abs(amplitude[j]) >= 1e-10:
-                out[i, j] = (tt * ydd[i, j] + dt * yd[i, j]
-                             - k * goal_error[i, j]) / amplitude[j]
+                out[i, j] = (tt * ydd[i, j] + dt * yd[i, j] - k * goal_error[i, j]) / amplitude[j]
             else:
                 out[i, j] = 0.0
 
@@ -135,8 +143,7 @@ def quat_log_error(aw, ax, ay, az, bw, bx, by, bz):
 def goal_errors(q, g, out, col):
     """out[k, col:col+3] = 2 log(g * conj(q[k]))."""
     for k in range(q.shape[0]):
-        rx, ry, rz = quat_log_error(g[0], g[1], g[2], g[3],
-                                    q[k, 0], q[k, 1], q[k, 2], q[k, 3])
+        rx, ry, rz = quat_log_error(g[0], g[1], g[2], g[3], q[k, 0], q[k, 1], q[k, 2], q[k, 3])
         out[k, col] = rx
         out[k, col + 1] = ry
         out[k, col + 2] = rz
@@ -147,8 +154,9 @@ def angular_velocity(t, q, out, col):
     """World-frame angular velocity (second order, non-uniform stamps)."""
     n = t.shape[0]
     # midpoint rates into out rows 0..n-2 first would alias; use a 2-row carry
-    r0x, r0y, r0z = quat_log_error(q[1, 0], q[1, 1], q[1, 2], q[1, 3],
-                                   q[0, 0], q[0, 1], q[0, 2], q[0, 3])
+    r0x, r0y, r0z = quat_log_error(
+        q[1, 0], q[1, 1], q[1, 2], q[1, 3], q[0, 0], q[0, 1], q[0, 2], q[0, 3]
+    )
     h = t[1] - t[0]
     inv = 1.0 / h
     r0x *= inv
@@ -157,11 +165,11 @@ def angular_velocity(t, q, out, col):
     first = (r0x, r0y, r0z)
     hp = h
     for k in range(1, n - 1):
-        r1x, r1y, r1z = quat_log_error(q[k + 1, 0], q[k + 1, 1],
-                                       q[k + 1, 2], q[k + 1, 3], q[k, 0],
-                                       q[k, 1], q[k, 2], q[k, 3])
+        r1x, r1y, r1z = quat_log_error(
+            q[k + 1, 0], q[k + 1, 1], q[k + 1, 2], q[k + 1, 3], q[k, 0], q[k, 1], q[k, 2], q[k, 3]
+        )
         h1 = t[k + 1] - t[k]
-        inv = 1.0 / h1   # one division instead of three
+        inv = 1.0 / h1  # one division instead of three
         r1x *= inv
         r1y *= inv
         r1z *= inv
@@ -231,8 +239,7 @@ def regression_sums(s, f, sw, centers, widths, normalized, gram, rhs, den):
         nk = min(BLOCK, n - k0)
         for kk in range(nk):
             sb[kk] = s[k0 + kk]
-        lo, hi = _block_activations(sb, nk, centers, widths, normalized, phi,
-                                    scratch)
+        lo, hi = _block_activations(sb, nk, centers, widths, normalized, phi, scratch)
         if hi < 0:
             continue
         for j in range(m):
@@ -241,11 +248,10 @@ def regression_sums(s, f, sw, centers, widths, normalized, gram, rhs, den):
         for i in range(lo, hi + 1):
             for kk in range(nk):
                 pw[i, kk] = phi[i, kk] * sw[k0 + kk]
-        _accumulate_block(nk, lo, hi, phi, pw, fb, sb, normalized, gram, rhs,
-                          den)
+        _accumulate_block(nk, lo, hi, phi, pw, fb, sb, normalized, gram, rhs, den)
 
 
-@jit   # no fastmath: the bounds must round like the exponents they bound
+@jit  # no fastmath: the bounds must round like the exponents they bound
 def _candidate_rows(smin, smax, centers, widths, normalized):
     """Basis functions that can be active for a phase in [smin, smax].
 
@@ -257,7 +263,7 @@ def _candidate_rows(smin, smax, centers, widths, normalized):
     nothing.
     """
     nb = centers.shape[0]
-    low = 0.0   # LWR: the cutoff is absolute
+    low = 0.0  # LWR: the cutoff is absolute
     if normalized:
         low = -1e300
         for j in range(nb):
@@ -286,8 +292,7 @@ def _block_activations(sb, nk, centers, widths, normalized, phi, scratch):
     Only rows ``lo..hi`` hold activations (``hi = -1`` if none is active);
     ``scratch`` (BLOCK,) is overwritten.
     """
-    lo, hi = _block_exponents(sb, nk, centers, widths, normalized, phi,
-                              scratch)
+    lo, hi = _block_exponents(sb, nk, centers, widths, normalized, phi, scratch)
     lim = -CUTOFF if normalized else -700.0
     tot = scratch
     tot[:nk] = 0.0

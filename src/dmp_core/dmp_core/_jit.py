@@ -9,6 +9,7 @@ Without numba (or with the environment variable ``DMP_CORE_DISABLE_JIT=1``) the
 same functions run as plain Python: results are identical, only slower.
 :func:`jit` is public: dmp_lfd compiles its kinematics kernels with it too.
 """
+
 import os
 
 try:  # pragma: no cover - depends on the environment

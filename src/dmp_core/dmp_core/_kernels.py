@@ -19,6 +19,7 @@ One step of length ``dt`` with ``h = dt / tau``:
    predicted end orientation with the exact log map, then
    ``q <- exp(x / 2) * q`` and renormalisation.
 """
+
 import math
 
 import numpy as np
@@ -34,12 +35,12 @@ P_HEAD = 7
 CP_X0, CP_Q0, CP_GT, CP_QT = 7, 10, 14, 17
 CP_SIZE = 21
 # Cartesian state
-CS_P, CS_V, CS_A = 0, 3, 6            # position, velocity [m/s], acc [m/s^2]
-CS_Q, CS_W, CS_WD = 9, 13, 16         # quaternion wxyz, omega, omega dot
-CS_S, CS_T = 19, 20                   # phase, time
-CS_GP, CS_GQ = 21, 24                 # filtered goal position / quaternion
-CS_F = 28                             # forcing term at the current phase (6)
-CS_TC = 34                            # memoised transition coefficients (6)
+CS_P, CS_V, CS_A = 0, 3, 6  # position, velocity [m/s], acc [m/s^2]
+CS_Q, CS_W, CS_WD = 9, 13, 16  # quaternion wxyz, omega, omega dot
+CS_S, CS_T = 19, 20  # phase, time
+CS_GP, CS_GQ = 21, 24  # filtered goal position / quaternion
+CS_F = 28  # forcing term at the current phase (6)
+CS_TC = 34  # memoised transition coefficients (6)
 CS_SIZE = 40
 # Cartesian measurement buffer: flag, position (3), quaternion (4)
 CM_SIZE = 8
@@ -96,10 +97,12 @@ def cached_transition(k, d, h, state, o):
 @jit
 def quat_mul(aw, ax, ay, az, bw, bx, by, bz):
     """Hamilton product of two wxyz quaternions given as scalars."""
-    return (aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw)
+    return (
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    )
 
 
 @jit
@@ -242,8 +245,8 @@ def dmp_step(dt, state, params, basis, meas):
         x0 = params[ox0 + i]
         u1 = system_input(k, modified, g1, g1 - x0, s1, f1)
         state[sx + i], state[sv + i], state[sa + i] = spring_step(
-            k, d, tau, c0, c1, p0, p1, q1, state[sx + i], state[sv + i],
-            state[sa + i], u1)
+            k, d, tau, c0, c1, p0, p1, q1, state[sx + i], state[sv + i], state[sa + i], u1
+        )
     state[ss] = s1
     state[ss + 1] += dt
     return 0
@@ -311,8 +314,7 @@ def cartesian_step(dt, state, params, basis, meas):
         for i in range(3):
             e = meas[1 + i] - state[CS_P + i]
             err2 += e * e
-        rx, ry, rz = quat_error(meas[4], meas[5], meas[6], meas[7],
-                                qw, qx, qy, qz)
+        rx, ry, rz = quat_error(meas[4], meas[5], meas[6], meas[7], qw, qx, qy, qz)
         err2 += rx * rx + ry * ry + rz * rz
         if not math.isfinite(err2):
             return 1
@@ -325,9 +327,9 @@ def cartesian_step(dt, state, params, basis, meas):
     gy = state[CS_GQ + 2]
     gz = state[CS_GQ + 3]
     if ag > 0.0:
-        rx, ry, rz = quat_error(params[CP_QT], params[CP_QT + 1],
-                                params[CP_QT + 2], params[CP_QT + 3],
-                                gw, gx, gy, gz)
+        rx, ry, rz = quat_error(
+            params[CP_QT], params[CP_QT + 1], params[CP_QT + 2], params[CP_QT + 3], gw, gx, gy, gz
+        )
         a = 1.0 - dec
         dw, dx, dy, dz = quat_from_rotvec(a * rx, a * ry, a * rz)
         g1w, g1x, g1y, g1z = quat_mul(dw, dx, dy, dz, gw, gx, gy, gz)
@@ -366,8 +368,8 @@ def cartesian_step(dt, state, params, basis, meas):
         u0 = system_input(k, modified, g0, g0 - x0, s, f0)
         u1 = system_input(k, modified, g1, g1 - x0, s1, f1)
         state[CS_P + i], state[CS_V + i], state[CS_A + i] = spring_step(
-            k, d, tau, c0, c1, p0, p1, q1, state[CS_P + i], state[CS_V + i],
-            u0, u1)
+            k, d, tau, c0, c1, p0, p1, q1, state[CS_P + i], state[CS_V + i], u0, u1
+        )
         state[CS_GP + i] = g1
     # 4. orientation in the tangent space at q
     q0w = params[CP_Q0]
@@ -467,8 +469,9 @@ def cartesian_init_state(state, params, basis, p, v, q, w):
     gy = params[CP_QT + 2]
     gz = params[CP_QT + 3]
     ex, ey, ez = quat_error(gw, gx, gy, gz, q[0], q[1], q[2], q[3])
-    ax, ay, az = quat_error(gw, gx, gy, gz, params[CP_Q0], params[CP_Q0 + 1],
-                            params[CP_Q0 + 2], params[CP_Q0 + 3])
+    ax, ay, az = quat_error(
+        gw, gx, gy, gz, params[CP_Q0], params[CP_Q0 + 1], params[CP_Q0 + 2], params[CP_Q0 + 3]
+    )
     ux = system_input(k, modified, ex, ax, 1.0, state[CS_F + 3])
     uy = system_input(k, modified, ey, ay, 1.0, state[CS_F + 4])
     uz = system_input(k, modified, ez, az, 1.0, state[CS_F + 5])
@@ -480,8 +483,7 @@ def cartesian_init_state(state, params, basis, p, v, q, w):
 
 
 @jit
-def cartesian_rollout(dt, n_steps, state, params, basis, meas,
-                      pos, vel, acc, quat, omega, omegad):
+def cartesian_rollout(dt, n_steps, state, params, basis, meas, pos, vel, acc, quat, omega, omegad):
     """Step ``n_steps`` times, storing the initial and every next state."""
     for k in range(n_steps + 1):
         if k > 0:

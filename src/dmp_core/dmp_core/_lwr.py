@@ -26,6 +26,7 @@ n_basis    ridge                 LWR (appendix A)
 Ridge regression is 4-20x more accurate for the same number of basis
 functions, hence the default (``regression="ridge"``).
 """
+
 import numpy as np
 
 from ._basis import normalized_basis
@@ -48,11 +49,11 @@ def lwr_weights(s, f_target, centers, widths):
     """
     s = np.asarray(s, dtype=float)
     a = -widths * (s[:, None] - centers) ** 2
-    a[a < -700.0] = -np.inf                               # no subnormals
-    psi = np.exp(a)                                       # (n, n_basis)
+    a[a < -700.0] = -np.inf  # no subnormals
+    psi = np.exp(a)  # (n, n_basis)
     sp = psi * s[:, None]
-    num = sp.T @ f_target                                 # (n_basis, n_dims)
-    den = sp.T @ s                                        # (n_basis,)
+    num = sp.T @ f_target  # (n_basis, n_dims)
+    den = sp.T @ s  # (n_basis,)
     den = np.maximum(den, 1e-300)
     return (num / den[:, None]).T
 

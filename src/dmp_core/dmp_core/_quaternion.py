@@ -5,9 +5,10 @@ sin(theta/2) n)`` the rotation vector is ``theta * n = 2 log(q)``. ``q`` and
 ``-q`` are the same rotation; every log map picks the representative with
 ``w >= 0`` so that rotation vectors have a norm of at most ``pi``.
 """
+
 import numpy as np
 
-from ._validation import check_quaternion_array, check_array
+from ._validation import check_array, check_quaternion_array
 
 
 def quaternion_multiply(q1, q2):
@@ -16,11 +17,15 @@ def quaternion_multiply(q1, q2):
     q2 = np.asarray(q2, dtype=float)
     w1, x1, y1, z1 = np.moveaxis(q1, -1, 0)
     w2, x2, y2, z2 = np.moveaxis(q2, -1, 0)
-    return np.stack([
-        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2], axis=-1)
+    return np.stack(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ],
+        axis=-1,
+    )
 
 
 def quaternion_conjugate(q):
@@ -50,8 +55,7 @@ def rotvec_from_quaternion(q):
     vn = np.linalg.norm(v, axis=-1, keepdims=True)
     angle = 2.0 * np.arctan2(vn, w)
     small = vn < 1e-12
-    scale = np.where(small, 2.0 / np.where(w == 0.0, 1.0, w),
-                     angle / np.where(small, 1.0, vn))
+    scale = np.where(small, 2.0 / np.where(w == 0.0, 1.0, w), angle / np.where(small, 1.0, vn))
     return v * scale
 
 
@@ -61,8 +65,7 @@ def quaternion_from_rotvec(r):
     theta = np.linalg.norm(r, axis=-1, keepdims=True)
     small = theta < 1e-8
     half = 0.5 * theta
-    s = np.where(small, 0.5 - theta ** 2 / 48.0,
-                 np.sin(half) / np.where(small, 1.0, theta))
+    s = np.where(small, 0.5 - theta**2 / 48.0, np.sin(half) / np.where(small, 1.0, theta))
     return np.concatenate([np.cos(half), r * s], axis=-1)
 
 
@@ -81,8 +84,7 @@ def quaternion_error(q_target, q):
 
     Both arguments are wxyz, shape (..., 4); sign flips of either are ignored.
     """
-    return rotvec_from_quaternion(
-        quaternion_multiply(q_target, quaternion_conjugate(q)))
+    return rotvec_from_quaternion(quaternion_multiply(q_target, quaternion_conjugate(q)))
 
 
 def quaternion_continuous(q):
@@ -140,7 +142,7 @@ def angular_velocities_from_quaternions(t, q):
     t = check_array(t, "t", (None,))
     q = check_quaternion_array(q, "quaternions", (t.shape[0], 4))
     h = np.diff(t)
-    rates = quaternion_error(q[1:], q[:-1]) / h[:, None]   # (n-1, 3) at midpoints
+    rates = quaternion_error(q[1:], q[:-1]) / h[:, None]  # (n-1, 3) at midpoints
     omega = np.empty((t.shape[0], 3))
     h0 = h[:-1, None]
     h1 = h[1:, None]

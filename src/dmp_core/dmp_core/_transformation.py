@@ -13,6 +13,7 @@ this linear system over one step with the input (goal and forcing term)
 interpolated linearly between the ends of the step (first-order hold), so the
 spring part is integrated without error for any ``dt``.
 """
+
 import numpy as np
 
 FORMULATIONS = ("original", "modified")
@@ -48,12 +49,10 @@ def forcing_target_modified(goal_error, yd, ydd, s, amplitude, tau, k, d):
     -------
     f_target : array, shape (n, n_dims)
     """
-    return ((tau * tau * ydd + d * tau * yd) / k - goal_error
-            + amplitude * s[:, None])
+    return (tau * tau * ydd + d * tau * yd) / k - goal_error + amplitude * s[:, None]
 
 
-def forcing_target_original(goal_error, yd, ydd, s, amplitude, tau, k, d,
-                            eps=1e-10):
+def forcing_target_original(goal_error, yd, ydd, s, amplitude, tau, k, d, eps=1e-10):
     """Target forcing term of the original formulation (thesis eq. 2.4).
 
     ``f_target = (tau^2 ydd + D tau yd - K (g - y)) / (g - x0)``; dimensions

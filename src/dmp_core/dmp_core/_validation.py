@@ -1,10 +1,15 @@
 """Boundary checks that raise ``ValueError`` naming the offending argument."""
+
 import numpy as np
 
 
 def _shape_str(shape):
-    return "(" + ", ".join("n" if s is None else str(s) for s in shape) + \
-        ("," if len(shape) == 1 else "") + ")"
+    return (
+        "("
+        + ", ".join("n" if s is None else str(s) for s in shape)
+        + ("," if len(shape) == 1 else "")
+        + ")"
+    )
 
 
 def check_array(value, name, shape, allow_nan=False):
@@ -37,11 +42,9 @@ def check_array(value, name, shape, allow_nan=False):
         raise ValueError(
             f"{name} must be a numeric array of shape {_shape_str(shape)}: {exc}"
         ) from None
-    ok = arr.ndim == len(shape) and all(
-        s is None or s == a for s, a in zip(shape, arr.shape))
+    ok = arr.ndim == len(shape) and all(s is None or s == a for s, a in zip(shape, arr.shape))
     if not ok:
-        raise ValueError(
-            f"{name} must have shape {_shape_str(shape)}, got shape {arr.shape}")
+        raise ValueError(f"{name} must have shape {_shape_str(shape)}, got shape {arr.shape}")
     if not allow_nan and not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} contains NaN or infinite values")
     return arr

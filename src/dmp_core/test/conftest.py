@@ -1,4 +1,5 @@
 """Make the source tree importable when the package is not installed."""
+
 import importlib.util
 import os
 import sys

@@ -1,4 +1,5 @@
 """Property tests for dmp_core (fixed seeds, a few seconds once compiled)."""
+
 import json
 import os
 import subprocess
@@ -8,7 +9,7 @@ import numpy as np
 import pytest
 
 import dmp_core as dc
-from dmp_core import CartesianDMP, DMP
+from dmp_core import DMP, CartesianDMP
 from dmp_core import _fit_kernels as fk
 
 PKG_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -18,13 +19,13 @@ PKG_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # demonstrations
 def min_jerk(u):
     u = np.clip(u, 0.0, 1.0)
-    return 10 * u ** 3 - 15 * u ** 4 + 6 * u ** 5
+    return 10 * u**3 - 15 * u**4 + 6 * u**5
 
 
 def smooth_bump(u):
     """Bump with zero velocity and acceleration at both ends, peak 1."""
     u = np.clip(u, 0.0, 1.0)
-    return 64.0 * u ** 3 * (1.0 - u) ** 3
+    return 64.0 * u**3 * (1.0 - u) ** 3
 
 
 def pose_demo(T=2.0, n=2001, seed=0):
@@ -76,8 +77,7 @@ def test_converges_to_goal(fitted):
     t, p, q, dmp = fitted
     dmp.reset()
     new_p = p[-1] + [0.05, -0.03, 0.04]
-    new_q = dc.quaternion_multiply(dc.quaternion_from_rotvec([0.2, -0.1, 0.3]),
-                                   q[-1])
+    new_q = dc.quaternion_multiply(dc.quaternion_from_rotvec([0.2, -0.1, 0.3]), q[-1])
     dmp.set_goal(new_p, new_q)
     _, P, V, _, Q, W = dmp.rollout(0.002, t_end=2.0 * dmp.tau)
     assert np.linalg.norm(P[-1] - new_p) < 1e-5
@@ -93,7 +93,7 @@ def test_reproduces_demo(fitted):
     assert np.allclose(T, t)
     rmse_p = np.sqrt(np.mean(np.sum((P - p) ** 2, axis=1)))
     rmse_r = np.sqrt(np.mean(rot_err(Q, q) ** 2))
-    assert rmse_p < 1e-4          # < 0.1 mm
+    assert rmse_p < 1e-4  # < 0.1 mm
     assert np.degrees(rmse_r) < 0.03
 
 
@@ -140,8 +140,8 @@ def test_dt_1ms_and_2ms_agree(fitted):
     dmp.reset()
     _, P1, V1, _, Q1, W1 = dmp.rollout(0.001)
     _, P2, V2, _, Q2, W2 = dmp.rollout(0.002)
-    assert np.abs(P1[::2] - P2).max() < 1e-6          # 1 micrometre
-    assert rot_err(Q1[::2], Q2).max() < 1e-5           # 10 microradians
+    assert np.abs(P1[::2] - P2).max() < 1e-6  # 1 micrometre
+    assert rot_err(Q1[::2], Q2).max() < 1e-5  # 10 microradians
     assert np.abs(V1[::2] - V2).max() < 5e-5
 
 
@@ -181,25 +181,25 @@ def test_sign_flip_of_goal(formulation):
     dmp.set_goal([-0.5])
     _, Y, _, _ = dmp.rollout(0.001, t_end=2.0)
     assert Y[-1, 0] == pytest.approx(-0.5, abs=1e-4)
-    Y = Y[:len(t), 0]
+    Y = Y[: len(t), 0]
     if formulation == "original":
-        np.testing.assert_allclose(Y, -0.5 * y, atol=2e-4)   # mirrored
+        np.testing.assert_allclose(Y, -0.5 * y, atol=2e-4)  # mirrored
         assert Y.min() < -0.5 - 0.02
     else:
         offset = Y - y
-        assert np.all(np.diff(offset) <= 1e-9)              # smooth offset
-        assert Y.min() > -0.5 - 1e-4                         # not mirrored
+        assert np.all(np.diff(offset) <= 1e-9)  # smooth offset
+        assert Y.min() > -0.5 - 1e-4  # not mirrored
 
 
 def test_modified_copes_with_goal_equal_start():
     t = np.linspace(0.0, 1.0, 1001)
-    y = 0.2 + 0.3 * smooth_bump(t)               # a loop back to the start
+    y = 0.2 + 0.3 * smooth_bump(t)  # a loop back to the start
     dmp = DMP(formulation="modified").fit(t, y)
     _, Y, _, _ = dmp.rollout(0.001)
     assert np.sqrt(np.mean((Y[:, 0] - y) ** 2)) < 1e-4
-    orig = DMP(formulation="original").fit(t, y)   # cannot represent it ...
+    orig = DMP(formulation="original").fit(t, y)  # cannot represent it ...
     _, Y, _, _ = orig.rollout(0.001)
-    assert np.all(np.isfinite(Y))                  # ... but does not blow up
+    assert np.all(np.isfinite(Y))  # ... but does not blow up
     assert np.abs(Y[:, 0] - 0.2).max() < 1e-5
 
 
@@ -216,7 +216,7 @@ def test_zero_forcing_is_critically_damped_spring():
     np.testing.assert_allclose(X[:, 0], x, atol=1e-12)
     np.testing.assert_allclose(V[:, 0], v, atol=1e-10)
     np.testing.assert_allclose(A[:, 0], a, atol=1e-8)
-    assert np.all(np.diff(X[:, 0]) > 0) and X[:, 0].max() < g   # no overshoot
+    assert np.all(np.diff(X[:, 0]) > 0) and X[:, 0].max() < g  # no overshoot
 
 
 def test_quaternion_norm_and_sign(fitted):
@@ -268,11 +268,10 @@ def test_start_from_moving_state():
     t = t_full[cut] - t_full[cut][0]
     y = full[cut]
     dmp = DMP().fit(t, y)
-    assert np.abs(dmp.start_velocity_).max() > 0.1       # moving at the start
+    assert np.abs(dmp.start_velocity_).max() > 0.1  # moving at the start
     _, Y, V, _ = dmp.rollout(0.001)
     assert np.sqrt(np.mean(np.sum((Y - y) ** 2, axis=1))) < 2e-4
-    np.testing.assert_allclose(V[0], np.gradient(y, t, axis=0, edge_order=2)[0],
-                               atol=1e-9)
+    np.testing.assert_allclose(V[0], np.gradient(y, t, axis=0, edge_order=2)[0], atol=1e-9)
     # take over from a moving arm: position and velocity are continuous
     dmp.reset(position=y[0] + 0.01, velocity=[0.3, -0.2, 0.1])
     x, v, a = dmp.step(0.001)
@@ -304,10 +303,8 @@ def test_nonuniform_timestamps():
 def test_given_derivatives_match_estimated(fitted):
     t, p, q, dmp = fitted
     w = dc.angular_velocities_from_quaternions(t, q)
-    dmp2 = CartesianDMP().fit(t, p, q, velocities=np.gradient(p, t, axis=0),
-                              angular_velocities=w)
-    assert np.abs(dmp2.weights_ - dmp.weights_).max() < 1e-3 * np.abs(
-        dmp.weights_).max()
+    dmp2 = CartesianDMP().fit(t, p, q, velocities=np.gradient(p, t, axis=0), angular_velocities=w)
+    assert np.abs(dmp2.weights_ - dmp.weights_).max() < 1e-3 * np.abs(dmp.weights_).max()
 
 
 def test_ridge_more_accurate_than_lwr():
@@ -326,11 +323,11 @@ def test_kernels_match_numpy_reference():
     t = np.sort(rng.uniform(0, 2, 301))
     out = np.empty((301, 3))
     fk.gradient(t, p, out, 0)
-    np.testing.assert_allclose(out, np.gradient(p, t, axis=0, edge_order=2),
-                               rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(out, np.gradient(p, t, axis=0, edge_order=2), rtol=1e-9, atol=1e-9)
     fk.angular_velocity(t, q, out, 0)
-    np.testing.assert_allclose(out, dc.angular_velocities_from_quaternions(t, q),
-                               rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(
+        out, dc.angular_velocities_from_quaternions(t, q), rtol=1e-9, atol=1e-9
+    )
     s = dc.phase(t, 6.9, 2.0)
     f = rng.normal(size=(301, 4))
     c = dc.basis_centers(20, 6.9)
@@ -338,10 +335,15 @@ def test_kernels_match_numpy_reference():
     for reg, ref in (("ridge", dc.ridge_weights), ("lwr", dc.lwr_weights)):
         dmp = DMP(n_basis=20, regression=reg, alpha_s=6.9)
         gram, rhs, den = np.zeros((20, 20)), np.zeros((20, 4)), np.zeros(20)
-        fk.regression_sums(s, np.ascontiguousarray(f), np.ones(s.size), c, h, reg == "ridge",
-                           gram, rhs, den)
-        np.testing.assert_allclose(dmp._finish_weights(gram, rhs, den, reg == "ridge"),
-                                   ref(s, f, c, h), rtol=1e-6, atol=1e-8)
+        fk.regression_sums(
+            s, np.ascontiguousarray(f), np.ones(s.size), c, h, reg == "ridge", gram, rhs, den
+        )
+        np.testing.assert_allclose(
+            dmp._finish_weights(gram, rhs, den, reg == "ridge"),
+            ref(s, f, c, h),
+            rtol=1e-6,
+            atol=1e-8,
+        )
 
 
 def test_learning_kernels_match_numpy_reference():
@@ -350,8 +352,9 @@ def test_learning_kernels_match_numpy_reference():
     q_in = q * rng.choice([-1.0, 1.0], (301, 1)) * rng.uniform(0.5, 2.0, (301, 1))
     q_out = np.empty_like(q_in)
     assert fk.unit_quaternions(q_in, q_out)
-    np.testing.assert_array_equal(q_out, dc.quaternion_continuous(
-        q_in / np.linalg.norm(q_in, axis=1, keepdims=True)))
+    np.testing.assert_array_equal(
+        q_out, dc.quaternion_continuous(q_in / np.linalg.norm(q_in, axis=1, keepdims=True))
+    )
     q_in[7] = 0.0
     assert not fk.unit_quaternions(q_in, q_out)
     # forcing targets: the same arithmetic as the numpy functions, bit for bit
@@ -359,22 +362,18 @@ def test_learning_kernels_match_numpy_reference():
     s = dc.phase(t, 6.9, 2.0)
     amp = np.array([0.3, 0.0, -0.2])
     out = np.empty((301, 3))
-    for modified, ref in ((True, dc.forcing_target_modified),
-                          (False, dc.forcing_target_original)):
+    for modified, ref in ((True, dc.forcing_target_modified), (False, dc.forcing_target_original)):
         fk.forcing_targets(ge, yd, ydd, s, amp, 2.0, 150.0, 24.0, modified, out)
-        np.testing.assert_array_equal(
-            out, ref(ge, yd, ydd, s, amp, 2.0, 150.0, 24.0))
+        np.testing.assert_array_equal(out, ref(ge, yd, ydd, s, amp, 2.0, 150.0, 24.0))
     # rotation errors from small to half a turn, either sign of w
-    ang = np.concatenate([10.0 ** np.linspace(-13, 0, 60),
-                          np.linspace(1.0, np.pi, 60)])
+    ang = np.concatenate([10.0 ** np.linspace(-13, 0, 60), np.linspace(1.0, np.pi, 60)])
     axis = rng.normal(size=(120, 3))
     axis /= np.linalg.norm(axis, axis=1, keepdims=True)
     b = dc.quaternion_from_rotvec(rng.normal(size=(120, 3)))
     a = dc.quaternion_multiply(dc.quaternion_from_rotvec(axis * ang[:, None]), b)
     a[::2] *= -1.0
     r = np.array([fk.quat_log_error(*a[k], *b[k]) for k in range(120)])
-    np.testing.assert_allclose(r, dc.quaternion_error(a, b), rtol=1e-14,
-                               atol=0.0)
+    np.testing.assert_allclose(r, dc.quaternion_error(a, b), rtol=1e-14, atol=0.0)
 
 
 @pytest.mark.parametrize("n", [5, 64, 301])
@@ -458,11 +457,24 @@ def test_serialisation_round_trip_is_bit_exact(fitted):
     _, _, _, dmp = fitted
     dmp.reset()
     d = json.loads(json.dumps(dmp.to_dict()))
-    for key in ("formulation", "k", "d", "alpha_s", "centers", "widths",
-                "weights", "start_position", "start_quaternion",
-                "goal_position", "goal_quaternion", "start_velocity",
-                "start_angular_velocity", "duration", "goal_filter_gain",
-                "phase_stop_gain"):
+    for key in (
+        "formulation",
+        "k",
+        "d",
+        "alpha_s",
+        "centers",
+        "widths",
+        "weights",
+        "start_position",
+        "start_quaternion",
+        "goal_position",
+        "goal_quaternion",
+        "start_velocity",
+        "start_angular_velocity",
+        "duration",
+        "goal_filter_gain",
+        "phase_stop_gain",
+    ):
         assert key in d
     assert np.shape(d["weights"]) == (6, dmp.n_basis)
     other = CartesianDMP.from_dict(d)
@@ -493,8 +505,7 @@ def test_bad_input_raises_value_error_naming_argument(fitted):
         CartesianDMP().fit(t, p, q, velocities=p[:10])
     zero = q.copy()
     zero[3] = 0.0
-    with pytest.raises(ValueError, match="quaternions contains a quaternion "
-                                         "with zero norm"):
+    with pytest.raises(ValueError, match="quaternions contains a quaternion with zero norm"):
         CartesianDMP().fit(t, p, zero)
     with pytest.raises(ValueError, match="quaternion"):
         dmp.set_goal(quaternion=[1.0, 0.0, 0.0])
@@ -518,16 +529,19 @@ def test_bad_input_raises_value_error_naming_argument(fitted):
 
 
 def test_never_imports_rclpy():
-    code = ("import sys, dmp_core, numpy as np\n"
-            "d = dmp_core.DMP().initialize([0.0], [1.0], 1.0)\n"
-            "d.step(0.001)\n"
-            "bad = [m for m in sys.modules if m.split('.')[0] in "
-            "('rclpy', 'rosidl_runtime_py', 'rclpy_message_converter')]\n"
-            "assert not bad, bad\n"
-            "print('ok')\n")
+    code = (
+        "import sys, dmp_core, numpy as np\n"
+        "d = dmp_core.DMP().initialize([0.0], [1.0], 1.0)\n"
+        "d.step(0.001)\n"
+        "bad = [m for m in sys.modules if m.split('.')[0] in "
+        "('rclpy', 'rosidl_runtime_py', 'rclpy_message_converter')]\n"
+        "assert not bad, bad\n"
+        "print('ok')\n"
+    )
     env = dict(os.environ)
     env["PYTHONPATH"] = PKG_ROOT + os.pathsep + env.get("PYTHONPATH", "")
-    out = subprocess.run([sys.executable, "-c", code], env=env,
-                         capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120
+    )
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "ok"

@@ -2,10 +2,12 @@
 
 Learning half (ROS-free core, thin node):
 
-- :mod:`dmp_lfd.learning.task_learning` -- ``learn_task(demonstration) -> LearningResult``: the whole pipeline
-  (forward kinematics, segmentation at task-critical events, one Cartesian DMP per segment).
-- :mod:`dmp_lfd.learning.segmentation` -- the steps of thesis section 3.3 (gripper, rotation and proximity
-  events, object bookkeeping, reference objects); :mod:`dmp_lfd.learning.clustering` -- O(n) single linkage.
+- :mod:`dmp_lfd.learning.task_learning` -- ``learn_task(demonstration) -> LearningResult``: the
+  whole pipeline (forward kinematics, segmentation at task-critical events, one Cartesian DMP per
+  segment).
+- :mod:`dmp_lfd.learning.segmentation` -- the steps of thesis section 3.3 (gripper, rotation and
+  proximity events, object bookkeeping, reference objects); :mod:`dmp_lfd.learning.clustering` --
+  O(n) single linkage.
 - :mod:`dmp_lfd.learning.parameters` -- thesis Table 4.1 with units, ranges and defaults.
 - :mod:`dmp_lfd.kinematics.robot_model` -- ``RobotModel`` on Pinocchio (URDF/MJCF), vectorised FK.
 - :mod:`dmp_lfd.learning.demonstration`, :mod:`dmp_lfd.errors` -- inputs, validation, error codes.

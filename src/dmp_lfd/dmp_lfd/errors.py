@@ -1,7 +1,8 @@
 """Error codes and exceptions of the learning pipeline.
 
-The codes equal the constants of ``lfd_msgs/srv/LearnDMPLfD`` (a test checks that), so the node only
-copies ``error.code`` and ``str(error)`` into the response. Every exception names the offending field.
+The codes equal the constants of ``lfd_msgs/srv/LearnDMPLfD`` (a test checks that), so the node
+only copies ``error.code`` and ``str(error)`` into the response. Every exception names the
+offending field.
 """
 
 from __future__ import annotations
@@ -91,8 +92,7 @@ class InvalidRobotDescription(RobotModelError):
     def __init__(self, description: str, reason: str):
         quoted = description if len(description) <= 80 else description[:60] + " ..."
         super().__init__(
-            ErrorCode.INVALID_ROBOT_DESCRIPTION,
-            f"robot_description {quoted!r}: {reason}",
+            ErrorCode.INVALID_ROBOT_DESCRIPTION, f"robot_description {quoted!r}: {reason}"
         )
         self.description = description
 
@@ -144,11 +144,19 @@ class MissingJoint(RobotModelError):
     Those not in ``settable`` (the model's 1-DoF joints) cannot be given at all.
     """
 
-    def __init__(self, joints: Sequence[str], frame: str, given: Sequence[str],
-                 settable: Sequence[str] | None = None):
+    def __init__(
+        self,
+        joints: Sequence[str],
+        frame: str,
+        given: Sequence[str],
+        settable: Sequence[str] | None = None,
+    ):
         unsettable = [j for j in joints if settable is not None and j not in settable]
-        note = (f"; {unsettable} have more than one configuration value, which joint_names "
-                "cannot set" if unsettable else "")
+        note = (
+            f"; {unsettable} have more than one configuration value, which joint_names cannot set"
+            if unsettable
+            else ""
+        )
         super().__init__(
             ErrorCode.MISSING_JOINT,
             f"joint_trajectory.joint_names: joint(s) {list(joints)} of the chain to "

@@ -21,11 +21,15 @@ import os
 import sys
 import time
 
-from dmp_lfd.io import bags
 from dmp_lfd.errors import LearningError
-from dmp_lfd.learning.parameters import (DEMONSTRATION_LIMIT_NAMES, DmpSettings, LearningLimits,
-                                         SegmentationParameters)
+from dmp_lfd.io import bags
 from dmp_lfd.kinematics.robot_model import RobotModel
+from dmp_lfd.learning.parameters import (
+    DEMONSTRATION_LIMIT_NAMES,
+    DmpSettings,
+    LearningLimits,
+    SegmentationParameters,
+)
 from dmp_lfd.learning.segmentation import EventKind, GripperAction
 from dmp_lfd.learning.task_learning import check_task_bag_free, learn_task
 from dmp_lfd.settings import Spec, specs
@@ -39,34 +43,55 @@ def _add_option(p: argparse.ArgumentParser, s: Spec) -> None:
     """The option of one spec: ``--name-with-dashes`` (``--no-...`` for a true boolean)."""
     flag = "--" + s.name.replace("_", "-")
     if s.type is bool:
-        p.add_argument(("--no-" + flag[2:]) if s.default else flag, dest=s.name,
-                       action="store_false" if s.default else "store_true",
-                       help=f"{s.name} {str(not s.default).lower()}: {s.description}")
+        p.add_argument(
+            ("--no-" + flag[2:]) if s.default else flag,
+            dest=s.name,
+            action="store_false" if s.default else "store_true",
+            help=f"{s.name} {str(not s.default).lower()}: {s.description}",
+        )
         return
     unit = "" if s.unit in ("", "1") else s.unit
     text = s.description if s.description.endswith(".") else s.description + "."
-    p.add_argument(flag, type=s.type, default=s.default, choices=s.choices,
-                   metavar=unit.upper().replace("/", "_") or None,
-                   help=f"{text} Default {s.default}{' ' + unit if unit else ''}.")
+    p.add_argument(
+        flag,
+        type=s.type,
+        default=s.default,
+        choices=s.choices,
+        metavar=unit.upper().replace("/", "_") or None,
+        help=f"{text} Default {s.default}{' ' + unit if unit else ''}.",
+    )
 
 
 def _parser(figures_only: bool) -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="plot_segmentation" if figures_only else "learn_cli",
-        description="Render the segmentation figures of a demonstration bag." if figures_only
-        else "Learn a DMP task from a recorded demonstration bag and save it as a task bag.")
+        description="Render the segmentation figures of a demonstration bag."
+        if figures_only
+        else "Learn a DMP task from a recorded demonstration bag and save it as a task bag.",
+    )
     p.add_argument("bag", help="demonstration bag directory (MCAP or sqlite3)")
     p.add_argument("--robot", default="", help="URDF/MJCF path or robot name (e.g. ur5e, panda)")
     p.add_argument("--ee-frame", default="", help="end-effector frame of the robot description")
-    p.add_argument("--joints", default="", help="comma-separated joints to use (default: the "
-                   "robot's joints found in the joint states)")
+    p.add_argument(
+        "--joints",
+        default="",
+        help="comma-separated joints to use (default: the "
+        "robot's joints found in the joint states)",
+    )
     if not figures_only:
         p.add_argument("--out", required=True, help="directory for the task bag")
         p.add_argument("--name", default="", help="task name (default: the bag's name)")
-        p.add_argument("--overwrite", action="store_true",
-                       help="replace an existing task bag of that name in --out")
-    p.add_argument("--figures", default="", required=figures_only,
-                   help="directory for the segmentation figures (PNG)")
+        p.add_argument(
+            "--overwrite",
+            action="store_true",
+            help="replace an existing task bag of that name in --out",
+        )
+    p.add_argument(
+        "--figures",
+        default="",
+        required=figures_only,
+        help="directory for the segmentation figures (PNG)",
+    )
     p.add_argument("--joint-states-topic", default="/joint_states")
     p.add_argument("--gripper-topic", default="/gripper_width")
     p.add_argument("--objects-topic", default="/tracked_objects")
@@ -94,25 +119,36 @@ def run(argv=None, figures_only: bool = False) -> int:
             models[(args.robot, args.ee_frame)] = model
         joints = [j for j in args.joints.split(",") if j] or None
         demo = bags.read_demonstration(
-            args.bag, args.robot, args.ee_frame,
-            bags.DemonstrationTopics(args.joint_states_topic, args.gripper_topic,
-                                       args.objects_topic),
-            joint_names=joints, known_joints=known)
+            args.bag,
+            args.robot,
+            args.ee_frame,
+            bags.DemonstrationTopics(
+                args.joint_states_topic, args.gripper_topic, args.objects_topic
+            ),
+            joint_names=joints,
+            known_joints=known,
+        )
         t1 = time.perf_counter()
-        result = learn_task(demo, name or "segmentation", params, dmp, robot_models=models,
-                            limits=limits)
+        result = learn_task(
+            demo, name or "segmentation", params, dmp, robot_models=models, limits=limits
+        )
         t2 = time.perf_counter()
     except LearningError as exc:
         print(f"error {exc.code.name} ({int(exc.code)}): {exc}", file=sys.stderr)
         return 2
-    print(f"{demo.n_samples} samples, {demo.t[-1]:.2f} s, objects {demo.object_names}; "
-          f"read {t1 - t0:.2f} s, learned {1e3 * (t2 - t1):.0f} ms")
+    print(
+        f"{demo.n_samples} samples, {demo.t[-1]:.2f} s, objects {demo.object_names}; "
+        f"read {t1 - t0:.2f} s, learned {1e3 * (t2 - t1):.0f} ms"
+    )
     for k, s in enumerate(result.task.segments):
         action = {GripperAction.GRASP: "grasp", GripperAction.RELEASE: "release"}.get(
-            s.gripper_action, "-")
-        print(f"  segment {k + 1}: {s.start_time:7.3f} -> {s.end_time:7.3f} s  "
-              f"{EventKind(s.event_kind).name.lower():9s} gripper {action:7s} "
-              f"reference {s.reference_object or '-':8s} held {s.held_object or '-'}")
+            s.gripper_action, "-"
+        )
+        print(
+            f"  segment {k + 1}: {s.start_time:7.3f} -> {s.end_time:7.3f} s  "
+            f"{EventKind(s.event_kind).name.lower():9s} gripper {action:7s} "
+            f"reference {s.reference_object or '-':8s} held {s.held_object or '-'}"
+        )
     if out_path:
         os.makedirs(args.out, exist_ok=True)
         path = bags.write_task(result.task, out_path, overwrite=args.overwrite)
@@ -120,8 +156,9 @@ def run(argv=None, figures_only: bool = False) -> int:
     if args.figures:
         from dmp_lfd.learning.figures import render_segmentation_figures
 
-        for path in render_segmentation_figures(result, args.figures,
-                                                name or os.path.basename(os.path.normpath(args.bag))):
+        for path in render_segmentation_figures(
+            result, args.figures, name or os.path.basename(os.path.normpath(args.bag))
+        ):
             print(f"figure: {path}")
     return 0
 

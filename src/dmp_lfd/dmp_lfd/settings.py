@@ -160,9 +160,17 @@ class Spec:
             raise ValueError(f"{self.name} = {value} is not an integer")
 
 
-def spec(description: str, unit: str = "", low: float | None = None, high: float | None = None,
-         *, choices=None, read_only: bool = True, none: float | None = None,
-         type=None) -> dict:
+def spec(
+    description: str,
+    unit: str = "",
+    low: float | None = None,
+    high: float | None = None,
+    *,
+    choices=None,
+    read_only: bool = True,
+    none: float | None = None,
+    type=None,
+) -> dict:
     """The metadata of a settings field: ``field(default=..., metadata=spec(...))``.
 
     Parameters
@@ -192,8 +200,20 @@ def spec(description: str, unit: str = "", low: float | None = None, high: float
         raise ValueError(f"{description!r}: give both low and high, or neither")
     if none is not None and (low is None or not none < low):
         raise ValueError(f"{description!r}: none must lie below low")
-    return {_KEY: Spec("", None, type, description, unit, low, high,
-                       tuple(choices) if choices is not None else None, read_only, none)}
+    return {
+        _KEY: Spec(
+            "",
+            None,
+            type,
+            description,
+            unit,
+            low,
+            high,
+            tuple(choices) if choices is not None else None,
+            read_only,
+            none,
+        )
+    }
 
 
 def same_as(settings, name: str) -> dict:

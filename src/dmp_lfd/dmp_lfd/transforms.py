@@ -135,9 +135,14 @@ def body_angular_velocity(t: np.ndarray, q: np.ndarray) -> np.ndarray:
     b0, b1, b2, b3 = q[1:, 0], q[1:, 1], q[1:, 2], q[1:, 3]
     # rel = conj(q_i) * q_{i+1}, the rotation from sample i to i + 1 in the body frame
     w = a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3
-    vec = np.stack((a0 * b1 - a1 * b0 - a2 * b3 + a3 * b2,
-                    a0 * b2 + a1 * b3 - a2 * b0 - a3 * b1,
-                    a0 * b3 - a1 * b2 + a2 * b1 - a3 * b0), axis=1)
+    vec = np.stack(
+        (
+            a0 * b1 - a1 * b0 - a2 * b3 + a3 * b2,
+            a0 * b2 + a1 * b3 - a2 * b0 - a3 * b1,
+            a0 * b3 - a1 * b2 + a2 * b1 - a3 * b0,
+        ),
+        axis=1,
+    )
     flip = w < 0.0  # the shorter way: also removes sign flips between samples
     w = np.where(flip, -w, w)
     vec[flip] *= -1.0

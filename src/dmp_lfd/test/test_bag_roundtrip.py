@@ -7,12 +7,11 @@ import pytest
 import yaml
 
 from dmp_lfd.io import bags
-from dmp_lfd.learning import synthetic_demos as sd
-from dmp_lfd.learn_cli import run as learn_cli
-from dmp_lfd.learning.parameters import SegmentationParameters
 from dmp_lfd.kinematics.robot_model import RobotModel
+from dmp_lfd.learn_cli import run as learn_cli
+from dmp_lfd.learning import synthetic_demos as sd
+from dmp_lfd.learning.parameters import SegmentationParameters
 from dmp_lfd.learning.task_learning import learn_task
-
 
 
 @pytest.fixture(scope="module")
@@ -31,8 +30,9 @@ def test_demonstration_bag_round_trip(tmp_path, robot, joint_demo, storage):
     path = bags.write_demonstration(demo, tmp_path / "demo", storage=storage, gripper_rate=50.0)
     meta = yaml.safe_load(open(os.path.join(path, "metadata.yaml")))["rosbag2_bagfile_information"]
     assert meta["version"] == 9 and meta["storage_identifier"] == storage
-    read = bags.read_demonstration(path, robot.description_path, "right_hand",
-                                     known_joints=set(robot.joint_names))
+    read = bags.read_demonstration(
+        path, robot.description_path, "right_hand", known_joints=set(robot.joint_names)
+    )
     assert read.joint_names == demo.joint_names
     np.testing.assert_allclose(read.t, demo.t, atol=1e-6)
     np.testing.assert_array_equal(read.joint_positions, demo.joint_positions)
@@ -43,8 +43,9 @@ def test_demonstration_bag_round_trip(tmp_path, robot, joint_demo, storage):
     assert read.object_trajectories["can"][0].shape == (demo.n_samples, 3)
     a = learn_task(demo, "a")
     b = learn_task(read, "b")
-    assert [(e.kind, e.gripper_action, e.reference_object) for e in a.segmentation.events] == \
-        [(e.kind, e.gripper_action, e.reference_object) for e in b.segmentation.events]
+    assert [(e.kind, e.gripper_action, e.reference_object) for e in a.segmentation.events] == [
+        (e.kind, e.gripper_action, e.reference_object) for e in b.segmentation.events
+    ]
     for ea, eb in zip(a.segmentation.events, b.segmentation.events):
         assert abs(ea.time - eb.time) <= 0.05
 
@@ -59,13 +60,16 @@ def test_demonstration_bag_writer_records_message_by_message(tmp_path, robot):
     with bags.DemonstrationBagWriter(tmp_path / "rec") as writer:
         for k in range(50):
             t = 0.01 * k
-            writer.joint_state(t, names, np.full(len(names), t), np.ones(len(names)),
-                               np.zeros(len(names)))
+            writer.joint_state(
+                t, names, np.full(len(names), t), np.ones(len(names)), np.zeros(len(names))
+            )
             writer.gripper_width(t, 0.08 - 0.001 * k)
             if k % 5 == 0:
-                writer.tracked_objects(t, {"can": ([0.4, 0.0, t], q_can),
-                                           "cup": ([0.5, 0.2, 0.0], [1.0, 0, 0, 0])},
-                                       stamp=max(t - 0.02, 0.0))
+                writer.tracked_objects(
+                    t,
+                    {"can": ([0.4, 0.0, t], q_can), "cup": ([0.5, 0.2, 0.0], [1.0, 0, 0, 0])},
+                    stamp=max(t - 0.02, 0.0),
+                )
     meta = yaml.safe_load(open(writer.path / "metadata.yaml"))["rosbag2_bagfile_information"]
     assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"
     store = bags.lfd_typestore()
@@ -108,8 +112,12 @@ def test_task_bag_round_trip(tmp_path):
     assert task.name == "pouring" and task.object_names == ["can", "cup"]
     assert len(task.segments) == len(result.task.segments) == 5
     for a, b in zip(result.task.segments, task.segments):
-        assert (a.reference_object, a.gripper_action, a.event_kind, a.held_object) == \
-            (b.reference_object, b.gripper_action, b.event_kind, b.held_object)
+        assert (a.reference_object, a.gripper_action, a.event_kind, a.held_object) == (
+            b.reference_object,
+            b.gripper_action,
+            b.event_kind,
+            b.held_object,
+        )
         np.testing.assert_allclose(b.offset_position, a.offset_position, atol=1e-12)
         np.testing.assert_allclose(b.offset_quaternion, a.offset_quaternion, atol=1e-12)
         ra, rb = a.dmp.rollout(0.01), b.dmp.rollout(0.01)
@@ -143,17 +151,47 @@ def test_read_task_msg_as_rclpy_message(tmp_path):
 
 def test_learn_cli_bag_to_task_and_figures(tmp_path, robot, joint_demo, capsys):
     demo_bag = bags.write_demonstration(joint_demo.demonstration, tmp_path / "demo")
-    code = learn_cli([demo_bag, "--robot", robot.description_path, "--ee-frame", "right_hand",
-                      "--out", str(tmp_path / "tasks"), "--name", "demo",
-                      "--figures", str(tmp_path / "figs")])
+    code = learn_cli(
+        [
+            demo_bag,
+            "--robot",
+            robot.description_path,
+            "--ee-frame",
+            "right_hand",
+            "--out",
+            str(tmp_path / "tasks"),
+            "--name",
+            "demo",
+            "--figures",
+            str(tmp_path / "figs"),
+        ]
+    )
     assert code == 0
     task = bags.read_task(tmp_path / "tasks" / "demo")
     assert task.segments[0].reference_object == "can"
     assert sorted(os.listdir(tmp_path / "figs")) == [
-        "demo_distance.png", "demo_gripper.png", "demo_roll.png", "demo_trajectory.png"]
+        "demo_distance.png",
+        "demo_gripper.png",
+        "demo_roll.png",
+        "demo_trajectory.png",
+    ]
     capsys.readouterr()
-    assert learn_cli([demo_bag, "--robot", robot.description_path, "--ee-frame", "nope",
-                      "--out", str(tmp_path / "tasks"), "--name", "other"]) == 2
+    assert (
+        learn_cli(
+            [
+                demo_bag,
+                "--robot",
+                robot.description_path,
+                "--ee-frame",
+                "nope",
+                "--out",
+                str(tmp_path / "tasks"),
+                "--name",
+                "other",
+            ]
+        )
+        == 2
+    )
     assert "'nope'" in capsys.readouterr().err
 
 
@@ -167,8 +205,9 @@ def test_task_bag_records_roll_axis_and_put_back_reference(tmp_path):
 def test_a_task_bag_written_before_those_fields_still_reads():
     """``data/task_bag_without_roll_axis`` was written by the version before ``roll_axis`` and
     ``put_back_reference`` were in SegmentationParameters: read with the bag's own definitions."""
-    task = bags.read_task(os.path.join(os.path.dirname(__file__), "data",
-                                         "task_bag_without_roll_axis"))
+    task = bags.read_task(
+        os.path.join(os.path.dirname(__file__), "data", "task_bag_without_roll_axis")
+    )
     assert [s.reference_object for s in task.segments] == ["can", "cup", "can", "cup", ""]
     assert task.parameters.roll_axis == SegmentationParameters.roll_axis
     assert task.parameters.min_segment_duration == SegmentationParameters.min_segment_duration

@@ -7,14 +7,21 @@ would see: the step length the DMP integrates, when a goal ends and with which e
 commands go out (gripper only on a change, goal only on a change, feedback at its rate), how
 tracked poses are taken or dropped, and what the result says.
 """
+
 import math
 
 import numpy as np
 import pytest
-from dmp_core import CartesianDMP
 
+from dmp_core import CartesianDMP
+from dmp_lfd.execution import (
+    ExecuteErrorCode,
+    ExecutionError,
+    ExecutionSegment,
+    ExecutionState,
+    TaskExecution,
+)
 from dmp_lfd.execution.control_loop import ControlLoop, LoopOutput, LoopSettings
-from dmp_lfd.execution import ExecuteErrorCode, ExecutionError, ExecutionSegment, ExecutionState, TaskExecution
 from dmp_lfd.kinematics.ik_exceptions import IKError
 from dmp_lfd.learning.segmentation import GripperAction
 from dmp_lfd.learning.synthetic_demos import minimum_jerk_path
@@ -57,8 +64,20 @@ def _line(duration=1.0, **kw):
 
 def _approach(duration=1.0):
     """A spied execution of one segment to above the can, referring to it."""
-    return _Spy([_segment(START, CAN + OFFSET, duration, reference_object="can",
-                          goal_offset_position=OFFSET, goal_offset_quaternion=DOWN)], OPEN, CLOSED)
+    return _Spy(
+        [
+            _segment(
+                START,
+                CAN + OFFSET,
+                duration,
+                reference_object="can",
+                goal_offset_position=OFFSET,
+                goal_offset_quaternion=DOWN,
+            )
+        ],
+        OPEN,
+        CLOSED,
+    )
 
 
 def _started(execution, now=1.0, **settings):
@@ -277,10 +296,14 @@ def test_an_ik_error_ends_the_goal_ik_failed_and_a_bug_internal_error():
 
 def _grasp_then_release():
     above = START + [0.05, 0.0, 0.0]
-    return TaskExecution([
-        _segment(START, above, 0.5, gripper_action=GripperAction.GRASP),
-        _segment(above, START, 0.5, gripper_action=GripperAction.RELEASE),
-    ], OPEN, CLOSED)
+    return TaskExecution(
+        [
+            _segment(START, above, 0.5, gripper_action=GripperAction.GRASP),
+            _segment(above, START, 0.5, gripper_action=GripperAction.RELEASE),
+        ],
+        OPEN,
+        CLOSED,
+    )
 
 
 def test_a_gripper_command_is_output_only_when_it_changes():
@@ -416,7 +439,9 @@ def test_stop_ends_the_goal_with_the_given_code_in_the_result():
     loop = _started(ex, 1.0, control_rate=100.0)
     _drive(loop, [1.0, 1.01, 1.02])
     assert loop.stop(ExecuteErrorCode.CANCELED, "canceled", 1.025) == (
-        ExecuteErrorCode.CANCELED, "canceled")
+        ExecuteErrorCode.CANCELED,
+        "canceled",
+    )
     summary = loop.summary()
     assert not summary.success
     assert summary.error_code == ExecuteErrorCode.CANCELED and summary.error_msg == "canceled"
@@ -432,7 +457,9 @@ def test_stop_before_the_first_tick_has_no_figures_but_fails_the_execution():
     ex = _line()
     loop = _started(ex, 1.0)
     assert loop.stop(ExecuteErrorCode.PREEMPTED, "preempted by a newer goal") == (
-        ExecuteErrorCode.PREEMPTED, "preempted by a newer goal")
+        ExecuteErrorCode.PREEMPTED,
+        "preempted by a newer goal",
+    )
     assert loop.summary() is None
     assert ex.error.code == ExecuteErrorCode.PREEMPTED
     assert loop.tick(1.0) is None

@@ -1,9 +1,17 @@
 """A reference object that the arm carries along must stop the execution, not be chased."""
+
 import numpy as np
 import pytest
-from dmp_core import CartesianDMP
 
-from dmp_lfd.execution import ExecuteErrorCode, ExecutionError, ExecutionSegment, ExecutionSettings, ExecutionState, TaskExecution
+from dmp_core import CartesianDMP
+from dmp_lfd.execution import (
+    ExecuteErrorCode,
+    ExecutionError,
+    ExecutionSegment,
+    ExecutionSettings,
+    ExecutionState,
+    TaskExecution,
+)
 from dmp_lfd.learning.segmentation import GripperAction
 from dmp_lfd.learning.synthetic_demos import minimum_jerk_path
 
@@ -16,10 +24,14 @@ OFFSET = np.array([0.0, 0.0, 0.2])  # goal above the cup (release of the held ca
 def _carry(settings=None):
     """A carry of the can from right above the cup to its release pose, referring to the cup."""
     t, p = minimum_jerk_path(CUP + [0.0, -0.05, 0.12], [(CUP + OFFSET, 2.0)])
-    seg = ExecutionSegment(CartesianDMP(n_basis=20).fit(t, p, np.tile(DOWN, (t.size, 1))),
-                           reference_object="cup", goal_offset_position=OFFSET,
-                           goal_offset_quaternion=DOWN, gripper_action=GripperAction.RELEASE,
-                           held_object="can")
+    seg = ExecutionSegment(
+        CartesianDMP(n_basis=20).fit(t, p, np.tile(DOWN, (t.size, 1))),
+        reference_object="cup",
+        goal_offset_position=OFFSET,
+        goal_offset_quaternion=DOWN,
+        gripper_action=GripperAction.RELEASE,
+        held_object="can",
+    )
     ex = TaskExecution([seg], 0.08, settings=settings)
     ex.update_object("cup", CUP, UNIT, 0.0)
     ex.start(0.0, p[0], DOWN)
@@ -59,6 +71,7 @@ def test_a_cup_standing_tilted_from_the_start_is_not_taken_for_carried():
 
 def test_a_cup_pushed_across_the_table_is_followed():
     ex, start = _carry()
+
     def pushed(k, target):  # 10 cm sideways over the first 0.2 s, on the table
         return CUP + [0.0, 0.001 * min(k, 100), 0.0]
 

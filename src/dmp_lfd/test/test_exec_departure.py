@@ -1,8 +1,9 @@
 """A segment that starts after a grasp departs as demonstrated before its goal adapts to a moved
 reference object; a segment that starts free adapts at once."""
-import numpy as np
-from dmp_core import CartesianDMP
 
+import numpy as np
+
+from dmp_core import CartesianDMP
 from dmp_lfd.execution import ExecutionSegment, ExecutionSettings, ExecutionState, TaskExecution
 from dmp_lfd.execution.goals import departure_profile
 from dmp_lfd.learning.segmentation import GripperAction
@@ -10,8 +11,8 @@ from dmp_lfd.learning.synthetic_demos import minimum_jerk_path
 
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z down (wxyz)
 START = np.array([0.4, -0.1, 0.1])
-OBJECT = np.array([0.4, 0.2, 0.0])      # reference object in the demonstration
-OFFSET = np.array([0.0, -0.05, 0.25])   # goal in the object's frame
+OBJECT = np.array([0.4, 0.2, 0.0])  # reference object in the demonstration
+OFFSET = np.array([0.0, -0.05, 0.25])  # goal in the object's frame
 
 
 def _lift_then_carry_dmp():
@@ -29,11 +30,16 @@ def _grasp_segment():
 
 
 def _run(departure_distance, moved_by, after_grasp=True):
-    seg = ExecutionSegment(_lift_then_carry_dmp(), reference_object="cup",
-                           goal_offset_position=OFFSET, goal_offset_quaternion=DOWN)
+    seg = ExecutionSegment(
+        _lift_then_carry_dmp(),
+        reference_object="cup",
+        goal_offset_position=OFFSET,
+        goal_offset_quaternion=DOWN,
+    )
     segments = [_grasp_segment(), seg] if after_grasp else [seg]
-    ex = TaskExecution(segments, 0.08, settings=ExecutionSettings(
-        departure_distance=departure_distance))
+    ex = TaskExecution(
+        segments, 0.08, settings=ExecutionSettings(departure_distance=departure_distance)
+    )
     ex.update_object("cup", OBJECT + moved_by, [1.0, 0.0, 0.0, 0.0], 0.0)
     p, q = START.copy(), DOWN.copy()
     ex.start(0.0, p, q)

@@ -1,7 +1,8 @@
 """A grasp approach whose object moved late gets above it before its final vertical descent."""
-import numpy as np
-from dmp_core import CartesianDMP
 
+import numpy as np
+
+from dmp_core import CartesianDMP
 from dmp_lfd.execution import ExecutionSegment, ExecutionSettings, ExecutionState, TaskExecution
 from dmp_lfd.execution.goals import descent_profile
 from dmp_lfd.learning.segmentation import GripperAction
@@ -11,8 +12,8 @@ DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z down (wxyz)
 UNIT = np.array([1.0, 0.0, 0.0, 0.0])
 HOME = np.array([0.40, 0.0, 0.35])
 CAN = np.array([0.45, -0.12, 0.0])
-GRASP = np.array([0.0, 0.0, 0.09])      # tool in the can's frame when grasping
-ABOVE = 0.12                            # the demonstrated descent starts this high [m]
+GRASP = np.array([0.0, 0.0, 0.09])  # tool in the can's frame when grasping
+ABOVE = 0.12  # the demonstrated descent starts this high [m]
 
 
 def _approach_dmp(rate=100.0):
@@ -23,8 +24,13 @@ def _approach_dmp(rate=100.0):
 
 
 def _run(slope, push_at=1.6, push=(0.0, 0.08, 0.0)):
-    seg = ExecutionSegment(_approach_dmp(), reference_object="can", goal_offset_position=GRASP,
-                           goal_offset_quaternion=DOWN, gripper_action=GripperAction.GRASP)
+    seg = ExecutionSegment(
+        _approach_dmp(),
+        reference_object="can",
+        goal_offset_position=GRASP,
+        goal_offset_quaternion=DOWN,
+        gripper_action=GripperAction.GRASP,
+    )
     ex = TaskExecution([seg], 0.08, settings=ExecutionSettings(descent_slope=slope))
     now, dt = 0.0, 0.002
     ex.update_object("can", CAN, UNIT, now)

@@ -1,11 +1,22 @@
 """Hostile inputs to the execution core: bad tracked poses, implausible jumps, bad time scales."""
+
 import math
 
 import numpy as np
 import pytest
-from dmp_core import CartesianDMP
 
-from dmp_lfd.execution import TIME_SCALE_RANGE, ExecuteErrorCode, ExecutionError, ExecutionSegment, ExecutionSettings, ExecutionState, TaskExecution, observation_fault, segments_from_task
+from dmp_core import CartesianDMP
+from dmp_lfd.execution import (
+    TIME_SCALE_RANGE,
+    ExecuteErrorCode,
+    ExecutionError,
+    ExecutionSegment,
+    ExecutionSettings,
+    ExecutionState,
+    TaskExecution,
+    observation_fault,
+    segments_from_task,
+)
 from dmp_lfd.kinematics.ik import CartesianIK
 from dmp_lfd.learning.synthetic_demos import minimum_jerk_path
 from dmp_lfd.learning.task_learning import Task, TaskSegment
@@ -20,9 +31,12 @@ START = np.array([0.40, 0.0, 0.35])
 def _approach(**settings):
     """An approach to above the can (2 s), referring to the can, started at t = 0."""
     t, p = minimum_jerk_path(START, [(CAN + OFFSET, 2.0)])
-    seg = ExecutionSegment(CartesianDMP(n_basis=20).fit(t, p, np.tile(DOWN, (t.size, 1))),
-                           reference_object="can", goal_offset_position=OFFSET,
-                           goal_offset_quaternion=DOWN)
+    seg = ExecutionSegment(
+        CartesianDMP(n_basis=20).fit(t, p, np.tile(DOWN, (t.size, 1))),
+        reference_object="can",
+        goal_offset_position=OFFSET,
+        goal_offset_quaternion=DOWN,
+    )
     ex = TaskExecution([seg], 0.08, settings=ExecutionSettings(**settings))
     ex.update_object("can", CAN, UNIT, 0.0, now=0.0)
     ex.start(0.0, START, DOWN)
@@ -104,16 +118,35 @@ def test_time_scale_range_ends_are_accepted(scale):
     TaskExecution(_approach().segments, 0.08, settings=ExecutionSettings(time_scale=scale))
 
 
-@pytest.mark.parametrize("offset, quaternion", [((math.nan, 0, 0), UNIT), ((0, 0, 0), UNIT * 2),
-                                                ((0, 0, 0), [math.inf, 0, 0, 0])])
+@pytest.mark.parametrize(
+    "offset, quaternion",
+    [((math.nan, 0, 0), UNIT), ((0, 0, 0), UNIT * 2), ((0, 0, 0), [math.inf, 0, 0, 0])],
+)
 def test_a_task_with_a_bad_goal_offset_is_invalid(offset, quaternion):
     dmp = _approach().segments[0].dmp
-    seg = TaskSegment(dmp=dmp, reference_object="can", offset_position=np.array(offset, float),
-                      offset_quaternion=np.array(quaternion, float), gripper_action=0,
-                      event_kind=0, held_object="", start_time=0.0, end_time=2.0)
-    task = Task(name="t", source="", robot_description="", end_effector_frame="", frame_id="world",
-                stamp=(0, 0), object_names=[], object_positions=np.zeros((0, 3)),
-                object_quaternions=np.zeros((0, 4)), segments=[seg])
+    seg = TaskSegment(
+        dmp=dmp,
+        reference_object="can",
+        offset_position=np.array(offset, float),
+        offset_quaternion=np.array(quaternion, float),
+        gripper_action=0,
+        event_kind=0,
+        held_object="",
+        start_time=0.0,
+        end_time=2.0,
+    )
+    task = Task(
+        name="t",
+        source="",
+        robot_description="",
+        end_effector_frame="",
+        frame_id="world",
+        stamp=(0, 0),
+        object_names=[],
+        object_positions=np.zeros((0, 3)),
+        object_quaternions=np.zeros((0, 4)),
+        segments=[seg],
+    )
     with pytest.raises(ExecutionError) as info:
         segments_from_task(task)
     assert info.value.code == ExecuteErrorCode.INVALID_TASK
@@ -125,8 +158,11 @@ def test_reach_bounds_every_configuration(robot):
     ik = CartesianIK.from_description(robot, "tcp")
     center, radius = ik.reach()
     rng = np.random.default_rng(7)
-    farthest = max(np.linalg.norm(ik.forward_kinematics(rng.uniform(ik.lower_limits,
-                                                                    ik.upper_limits))[0] - center)
-                   for _ in range(2000))
+    farthest = max(
+        np.linalg.norm(
+            ik.forward_kinematics(rng.uniform(ik.lower_limits, ik.upper_limits))[0] - center
+        )
+        for _ in range(2000)
+    )
     assert farthest <= radius
     assert farthest > 0.75 * radius  # a bound that still catches a glitch 2 m away

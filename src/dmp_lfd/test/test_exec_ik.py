@@ -1,4 +1,5 @@
 """Cartesian IK (dmp_lfd.kinematics.ik) on the Panda and UR5e models, without ROS."""
+
 import importlib.util
 import os
 
@@ -24,8 +25,14 @@ def _robosuite_panda():
     spec = importlib.util.find_spec("robosuite")
     if spec is None:
         pytest.skip("robosuite assets not installed")
-    path = os.path.join(list(spec.submodule_search_locations)[0], "models", "assets", "robots",
-                        "panda", "robot.xml")
+    path = os.path.join(
+        list(spec.submodule_search_locations)[0],
+        "models",
+        "assets",
+        "robots",
+        "panda",
+        "robot.xml",
+    )
     return pin.buildModelFromMJCF(path)
 
 
@@ -33,6 +40,7 @@ def _robosuite_panda():
 def panda_model():
     try:
         from sim_bridge.robots import model_path
+
         return pin.buildModelFromMJCF(model_path("panda")), "tcp"
     except ImportError:
         return _robosuite_panda(), "right_hand"
@@ -132,8 +140,9 @@ def test_solve_without_posture_reaches_the_pose_exactly(panda):
         with pytest.raises(TargetUnreachable):
             panda.solve(p, q, PANDA_HOME, position_tolerance=1e-8, orientation_tolerance=1e-8)
         assert panda.settings.posture_gain == gain > 0.0  # restored after the solve
-        panda.solve(p, q, PANDA_HOME, position_tolerance=1e-8, orientation_tolerance=1e-8,
-                    posture_gain=0.0)
+        panda.solve(
+            p, q, PANDA_HOME, position_tolerance=1e-8, orientation_tolerance=1e-8, posture_gain=0.0
+        )
         p2, q2 = panda.forward_kinematics(panda.q)
         assert np.linalg.norm(p2 - p) < 1e-8
         assert abs(abs(np.dot(q2, q)) - 1.0) < 1e-12

@@ -1,7 +1,9 @@
-"""The phase waits for an arm that lags the command (phase stopping) and runs on for one that follows."""
-import numpy as np
-from dmp_core import CartesianDMP
+"""The phase waits for an arm that lags the command (phase stopping) and runs on for one that
+follows."""
 
+import numpy as np
+
+from dmp_core import CartesianDMP
 from dmp_lfd.execution import ExecutionSegment, ExecutionSettings, TaskExecution
 
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z down (wxyz)
@@ -15,8 +17,9 @@ def _phase_after(seconds, gain, lag):
     u = t / 2.0
     p = START + np.outer(10 * u**3 - 15 * u**4 + 6 * u**5, GOAL - START)
     dmp = CartesianDMP(n_basis=20).fit(t, p, np.tile(DOWN, (t.size, 1)))
-    ex = TaskExecution([ExecutionSegment(dmp)], 0.08,
-                       settings=ExecutionSettings(phase_stop_gain=gain))
+    ex = TaskExecution(
+        [ExecutionSegment(dmp)], 0.08, settings=ExecutionSettings(phase_stop_gain=gain)
+    )
     ex.start(0.0, START, DOWN)
     now, dt, cmd = 0.0, 0.002, None
     measured = START.copy()

@@ -1,14 +1,15 @@
 """A segment whose reference object is the object it holds puts it back where it was grasped."""
-import numpy as np
-from dmp_core import CartesianDMP
 
+import numpy as np
+
+from dmp_core import CartesianDMP
 from dmp_lfd.execution import ExecutionSegment, ExecutionState, TaskExecution
 from dmp_lfd.learning.segmentation import GripperAction
 
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z down (wxyz)
 UNIT = np.array([1.0, 0.0, 0.0, 0.0])
-CAN = np.array([0.45, -0.12, 0.0])      # the can in the demonstration
-GRASP = np.array([0.0, 0.0, 0.09])      # tool in the can's frame when grasping
+CAN = np.array([0.45, -0.12, 0.0])  # the can in the demonstration
+GRASP = np.array([0.0, 0.0, 0.09])  # tool in the can's frame when grasping
 
 
 def _line_dmp(a, b, duration=1.5, rate=100.0):
@@ -22,15 +23,28 @@ def _task():
     start = CAN + [0.0, 0.1, 0.3]
     carried = CAN + GRASP + [0.0, 0.25, 0.15]
     return [
-        ExecutionSegment(_line_dmp(start, CAN + GRASP), reference_object="can",
-                         goal_offset_position=GRASP, goal_offset_quaternion=DOWN,
-                         gripper_action=GripperAction.GRASP),
-        ExecutionSegment(_line_dmp(CAN + GRASP, carried), reference_object="cup",
-                         goal_offset_position=[0.0, -0.07, 0.24], goal_offset_quaternion=DOWN,
-                         held_object="can"),
-        ExecutionSegment(_line_dmp(carried, CAN + GRASP), reference_object="can",
-                         goal_offset_position=GRASP, goal_offset_quaternion=DOWN,
-                         gripper_action=GripperAction.RELEASE, held_object="can"),
+        ExecutionSegment(
+            _line_dmp(start, CAN + GRASP),
+            reference_object="can",
+            goal_offset_position=GRASP,
+            goal_offset_quaternion=DOWN,
+            gripper_action=GripperAction.GRASP,
+        ),
+        ExecutionSegment(
+            _line_dmp(CAN + GRASP, carried),
+            reference_object="cup",
+            goal_offset_position=[0.0, -0.07, 0.24],
+            goal_offset_quaternion=DOWN,
+            held_object="can",
+        ),
+        ExecutionSegment(
+            _line_dmp(carried, CAN + GRASP),
+            reference_object="can",
+            goal_offset_position=GRASP,
+            goal_offset_quaternion=DOWN,
+            gripper_action=GripperAction.RELEASE,
+            held_object="can",
+        ),
     ]
 
 

@@ -3,10 +3,17 @@
 import numpy as np
 
 from dmp_lfd.io.bags import lfd_typestore
-from dmp_lfd.io.conversions import (RosbagsTypes, arrays_from_poses, pose_from_msg,
-                                    pose_msg_from_pose, seconds_from_time,
-                                    stamp_fields_from_seconds, time_from_seconds, wxyz_from_xyzw,
-                                    xyzw_from_wxyz)
+from dmp_lfd.io.conversions import (
+    RosbagsTypes,
+    arrays_from_poses,
+    pose_from_msg,
+    pose_msg_from_pose,
+    seconds_from_time,
+    stamp_fields_from_seconds,
+    time_from_seconds,
+    wxyz_from_xyzw,
+    xyzw_from_wxyz,
+)
 
 
 def test_quaternion_order_conversions_round_trip():

@@ -14,6 +14,7 @@ The package manifests say the same: ``sim_bridge`` has ``<exec_depend>dmp_lfd</e
 and ``dmp_lfd`` and ``dmp_core`` depend on nothing above them. A failure lists every offending
 ``module:line imported-name``.
 """
+
 import ast
 import os
 import xml.etree.ElementTree as ET
@@ -25,8 +26,14 @@ import dmp_lfd
 DMP_LFD = Path(os.path.realpath(os.path.dirname(dmp_lfd.__file__)))
 DMP_CORE = Path(os.path.realpath(os.path.dirname(dmp_core.__file__)))
 SRC = DMP_LFD.parent.parent  # src/: one directory per ROS package
-DEPEND_TAGS = ("depend", "build_depend", "build_export_depend", "exec_depend", "run_depend",
-               "test_depend")
+DEPEND_TAGS = (
+    "depend",
+    "build_depend",
+    "build_export_depend",
+    "exec_depend",
+    "run_depend",
+    "test_depend",
+)
 
 
 def _module_name(path: Path, package_dir: Path) -> str:
@@ -44,15 +51,19 @@ def imports_of(source: str, module: str, is_package: bool = False) -> list[tuple
         elif isinstance(node, ast.ImportFrom):
             if node.level:
                 base = module.split(".")
-                base = base[:len(base) - node.level + (1 if is_package else 0)]
+                base = base[: len(base) - node.level + (1 if is_package else 0)]
                 name = ".".join(base + ([node.module] if node.module else []))
             else:
                 name = node.module
             found.append((node.lineno, name))
             # ``from dmp_lfd import ros`` imports the subpackage dmp_lfd.ros.
             found += [(node.lineno, f"{name}.{alias.name}") for alias in node.names]
-        elif isinstance(node, ast.Call) and node.args and isinstance(node.args[0], ast.Constant) \
-                and isinstance(node.args[0].value, str):
+        elif (
+            isinstance(node, ast.Call)
+            and node.args
+            and isinstance(node.args[0], ast.Constant)
+            and isinstance(node.args[0].value, str)
+        ):
             f = node.func
             called = f.attr if isinstance(f, ast.Attribute) else getattr(f, "id", "")
             if called in ("import_module", "__import__"):
@@ -74,27 +85,43 @@ def _is(name: str, package: str) -> bool:
 
 
 def _offences(modules, rule) -> list[str]:
-    return [f"{module}:{line} imports {name}"
-            for module, (_, found) in modules.items() for line, name in found
-            if rule(module, name)]
+    return [
+        f"{module}:{line} imports {name}"
+        for module, (_, found) in modules.items()
+        for line, name in found
+        if rule(module, name)
+    ]
 
 
 def test_the_import_finder_sees_every_form_of_import():
-    source = ("import os, rclpy.node as n\n"
-              "from rclpy.action import ActionServer\n"
-              "def f():\n"
-              "    import sim_bridge.simulation\n"
-              "    from . import ros\n"
-              "    from ..io.bags import read_task\n"
-              "    importlib.import_module('rclpy.executors')\n"
-              "    return __import__('dmp_lfd')\n")
+    source = (
+        "import os, rclpy.node as n\n"
+        "from rclpy.action import ActionServer\n"
+        "def f():\n"
+        "    import sim_bridge.simulation\n"
+        "    from . import ros\n"
+        "    from ..io.bags import read_task\n"
+        "    importlib.import_module('rclpy.executors')\n"
+        "    return __import__('dmp_lfd')\n"
+    )
     names = [name for _, name in imports_of(source, "dmp_lfd.execution.x")]
-    assert names == ["os", "rclpy.node", "rclpy.action", "rclpy.action.ActionServer",
-                     "sim_bridge.simulation", "dmp_lfd.execution", "dmp_lfd.execution.ros",
-                     "dmp_lfd.io.bags", "dmp_lfd.io.bags.read_task", "rclpy.executors",
-                     "dmp_lfd"]
+    assert names == [
+        "os",
+        "rclpy.node",
+        "rclpy.action",
+        "rclpy.action.ActionServer",
+        "sim_bridge.simulation",
+        "dmp_lfd.execution",
+        "dmp_lfd.execution.ros",
+        "dmp_lfd.io.bags",
+        "dmp_lfd.io.bags.read_task",
+        "rclpy.executors",
+        "dmp_lfd",
+    ]
     assert imports_of("from .conversions import x\n", "dmp_lfd.io", is_package=True)[0] == (
-        1, "dmp_lfd.io.conversions")
+        1,
+        "dmp_lfd.io.conversions",
+    )
 
 
 def test_the_walk_finds_the_real_source_trees():
@@ -108,8 +135,12 @@ def test_the_walk_finds_the_real_source_trees():
 
 def test_only_the_ros_layer_imports_rclpy():
     modules = _walk(DMP_LFD)
-    bad = _offences(modules, lambda module, name: not _is(module, "dmp_lfd.ros") and (
-        _is(name, "rclpy") or _is(name, "dmp_lfd.ros")))
+    bad = _offences(
+        modules,
+        lambda module, name: (
+            not _is(module, "dmp_lfd.ros") and (_is(name, "rclpy") or _is(name, "dmp_lfd.ros"))
+        ),
+    )
     assert not bad, "outside dmp_lfd/ros/:\n" + "\n".join(bad)
 
 
@@ -119,8 +150,10 @@ def test_dmp_lfd_never_imports_sim_bridge():
 
 
 def test_dmp_core_imports_nothing_above_it():
-    bad = _offences(_walk(DMP_CORE), lambda module, name: any(
-        _is(name, p) for p in ("rclpy", "dmp_lfd", "sim_bridge")))
+    bad = _offences(
+        _walk(DMP_CORE),
+        lambda module, name: any(_is(name, p) for p in ("rclpy", "dmp_lfd", "sim_bridge")),
+    )
     assert not bad, "\n".join(bad)
 
 

@@ -8,16 +8,19 @@ import time
 import numpy as np
 import pytest
 
-from dmp_lfd.io import bags
-from dmp_lfd.learning import synthetic_demos as sd
-from dmp_lfd.io.bags import lfd_typestore
-from dmp_lfd.io.conversions import (RosbagsTypes, demonstration_from_msg,
-                                   demonstration_msg_from_demonstration)
-from dmp_lfd.learning.demonstration import validate_demonstration
 from dmp_lfd.errors import ErrorCode, LearningError
-from dmp_lfd.learn_cli import run as learn_cli
-from dmp_lfd.learning.parameters import LearningLimits, SegmentationParameters
+from dmp_lfd.io import bags
+from dmp_lfd.io.bags import lfd_typestore
+from dmp_lfd.io.conversions import (
+    RosbagsTypes,
+    demonstration_from_msg,
+    demonstration_msg_from_demonstration,
+)
 from dmp_lfd.kinematics.robot_model import RobotModel
+from dmp_lfd.learn_cli import run as learn_cli
+from dmp_lfd.learning import synthetic_demos as sd
+from dmp_lfd.learning.demonstration import validate_demonstration
+from dmp_lfd.learning.parameters import LearningLimits, SegmentationParameters
 from dmp_lfd.learning.segmentation import detect_gripper_events, smooth
 from dmp_lfd.learning.task_learning import learn_task, validate_task_name
 
@@ -58,7 +61,10 @@ def test_empty_and_one_sample(good, types, n):
     demo = copy.deepcopy(good)
     demo.t, demo.joint_positions = demo.t[:n], demo.joint_positions[:n]
     demo.gripper_width, demo.positions, demo.quaternions = (
-        demo.gripper_width[:n], demo.positions[:n], demo.quaternions[:n])
+        demo.gripper_width[:n],
+        demo.positions[:n],
+        demo.quaternions[:n],
+    )
     _expect(ErrorCode.EMPTY_DEMONSTRATION, lambda: _learn_from(demo, types), "at least 2")
 
 
@@ -85,8 +91,15 @@ def test_point_with_wrong_joint_count(types):
     assert store is not None
 
 
-@pytest.mark.parametrize("field,value", [("gripper_width", np.nan), ("positions", np.inf),
-                                         ("t", np.nan), ("object_positions", -np.inf)])
+@pytest.mark.parametrize(
+    "field,value",
+    [
+        ("gripper_width", np.nan),
+        ("positions", np.inf),
+        ("t", np.nan),
+        ("object_positions", -np.inf),
+    ],
+)
 def test_non_finite(good, types, field, value):
     demo = copy.deepcopy(good)
     arr = getattr(demo, field)
@@ -127,8 +140,11 @@ def test_unknown_frame(joint_demo, types):
 @pytest.mark.parametrize("description", ["", "/no/such/robot.urdf", "not_a_robot"])
 def test_invalid_robot_description(joint_demo, types, description):
     joint_demo.robot_description = description
-    _expect(ErrorCode.INVALID_ROBOT_DESCRIPTION, lambda: _learn_from(joint_demo, types),
-            "robot_description")
+    _expect(
+        ErrorCode.INVALID_ROBOT_DESCRIPTION,
+        lambda: _learn_from(joint_demo, types),
+        "robot_description",
+    )
 
 
 def test_joint_demo_without_gripper_motion(joint_demo, types):
@@ -168,21 +184,28 @@ def test_no_gripper_event(good, types):
     _expect(ErrorCode.NO_GRIPPER_EVENT, lambda: _learn_from(demo, types), "no grasp or release")
 
 
-@pytest.mark.parametrize("name", ["", "../up", "/abs", "a/b", ".hidden", "x..y", "sp ace",
-                                  "a" * 200])
+@pytest.mark.parametrize(
+    "name", ["", "../up", "/abs", "a/b", ".hidden", "x..y", "sp ace", "a" * 200]
+)
 def test_invalid_task_name(name):
     _expect(ErrorCode.INVALID_TASK_NAME, lambda: validate_task_name(name), "task_name")
 
 
 def test_too_large(good, types):
-    _expect(ErrorCode.DEMONSTRATION_TOO_LARGE,
-            lambda: _learn_from(copy.deepcopy(good), types, max_samples=100), "max_samples")
+    _expect(
+        ErrorCode.DEMONSTRATION_TOO_LARGE,
+        lambda: _learn_from(copy.deepcopy(good), types, max_samples=100),
+        "max_samples",
+    )
 
 
 def test_invalid_parameters(good, types):
     params = SegmentationParameters(min_segment_duration=-1.0)
-    _expect(ErrorCode.INVALID_PARAMETERS,
-            lambda: _learn_from(copy.deepcopy(good), types, parameters=params), "min_segment_duration")
+    _expect(
+        ErrorCode.INVALID_PARAMETERS,
+        lambda: _learn_from(copy.deepcopy(good), types, parameters=params),
+        "min_segment_duration",
+    )
 
 
 def test_error_codes_match_the_service():
@@ -193,6 +216,7 @@ def test_error_codes_match_the_service():
 
 # -- request limits and the defects of the fault run ---------------------------------------------
 
+
 def _scaled_times(demo, factor):
     demo.t = demo.t * factor
     return demo
@@ -202,8 +226,9 @@ def _scaled_times(demo, factor):
 def test_sample_spacing_too_small(good, types, spacing):
     demo = _scaled_times(copy.deepcopy(good), spacing / np.median(np.diff(good.t)))
     t0 = time.perf_counter()
-    _expect(ErrorCode.SAMPLE_SPACING_TOO_SMALL, lambda: _learn_from(demo, types),
-            "min_sample_spacing")
+    _expect(
+        ErrorCode.SAMPLE_SPACING_TOO_SMALL, lambda: _learn_from(demo, types), "min_sample_spacing"
+    )
     assert time.perf_counter() - t0 < 2.0
 
 
@@ -230,8 +255,9 @@ def test_too_many_joints_or_objects(good, types):
     extra = limits.max_objects + 1 - len(demo.object_names)
     demo.object_names = list(demo.object_names) + [f"o{k}" for k in range(extra)]
     demo.object_positions = np.vstack([demo.object_positions, np.ones((extra, 3))])
-    demo.object_quaternions = np.vstack([demo.object_quaternions,
-                                         np.tile([1.0, 0.0, 0.0, 0.0], (extra, 1))])
+    demo.object_quaternions = np.vstack(
+        [demo.object_quaternions, np.tile([1.0, 0.0, 0.0, 0.0], (extra, 1))]
+    )
     _expect(ErrorCode.DEMONSTRATION_TOO_LARGE, lambda: _learn_from(demo, types), "max_objects")
 
 
@@ -247,21 +273,34 @@ def test_robot_description_too_large(joint_demo, types, tmp_path):
         handle.truncate(1 << 30)  # a sparse 1 GiB file: its size is refused before reading
     joint_demo.robot_description = str(huge)
     t0 = time.perf_counter()
-    _expect(ErrorCode.ROBOT_DESCRIPTION_TOO_LARGE,
-            lambda: _learn_from(joint_demo, types, limits=limits), "max_description_size")
+    _expect(
+        ErrorCode.ROBOT_DESCRIPTION_TOO_LARGE,
+        lambda: _learn_from(joint_demo, types, limits=limits),
+        "max_description_size",
+    )
     assert time.perf_counter() - t0 < 2.0
     joint_demo.robot_description = URDF.replace("<robot", "<!--" + " " * (2 << 20) + "--><robot")
-    _expect(ErrorCode.ROBOT_DESCRIPTION_TOO_LARGE,
-            lambda: _learn_from(joint_demo, types, limits=limits), "max_description_size")
+    _expect(
+        ErrorCode.ROBOT_DESCRIPTION_TOO_LARGE,
+        lambda: _learn_from(joint_demo, types, limits=limits),
+        "max_description_size",
+    )
     # A small text that Pinocchio's MJCF parser would need gigabytes for (301 joints).
     joint_demo.robot_description = _chain_mjcf(301)
-    _expect(ErrorCode.ROBOT_DESCRIPTION_TOO_LARGE,
-            lambda: _learn_from(joint_demo, types, limits=limits), "max_description_joints")
+    _expect(
+        ErrorCode.ROBOT_DESCRIPTION_TOO_LARGE,
+        lambda: _learn_from(joint_demo, types, limits=limits),
+        "max_description_joints",
+    )
     # Nesting that would overflow the parser's stack.
-    joint_demo.robot_description = "<mujoco><worldbody>" + "<body>" * 20_000 + "</body>" * 20_000 \
-        + "</worldbody></mujoco>"
-    _expect(ErrorCode.INVALID_ROBOT_DESCRIPTION,
-            lambda: _learn_from(joint_demo, types, limits=limits), "deeper")
+    joint_demo.robot_description = (
+        "<mujoco><worldbody>" + "<body>" * 20_000 + "</body>" * 20_000 + "</worldbody></mujoco>"
+    )
+    _expect(
+        ErrorCode.INVALID_ROBOT_DESCRIPTION,
+        lambda: _learn_from(joint_demo, types, limits=limits),
+        "deeper",
+    )
 
 
 def test_description_paths_only_under_model_directories(joint_demo, types, tmp_path):
@@ -273,8 +312,14 @@ def test_description_paths_only_under_model_directories(joint_demo, types, tmp_p
     (models / "link.urdf").symlink_to(outside)
     limits = LearningLimits(model_directories=(str(models),))
     messages = []
-    for description in (str(outside), str(tmp_path / "missing.urdf"), "/etc/hostname",
-                        f"{models}/../outside.urdf", str(models / "link.urdf"), "../outside.urdf"):
+    for description in (
+        str(outside),
+        str(tmp_path / "missing.urdf"),
+        "/etc/hostname",
+        f"{models}/../outside.urdf",
+        str(models / "link.urdf"),
+        "../outside.urdf",
+    ):
         joint_demo.robot_description = description
         with pytest.raises(LearningError) as info:
             _learn_from(joint_demo, types, limits=limits)
@@ -283,9 +328,12 @@ def test_description_paths_only_under_model_directories(joint_demo, types, tmp_p
     assert len(set(messages)) == 1, messages
     assert str(models) in messages[0] and "outside" not in messages[0]
     # Files under the directory (absolute or relative to it), URDF and MJCF text.
-    for description, joints in ((str(models / "arm.urdf"), ["j1", "j2"]),
-                                ("arm.urdf", ["j1", "j2"]), (URDF, ["j1", "j2"]),
-                                (_chain_mjcf(2), ["j0", "j1"])):
+    for description, joints in (
+        (str(models / "arm.urdf"), ["j1", "j2"]),
+        ("arm.urdf", ["j1", "j2"]),
+        (URDF, ["j1", "j2"]),
+        (_chain_mjcf(2), ["j0", "j1"]),
+    ):
         joint_demo.robot_description, joint_demo.joint_names = description, joints
         assert _learn_from(copy.deepcopy(joint_demo), types, limits=limits).task.segments
     # Trusted callers (the controller, the execution node, learn_cli) keep any path.
@@ -355,6 +403,7 @@ def test_gripper_width_outside_range(good, types, width):
 @pytest.mark.parametrize("width", [0.0, 0.085, 0.5, 1e30])
 def test_constant_gripper_width_has_no_event(good, width):
     t = good.t + np.random.default_rng(0).uniform(0.0, 1e-3, good.n_samples)  # not uniform
-    events = detect_gripper_events(np.sort(t), np.full(good.n_samples, width),
-                                   SegmentationParameters())[-1]
+    events = detect_gripper_events(
+        np.sort(t), np.full(good.n_samples, width), SegmentationParameters()
+    )[-1]
     assert events == []

@@ -4,27 +4,31 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from dmp_lfd.kinematics import robot_model as rm_module
 from dmp_lfd.errors import ErrorCode, FrameNotFound, InvalidRobotDescription, UnknownJoint
+from dmp_lfd.kinematics import robot_model as rm_module
 from dmp_lfd.kinematics.robot_model import RobotModel
 from dmp_lfd.transforms import quaternion_from_matrix
 
 
 def _joint(name, kind, parent, child, xyz, rpy, axis, lower="-3", upper="3"):
     """One URDF ``<joint>`` element of the toy robot, on three lines."""
-    return (f'  <joint name="{name}" type="{kind}">'
-            f'<parent link="{parent}"/><child link="{child}"/>\n'
-            f'    <origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="{axis}"/>\n'
-            f'    <limit lower="{lower}" upper="{upper}" effort="1" velocity="1"/></joint>\n')
+    return (
+        f'  <joint name="{name}" type="{kind}">'
+        f'<parent link="{parent}"/><child link="{child}"/>\n'
+        f'    <origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="{axis}"/>\n'
+        f'    <limit lower="{lower}" upper="{upper}" effort="1" velocity="1"/></joint>\n'
+    )
 
 
-URDF = ('<?xml version="1.0"?>\n<robot name="toy">\n  <link name="base"/>\n'
-        '  <link name="l1"/><link name="l2"/><link name="l3"/><link name="tool"/>\n'
-        + _joint("j1", "revolute", "base", "l1", "0 0 0.3", "0 0 0.2", "0 0 1")
-        + _joint("j2", "revolute", "l1", "l2", "0.1 0 0.2", "0.3 0 0", "0 0.6 0.8")
-        + _joint("j3", "prismatic", "l2", "l3", "0 0.1 0.2", "0 0.4 0", "1 0 0", "0", "0.2")
-        + _joint("j4", "revolute", "l3", "tool", "0 0 0.1", "0 0 0", "0 -1 0")
-        + "</robot>\n")
+URDF = (
+    '<?xml version="1.0"?>\n<robot name="toy">\n  <link name="base"/>\n'
+    '  <link name="l1"/><link name="l2"/><link name="l3"/><link name="tool"/>\n'
+    + _joint("j1", "revolute", "base", "l1", "0 0 0.3", "0 0 0.2", "0 0 1")
+    + _joint("j2", "revolute", "l1", "l2", "0.1 0 0.2", "0.3 0 0", "0 0.6 0.8")
+    + _joint("j3", "prismatic", "l2", "l3", "0 0.1 0.2", "0 0.4 0", "1 0 0", "0", "0.2")
+    + _joint("j4", "revolute", "l3", "tool", "0 0 0.1", "0 0 0", "0 -1 0")
+    + "</robot>\n"
+)
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +75,7 @@ def test_urdf_unaligned_axes_and_prismatic(toy_urdf, monkeypatch):
     _check_against_pinocchio(model, model.joint_names)
     monkeypatch.setattr(rm_module, "_chain_fk_kernel", None)  # the numpy path, without numba
     _check_against_pinocchio(model, model.joint_names)
-    _check_against_pinocchio(model, ["j2", "j4"])            # the others stay neutral
+    _check_against_pinocchio(model, ["j2", "j4"])  # the others stay neutral
 
 
 def test_unknown_joint_lists_valid(toy_urdf):

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from dmp_lfd.learning import synthetic_demos as sd
 from dmp_lfd.kinematics.robot_model import RobotModel
+from dmp_lfd.learning import synthetic_demos as sd
 from dmp_lfd.learning.segmentation import EventKind, GripperAction
 from dmp_lfd.learning.task_learning import learn_task
 from dmp_lfd.transforms import pose_compose
@@ -17,8 +17,9 @@ def pouring():
 
 def test_segments_follow_the_events(pouring):
     task = pouring.task
-    assert [(s.event_kind, s.gripper_action, s.reference_object, s.held_object)
-            for s in task.segments] == [
+    assert [
+        (s.event_kind, s.gripper_action, s.reference_object, s.held_object) for s in task.segments
+    ] == [
         (EventKind.GRIPPER, GripperAction.GRASP, "can", ""),
         (EventKind.ROTATION, GripperAction.NONE, "cup", "can"),
         (EventKind.ROTATION, GripperAction.NONE, "cup", "can"),
@@ -36,8 +37,9 @@ def test_dmps_reproduce_their_segments(pouring):
     for s in pouring.task.segments:
         sel = (t >= s.start_time) & (t <= s.end_time)
         T, P, V, A, Q, W = s.dmp.rollout(dt=0.004)
-        ref = np.array([np.interp(T, t[sel] - s.start_time, pouring.positions[sel, k])
-                        for k in range(3)]).T
+        ref = np.array(
+            [np.interp(T, t[sel] - s.start_time, pouring.positions[sel, k]) for k in range(3)]
+        ).T
         assert np.max(np.linalg.norm(P - ref, axis=1)) < 0.01  # 1 cm along the whole segment
         np.testing.assert_allclose(P[-1], pouring.positions[sel][-1], atol=2e-3)
 
@@ -83,8 +85,12 @@ def test_core_does_not_import_rclpy():
     import subprocess
     import sys
 
-    code = ("import sys; import dmp_lfd.learning.task_learning, dmp_lfd.learning.segmentation, dmp_lfd.io.bags, "
-            "dmp_lfd.io.conversions, dmp_lfd.learning.figures, dmp_lfd.learn_cli, dmp_lfd.kinematics.robot_model; "
-            "print('rclpy' in sys.modules)")
+    code = (
+        "import sys; import dmp_lfd.learning.task_learning, dmp_lfd.learning.segmentation, "
+        "dmp_lfd.io.bags, "
+        "dmp_lfd.io.conversions, dmp_lfd.learning.figures, dmp_lfd.learn_cli, "
+        "dmp_lfd.kinematics.robot_model; "
+        "print('rclpy' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

@@ -1,4 +1,5 @@
 """The still-object estimate: averages camera noise away, follows a moved object."""
+
 import numpy as np
 import pytest
 

@@ -19,7 +19,9 @@ def _same_partition(a, b):
 def test_single_linkage_matches_scipy(seed):
     rng = np.random.default_rng(seed)
     n = int(rng.integers(2, 60))
-    x = np.concatenate([rng.uniform(0, 10, n // 2), rng.normal(rng.uniform(0, 10), 0.3, n - n // 2)])
+    x = np.concatenate(
+        [rng.uniform(0, 10, n // 2), rng.normal(rng.uniform(0, 10), 0.3, n - n // 2)]
+    )
     d = float(rng.uniform(0.05, 2.0))
     ours = single_linkage_1d(x, d)
     ref = fcluster(linkage(x[:, None], method="single"), d, criterion="distance")
@@ -41,8 +43,8 @@ def test_single_linkage_rejects_bad_input():
 def test_band_clusters_min_duration_and_mask():
     t = np.arange(0, 10, 0.001)
     v = np.zeros_like(t)
-    v[(t > 1) & (t < 2)] = 1.0          # 1 s outside the band
-    v[(t > 5) & (t < 5.05)] = -1.0      # 50 ms: too short
+    v[(t > 1) & (t < 2)] = 1.0  # 1 s outside the band
+    v[(t > 5) & (t < 5.05)] = -1.0  # 50 ms: too short
     kept, dropped = cluster_band_exceedances(t, v, 0.5, 1.0, 0.5)
     assert len(kept) == 1 and len(dropped) == 1
     assert abs(t[kept[0].first] - 1.0) < 0.002 and abs(kept[0].duration - 1.0) < 0.002
@@ -56,7 +58,7 @@ def test_band_clusters_rate_independent():
         t = np.arange(0, 10, 1 / rate)
         v = np.where((t > 1) & (t < 2.2), 1.0, 0.0) + np.where((t > 2.9) & (t < 3.5), 1.0, 0.0)
         kept, _ = cluster_band_exceedances(t, v, 0.5, 1.0, 1.0)
-        assert len(kept) == 1       # the 0.7 s gap is below the 1 s distance: one cluster
+        assert len(kept) == 1  # the 0.7 s gap is below the 1 s distance: one cluster
         assert abs(kept[0].duration - 1.8) < 3 / rate
 
 

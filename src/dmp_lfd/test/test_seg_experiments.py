@@ -13,16 +13,23 @@ TOLERANCE = 0.05  # [s]
 def _segment(demo, params=None):
     """Segment with the thesis's rules (a release never refers to the released object's place)."""
     return segment_demonstration(
-        demo.t, demo.positions, demo.quaternions, demo.gripper_width, demo.object_names,
-        demo.object_positions, demo.object_quaternions,
+        demo.t,
+        demo.positions,
+        demo.quaternions,
+        demo.gripper_width,
+        demo.object_names,
+        demo.object_positions,
+        demo.object_quaternions,
         params or SegmentationParameters(put_back_reference=False),
     )
 
 
 def _check_events(seg, truth):
     true_events = [e for e in truth.events if e.kind != EventKind.END]
-    found = [(round(e.time, 3), e.kind.name, e.gripper_action.name, e.reference_object)
-             for e in seg.events]
+    found = [
+        (round(e.time, 3), e.kind.name, e.gripper_action.name, e.reference_object)
+        for e in seg.events
+    ]
     assert len(seg.events) == len(true_events), found
     for ev, te in zip(seg.events, true_events):
         assert ev.kind == te.kind, found
@@ -33,7 +40,9 @@ def _check_events(seg, truth):
 
 def _check_candidates(seg, truth):
     for name, time, statuses in truth.candidates:
-        near = [c for c in seg.proximity_candidates if c.object == name and abs(c.time - time) < 1.0]
+        near = [
+            c for c in seg.proximity_candidates if c.object == name and abs(c.time - time) < 1.0
+        ]
         assert len(near) == 1, (name, time, seg.proximity_candidates)
         assert near[0].status.value in statuses, (name, time, near[0])
     accepted_truth = sum("accepted" in s for _, _, s in truth.candidates)
@@ -79,7 +88,9 @@ def test_coke_in_cup_bookkeeping():
     np.testing.assert_allclose(track.positions[2], sd.CUP + [0.0, 0.0, 0.10], atol=1e-3)
     # The second grasp refers to the can at its updated place, with the grasp offset.
     second_grasp = seg.events[2]
-    np.testing.assert_allclose(second_grasp.offset_position, sd.GRASP_OFFSET @ np.eye(3), atol=2e-3)
+    np.testing.assert_allclose(
+        second_grasp.offset_position, sd.GRASP_OFFSET @ np.eye(3), atol=2e-3
+    )
 
 
 def test_no_rotation_events_without_roll():
@@ -93,7 +104,7 @@ def test_rotation_only_while_holding():
     """A roll with nothing in the gripper is no event (thesis section 3.3.2)."""
     b = sd._Builder(sd.HOME)
     b.hold(1.0)
-    b.move(2.0, roll=1.5)          # free roll: ignored
+    b.move(2.0, roll=1.5)  # free roll: ignored
     b.hold(1.0)
     b.move(2.0, pos=sd.CAN + sd.GRASP_OFFSET)
     b.grip(0.7, sd.CLOSED, "can")
@@ -110,19 +121,29 @@ def test_put_back_refers_to_the_place_the_can_was_grasped_from():
     truth = sd.pouring(noise=True, seed=3)
     demo = truth.demonstration
     seg = segment_demonstration(
-        demo.t, demo.positions, demo.quaternions, demo.gripper_width, demo.object_names,
-        demo.object_positions, demo.object_quaternions, SegmentationParameters())
+        demo.t,
+        demo.positions,
+        demo.quaternions,
+        demo.gripper_width,
+        demo.object_names,
+        demo.object_positions,
+        demo.object_quaternions,
+        SegmentationParameters(),
+    )
     grasp, release = seg.events[0], seg.events[-1]
     assert (release.reference_object, release.held_object) == ("can", "can")
-    np.testing.assert_allclose(release.offset_position[:2] - grasp.offset_position[:2],
-                               [0.015, 0.0], atol=0.005)
+    np.testing.assert_allclose(
+        release.offset_position[:2] - grasp.offset_position[:2], [0.015, 0.0], atol=0.005
+    )
     thesis = _segment(demo)
-    assert [e.reference_object for e in seg.events[:-1]] == \
-        [e.reference_object for e in thesis.events[:-1]]
+    assert [e.reference_object for e in seg.events[:-1]] == [
+        e.reference_object for e in thesis.events[:-1]
+    ]
 
 
 def _put_down_at(place):
-    """Grasp the can, set it down at ``place`` (a put-down, the cup standing 25 cm from the can)."""
+    """Grasp the can, set it down at ``place`` (a put-down, the cup standing 25 cm from the
+    can)."""
     b = sd._Builder(sd.HOME)
     b.hold(1.0)
     sd._approach_and_grasp(b, sd.CAN, "can")
@@ -136,8 +157,15 @@ def _put_down_at(place):
     b.hold(1.0)
     demo = sd._noisy_demo(b, 1000.0, True, 0, [("can", sd.CAN), ("cup", sd.CUP)])
     return segment_demonstration(
-        demo.t, demo.positions, demo.quaternions, demo.gripper_width, demo.object_names,
-        demo.object_positions, demo.object_quaternions, SegmentationParameters())
+        demo.t,
+        demo.positions,
+        demo.quaternions,
+        demo.gripper_width,
+        demo.object_names,
+        demo.object_positions,
+        demo.object_quaternions,
+        SegmentationParameters(),
+    )
 
 
 @pytest.mark.parametrize("toward_cup", [0.30, 0.40, 0.60])

@@ -1,4 +1,5 @@
-"""A gripper event is the onset of the cluster's dominant motion, not of a contact bump before it."""
+"""A gripper event is the onset of the cluster's dominant motion, not of a contact bump before
+it."""
 
 import numpy as np
 import pytest
@@ -12,11 +13,12 @@ CLOSED, OPEN = 0.06, 0.10  # [m]
 
 def _minimum_jerk(u):
     u = np.clip(u, 0.0, 1.0)
-    return u ** 3 * (10.0 - 15.0 * u + 6.0 * u ** 2)
+    return u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
 
 
 def _release_after_bump(bump_time, bump_height, release_time, release_duration=0.7, seed=0):
-    """Width [m] over 8 s: held closed, a finger push at ``bump_time``, opening at ``release_time``."""
+    """Width [m] over 8 s: held closed, a finger push at ``bump_time``, opening at
+    ``release_time``."""
     t = np.arange(0.0, 8.0, 1.0 / RATE)
     width = CLOSED + (OPEN - CLOSED) * _minimum_jerk((t - release_time) / release_duration)
     width += bump_height * np.exp(-0.5 * ((t - bump_time) / 0.05) ** 2)

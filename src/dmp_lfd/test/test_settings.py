@@ -1,20 +1,31 @@
 """The parameter schema without ROS: every settings field has its spec, validate enforces it."""
+
 import dataclasses
 import math
 from dataclasses import dataclass, field
 
 import pytest
 
-from dmp_lfd.execution.control_loop import LoopSettings
 from dmp_lfd.execution import TIME_SCALE_RANGE, ExecuteErrorCode, ExecutionError, ExecutionSettings
+from dmp_lfd.execution.control_loop import LoopSettings
 from dmp_lfd.kinematics.ik import IKSettings
 from dmp_lfd.learn_cli import _parser
-from dmp_lfd.learning.parameters import (DEMONSTRATION_LIMIT_NAMES, DmpSettings, LearningLimits,
-                                         SegmentationParameters)
+from dmp_lfd.learning.parameters import (
+    DEMONSTRATION_LIMIT_NAMES,
+    DmpSettings,
+    LearningLimits,
+    SegmentationParameters,
+)
 from dmp_lfd.settings import SPEC_TYPES, Spec, same_as, spec, spec_of, specs, validate
 
-SETTINGS = (ExecutionSettings, LoopSettings, IKSettings, SegmentationParameters, LearningLimits,
-            DmpSettings)
+SETTINGS = (
+    ExecutionSettings,
+    LoopSettings,
+    IKSettings,
+    SegmentationParameters,
+    LearningLimits,
+    DmpSettings,
+)
 #: Fields that are no number, bool or string (nor an array of them) and need no spec.
 WITHOUT_SPEC = {"LearningLimits.model_directories"}
 
@@ -22,8 +33,11 @@ WITHOUT_SPEC = {"LearningLimits.model_directories"}
 @pytest.mark.parametrize("cls", SETTINGS, ids=lambda c: c.__name__)
 def test_every_field_has_a_spec(cls):
     named = {s.name for s in specs(cls)}
-    missing = [f.name for f in dataclasses.fields(cls)
-               if f.name not in named and f"{cls.__name__}.{f.name}" not in WITHOUT_SPEC]
+    missing = [
+        f.name
+        for f in dataclasses.fields(cls)
+        if f.name not in named and f"{cls.__name__}.{f.name}" not in WITHOUT_SPEC
+    ]
     assert not missing, f"{cls.__name__} fields without a spec: {missing}"
 
 
@@ -79,18 +93,22 @@ def test_choices_and_integers():
 
 
 def test_loop_and_execution_share_one_future_stamp_tolerance():
-    assert spec_of(LoopSettings, "future_stamp_tolerance") == \
-        spec_of(ExecutionSettings, "future_stamp_tolerance")
+    assert spec_of(LoopSettings, "future_stamp_tolerance") == spec_of(
+        ExecutionSettings, "future_stamp_tolerance"
+    )
     assert LoopSettings().future_stamp_tolerance == ExecutionSettings().future_stamp_tolerance
     assert same_as(LoopSettings, "control_rate") == dict(
-        dataclasses.fields(LoopSettings)[0].metadata)
+        dataclasses.fields(LoopSettings)[0].metadata
+    )
 
 
 @dataclass
 class _Example:
     names: tuple = field(default=(), metadata=spec("Names", type=tuple[str, ...]))
-    gain: float | None = field(default=None, metadata=spec(
-        "A gain; -1 = automatic", "1/s", 0.0, 10.0, none=-1.0, type=float))
+    gain: float | None = field(
+        default=None,
+        metadata=spec("A gain; -1 = automatic", "1/s", 0.0, 10.0, none=-1.0, type=float),
+    )
     paths: tuple | None = field(default=None, metadata=spec("Paths", type=tuple[str, ...]))
     posture: tuple = field(default=(0.5, 0.25), metadata=spec("Posture", "rad"))
     unspecified: int = 3
@@ -133,8 +151,11 @@ def test_spec_text_carries_the_unit():
 def test_learn_cli_options_are_the_specs():
     """learn_cli: an option per segmentation and DMP spec and per demonstration limit."""
     actions = {a.dest: a for a in _parser(False)._actions}
-    wanted = [*specs(SegmentationParameters), *specs(DmpSettings),
-              *(s for s in specs(LearningLimits) if s.name in DEMONSTRATION_LIMIT_NAMES)]
+    wanted = [
+        *specs(SegmentationParameters),
+        *specs(DmpSettings),
+        *(s for s in specs(LearningLimits) if s.name in DEMONSTRATION_LIMIT_NAMES),
+    ]
     for s in wanted:
         action = actions[s.name]
         assert action.default == s.default, s.name
@@ -143,8 +164,23 @@ def test_learn_cli_options_are_the_specs():
         else:
             assert action.option_strings == ["--" + s.name.replace("_", "-")]
             assert action.type is s.type and action.choices == s.choices
-    args = _parser(False).parse_args(["bag", "--out", "o", "--roll-axis", "0",
-                                      "--no-put-back-reference", "--n-basis", "12",
-                                      "--max-joints", "7"])
-    assert (args.roll_axis, args.put_back_reference, args.n_basis, args.max_joints) == \
-        (0, False, 12, 7)
+    args = _parser(False).parse_args(
+        [
+            "bag",
+            "--out",
+            "o",
+            "--roll-axis",
+            "0",
+            "--no-put-back-reference",
+            "--n-basis",
+            "12",
+            "--max-joints",
+            "7",
+        ]
+    )
+    assert (args.roll_axis, args.put_back_reference, args.n_basis, args.max_joints) == (
+        0,
+        False,
+        12,
+        7,
+    )

@@ -1,8 +1,10 @@
-"""MuJoCo simulation of the thesis's experiments (table, can, cup, UR5e or Panda) and its ROS 2 nodes.
+"""MuJoCo simulation of the thesis's experiments (table, can, cup, UR5e or Panda) and its ROS 2
+nodes.
 
 ROS-free core modules:
 
-- :mod:`sim_bridge.robots`: arm + gripper models (``model_path``, ``ROBOTS``), shared with Pinocchio.
+- :mod:`sim_bridge.robots`: arm + gripper models (``model_path``, ``ROBOTS``), shared with
+  Pinocchio.
 - :mod:`sim_bridge.scene`: the scene description (``SceneConfig``) and its MuJoCo composition.
 - :mod:`sim_bridge.simulation`: ``Simulation``, joint position control, gripper, object moves.
 - :mod:`sim_bridge.motion`: minimum-jerk motions through the controller's IK
@@ -12,7 +14,8 @@ ROS-free core modules:
 - :mod:`sim_bridge.render`: PNG frames and animated GIFs.
 
 Nodes (thin adapters): :mod:`sim_bridge.sim_node`, :mod:`sim_bridge.track_object_node`.
-(:mod:`sim_bridge.serialized` keeps the simulation's high-rate messages serialized, patched per sample.)
+(:mod:`sim_bridge.serialized` keeps the simulation's high-rate messages serialized, patched per
+sample.)
 
 Messages become numpy and back in :mod:`dmp_lfd.io.conversions`; the demonstration bags are
 written by :class:`dmp_lfd.io.bags.DemonstrationBagWriter`.

@@ -27,7 +27,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from dmp_lfd.execution import ExecuteErrorCode
-from dmp_lfd.io.conversions import RclpyTypes, pose_msg_from_pose, arrays_from_poses
+from dmp_lfd.io.conversions import RclpyTypes, arrays_from_poses, pose_msg_from_pose
 from dmp_lfd.ros.pipeline import ros_args, start_pipeline
 from sim_bridge.trials import Scenario, trial_record
 
@@ -54,34 +54,66 @@ class GraphTrials:
         ``sim_node``'s pacing.
     """
 
-    def __init__(self, robot: str, task_directory: str, tracking: dict, log_directory: str,
-                 real_time_factor: float = 1.0):
+    def __init__(
+        self,
+        robot: str,
+        task_directory: str,
+        tracking: dict,
+        log_directory: str,
+        real_time_factor: float = 1.0,
+    ):
         os.makedirs(log_directory, exist_ok=True)
         self.robot = robot
         log = os.path.join(log_directory, robot)
         self._logs = [open(f"{log}.sim", "w"), open(f"{log}.track", "w")]
         self.procs = [
-            subprocess.Popen([sys.executable, "-m", "sim_bridge.sim_node", *ros_args(
-                {"robot": robot, "real_time_factor": real_time_factor})],
-                stdout=self._logs[0], stderr=subprocess.STDOUT),
-            subprocess.Popen([sys.executable, "-m", "sim_bridge.track_object_node", *ros_args(
-                {"use_sim_time": True, "rate": 30.0, "noise_std": tracking["noise"],
-                 "latency": tracking["latency"],
-                 "dropout_probability": tracking["dropout"]})],
-                stdout=self._logs[1], stderr=subprocess.STDOUT),
-            *start_pipeline({"use_sim_time": True, "robot_description": robot,
-                             "symmetric_objects": ["can", "cup"],
-                             "task_directories": [task_directory]},
-                            flags=["--no-learn"], log_path=log),
+            subprocess.Popen(
+                [
+                    sys.executable,
+                    "-m",
+                    "sim_bridge.sim_node",
+                    *ros_args({"robot": robot, "real_time_factor": real_time_factor}),
+                ],
+                stdout=self._logs[0],
+                stderr=subprocess.STDOUT,
+            ),
+            subprocess.Popen(
+                [
+                    sys.executable,
+                    "-m",
+                    "sim_bridge.track_object_node",
+                    *ros_args(
+                        {
+                            "use_sim_time": True,
+                            "rate": 30.0,
+                            "noise_std": tracking["noise"],
+                            "latency": tracking["latency"],
+                            "dropout_probability": tracking["dropout"],
+                        }
+                    ),
+                ],
+                stdout=self._logs[1],
+                stderr=subprocess.STDOUT,
+            ),
+            *start_pipeline(
+                {
+                    "use_sim_time": True,
+                    "robot_description": robot,
+                    "symmetric_objects": ["can", "cup"],
+                    "task_directories": [task_directory],
+                },
+                flags=["--no-learn"],
+                log_path=log,
+            ),
         ]
         self._connect()
 
     def _connect(self) -> None:
         import rclpy
-        from lfd_msgs.msg import TrackedObjects
-        from lfd_msgs.srv import MoveObject, ResetScene
 
         from dmp_lfd.ros.client import LfdClient
+        from lfd_msgs.msg import TrackedObjects
+        from lfd_msgs.srv import MoveObject, ResetScene
 
         if not rclpy.ok():
             rclpy.init()
@@ -92,17 +124,21 @@ class GraphTrials:
         self._reset = node.create_client(ResetScene, "/reset_scene")
         self._move = node.create_client(MoveObject, "/move_object")
         self._types = RclpyTypes()
-        if not (self.client.wait_for_servers(90.0, learn=False)
-                and self._reset.wait_for_service(timeout_sec=30.0)
-                and self._move.wait_for_service(timeout_sec=30.0)):
+        if not (
+            self.client.wait_for_servers(90.0, learn=False)
+            and self._reset.wait_for_service(timeout_sec=30.0)
+            and self._move.wait_for_service(timeout_sec=30.0)
+        ):
             self.close()
             raise RuntimeError(f"the {self.robot} graph did not come up")
 
     def _on_truth(self, msg) -> None:
         p, q = arrays_from_poses([o.pose for o in msg.objects])
         stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        self._latest = {"time": stamp,
-                        "poses": {o.name: (p[i], q[i]) for i, o in enumerate(msg.objects)}}
+        self._latest = {
+            "time": stamp,
+            "poses": {o.name: (p[i], q[i]) for i, o in enumerate(msg.objects)},
+        }
         judge = getattr(self, "_judge", None)
         if judge is not None:
             judge.observe(self._latest["poses"])
@@ -116,8 +152,10 @@ class GraphTrials:
         future = client.call_async(request)
         self.client.executor.spin_until_future_complete(future, timeout_sec=timeout)
         if not future.done() or not future.result().success:
-            raise RuntimeError(f"{client.srv_name} failed: "
-                               f"{future.result().message if future.done() else 'no answer'}")
+            raise RuntimeError(
+                f"{client.srv_name} failed: "
+                f"{future.result().message if future.done() else 'no answer'}"
+            )
 
     def _reset_scene(self, scenario: Scenario) -> None:
         from lfd_msgs.msg import SceneObject
@@ -125,7 +163,9 @@ class GraphTrials:
 
         request = ResetScene.Request()
         for name, (p, q) in scenario.object_poses().items():
-            request.objects.append(SceneObject(name=name, pose=pose_msg_from_pose(self._types, p, q)))
+            request.objects.append(
+                SceneObject(name=name, pose=pose_msg_from_pose(self._types, p, q))
+            )
         request.joint_positions = [float(v) for v in scenario.start_configuration]
         self._call(self._reset, request)
         self._latest = {}
@@ -141,9 +181,8 @@ class GraphTrials:
 
     def run(self, scenario: Scenario, task_bag_path: str, index: int = 0) -> dict:
         """One trial through the graph; returns :func:`sim_bridge.trials.trial_record`."""
-        from sim_bridge.judge import TaskJudge
-
         from dmp_lfd.ros.client import TaskResult
+        from sim_bridge.judge import TaskJudge
 
         self._reset_scene(scenario)
         self._judge = TaskJudge(scenario.task_name)
@@ -156,10 +195,16 @@ class GraphTrials:
             if sim_start is None and truth:
                 sim_start = truth["time"]
             if fb is not None and truth:
-                tool = np.array([fb.target_pose.pose.position.x, fb.target_pose.pose.position.y,
-                                 fb.target_pose.pose.position.z])
-                push = scenario.push.due(fb.segment_index, fb.phase, tool, truth["poses"],
-                                         truth["time"])
+                tool = np.array(
+                    [
+                        fb.target_pose.pose.position.x,
+                        fb.target_pose.pose.position.y,
+                        fb.target_pose.pose.position.z,
+                    ]
+                )
+                push = scenario.push.due(
+                    fb.segment_index, fb.phase, tool, truth["poses"], truth["time"]
+                )
                 if push is not None:
                     self._push(push)
             if time.monotonic() - t0 > GOAL_TIMEOUT:
@@ -172,14 +217,23 @@ class GraphTrials:
         r = self.client.result_msg
         result = SimpleNamespace(
             success=self.client.result == TaskResult.SUCCEEDED,
-            error_code=self.client.result_code, error_msg=self.client.result_message,
+            error_code=self.client.result_code,
+            error_msg=self.client.result_message,
             segments_completed=r.segments_completed if r is not None else 0,
             goal_updates=self.client.feedback.goal_updates if self.client.feedback else 0,
-            duration=sim_end - (sim_start or sim_end))
+            duration=sim_end - (sim_start or sim_end),
+        )
         if result.error_code == ExecuteErrorCode.SUCCESS and not result.success:
             result.error_code = ExecuteErrorCode.INTERNAL_ERROR
-        return trial_record(scenario, success and result.success, judged, final, result,
-                            time.monotonic() - t0, index)
+        return trial_record(
+            scenario,
+            success and result.success,
+            judged,
+            final,
+            result,
+            time.monotonic() - t0,
+            index,
+        )
 
     def close(self) -> None:
         """Stop the processes and the client."""

@@ -2,8 +2,8 @@
 
 :func:`run_in_simulation` drives the same :class:`dmp_lfd.execution.control_loop.ControlLoop` as
 ``execute_node``: the simulator's joint positions, gripper opening and object observations go in
-as the node's subscriptions would deliver them, and the loop's joint command (its IK stream) goes to
-the arm's servos. The fast tests, the randomised trials (``scripts/run_trials.py``) and the
+as the node's subscriptions would deliver them, and the loop's joint command (its IK stream) goes
+to the arm's servos. The fast tests, the randomised trials (``scripts/run_trials.py``) and the
 benchmarks run tasks this way, faster than real time.
 """
 
@@ -15,8 +15,14 @@ from typing import Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
+from dmp_lfd.execution import (
+    ExecuteErrorCode,
+    ExecutionResult,
+    ExecutionSegment,
+    ExecutionSettings,
+    TaskExecution,
+)
 from dmp_lfd.execution.control_loop import ControlLoop, LoopOutput, LoopSettings
-from dmp_lfd.execution import ExecuteErrorCode, ExecutionResult, ExecutionSegment, ExecutionSettings, TaskExecution
 from dmp_lfd.kinematics.robots import ROBOTS
 from sim_bridge.tracking import HiddenWindow, ObjectTracker, TrackerConfig
 
@@ -33,9 +39,13 @@ def arm_ik(robot: str):
     from sim_bridge.robots import model_path
 
     info = ROBOTS[robot]
-    return CartesianIK(pin.buildModelFromMJCF(model_path(robot)), info.end_effector_frame,
-                       info.arm_joint_names, posture=info.home_configuration,
-                       velocity_limits=info.velocity_limits)
+    return CartesianIK(
+        pin.buildModelFromMJCF(model_path(robot)),
+        info.end_effector_frame,
+        info.arm_joint_names,
+        posture=info.home_configuration,
+        velocity_limits=info.velocity_limits,
+    )
 
 
 class SimulatedTracker:
@@ -60,13 +70,27 @@ class SimulatedTracker:
     seed : int
     """
 
-    def __init__(self, rate: float = 30.0, noise: float = 0.0, latency: float = 0.0,
-                 dropout: float = 0.0, hidden: Mapping[str, tuple[float, float]] | None = None,
-                 seed: int = 0):
-        windows = [HiddenWindow(name, float(a), float(b)) for name, (a, b) in (hidden or {}).items()]
-        self.tracker = ObjectTracker(TrackerConfig(noise_std=noise, latency=latency,
-                                                   dropout_probability=dropout, hidden=windows,
-                                                   seed=seed))
+    def __init__(
+        self,
+        rate: float = 30.0,
+        noise: float = 0.0,
+        latency: float = 0.0,
+        dropout: float = 0.0,
+        hidden: Mapping[str, tuple[float, float]] | None = None,
+        seed: int = 0,
+    ):
+        windows = [
+            HiddenWindow(name, float(a), float(b)) for name, (a, b) in (hidden or {}).items()
+        ]
+        self.tracker = ObjectTracker(
+            TrackerConfig(
+                noise_std=noise,
+                latency=latency,
+                dropout_probability=dropout,
+                hidden=windows,
+                seed=seed,
+            )
+        )
         self.period = 1.0 / float(rate)
         self._next = 0.0
 
@@ -90,13 +114,22 @@ class SimulationRun:
     tick_times: np.ndarray | None = None
 
 
-def run_in_simulation(sim, segments: Sequence[ExecutionSegment], *, ik=None,
-                      settings: ExecutionSettings | None = None, control_period: float = 0.002,
-                      tracker: SimulatedTracker | None = None,
-                      events: Iterable[tuple[float, Callable]] = (), max_time: float = 120.0,
-                      settle_after: float = 0.5, frame_every: float = 0.0,
-                      frame_size: tuple[int, int] = (320, 240), measure_ticks: bool = False,
-                      on_tick: Callable | None = None) -> SimulationRun:
+def run_in_simulation(
+    sim,
+    segments: Sequence[ExecutionSegment],
+    *,
+    ik=None,
+    settings: ExecutionSettings | None = None,
+    control_period: float = 0.002,
+    tracker: SimulatedTracker | None = None,
+    events: Iterable[tuple[float, Callable]] = (),
+    max_time: float = 120.0,
+    settle_after: float = 0.5,
+    frame_every: float = 0.0,
+    frame_size: tuple[int, int] = (320, 240),
+    measure_ticks: bool = False,
+    on_tick: Callable | None = None,
+) -> SimulationRun:
     """Run a task on a ``sim_bridge.simulation.Simulation`` in this process, faster than real time.
 
     Each control period: the simulator's state and the object observations due from ``tracker``
@@ -136,14 +169,26 @@ def run_in_simulation(sim, segments: Sequence[ExecutionSegment], *, ik=None,
     tracker = tracker or SimulatedTracker()
     n_sub = max(1, int(round(control_period / sim.timestep)))
     execution = TaskExecution(segments, sim.gripper_open_width, sim.gripper_closed_width, settings)
-    loop = ControlLoop(ik.forward_kinematics, LoopSettings(
-        control_rate=1.0 / (n_sub * sim.timestep),
-        future_stamp_tolerance=execution.settings.future_stamp_tolerance), ik=ik)
+    loop = ControlLoop(
+        ik.forward_kinematics,
+        LoopSettings(
+            control_rate=1.0 / (n_sub * sim.timestep),
+            future_stamp_tolerance=execution.settings.future_stamp_tolerance,
+        ),
+        ik=ik,
+    )
     pending = sorted(events, key=lambda e: e[0])
     run, ticks = SimulationRun(result=None), [] if measure_ticks else None
     frames = _Frames(sim, frame_every, frame_size, run.frames)
     _sense(loop, sim, tracker, sim.time)
     loop.begin(execution, sim.time)
+    _drive(loop, sim, execution, tracker, pending, run, frames, ticks, n_sub, max_time, on_tick)
+    return _settle_and_finish(sim, execution, run, frames, ticks, n_sub, settle_after)
+
+
+def _drive(loop, sim, execution, tracker, pending, run, frames, ticks, n_sub, max_time, on_tick):
+    """Control periods until the loop ends (or ``max_time`` [s] of simulated time passes): the
+    due events, the state and observations into the loop, its command out, the physics on."""
     t0 = sim.time
     while True:
         now = sim.time
@@ -163,12 +208,17 @@ def run_in_simulation(sim, segments: Sequence[ExecutionSegment], *, ik=None,
         sim.step(n_sub)
         if out.ended is not None:
             break
+
+
+def _settle_and_finish(sim, execution, run, frames, ticks, n_sub, settle_after) -> SimulationRun:
+    """``settle_after`` [s] more of simulated time (holding still, so that things come to
+    rest), then the run's result and tick times (``ticks`` is None unless measured)."""
     end = sim.time + settle_after  # hold still and let things come to rest
     while sim.time < end:
         frames.take(sim.time)
         sim.step(n_sub)
     run.result = execution.result(sim.time, *sim.end_effector_pose())
-    run.tick_times = np.array(ticks) if measure_ticks else None
+    run.tick_times = np.array(ticks) if ticks is not None else None
     return run
 
 
@@ -180,8 +230,13 @@ def _sense(loop: ControlLoop, sim, tracker: SimulatedTracker, now: float) -> Non
     for stamp, poses in tracker.poll(now, sim.object_poses):
         names = list(poses)
         if names:
-            loop.on_objects(names, np.array([poses[n][0] for n in names]),
-                            np.array([poses[n][1] for n in names]), stamp, now)
+            loop.on_objects(
+                names,
+                np.array([poses[n][0] for n in names]),
+                np.array([poses[n][1] for n in names]),
+                stamp,
+                now,
+            )
 
 
 def _command(loop: ControlLoop, sim, now: float, ticks: list | None) -> LoopOutput:

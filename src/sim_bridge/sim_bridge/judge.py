@@ -3,6 +3,7 @@
 Pure functions of object poses (position [m], quaternion **wxyz**), so the in-process trials and
 the ROS demo (ground-truth poses from ``/sim/object_poses``) judge alike.
 """
+
 from __future__ import annotations
 
 import mujoco
@@ -50,12 +51,16 @@ def can_pours_into_cup(can_pose, cup_pose, can: ObjectSpec = CAN, cup: ObjectSpe
     (can_p, can_q), (cup_p, cup_q) = can_pose, cup_pose
     up = up_axis(can_q)
     mouth = _in_cup_frame(np.asarray(can_p, float) + up * can.height, cup_p, cup_q)
-    return bool(up[2] < np.cos(np.radians(POUR_TILT_DEG)) and mouth[2] > cup.height
-                and np.hypot(mouth[0], mouth[1]) < cup.inner_radius + POUR_MARGIN)
+    return bool(
+        up[2] < np.cos(np.radians(POUR_TILT_DEG))
+        and mouth[2] > cup.height
+        and np.hypot(mouth[0], mouth[1]) < cup.inner_radius + POUR_MARGIN
+    )
 
 
 def can_upright_on_table(can_pose) -> bool:
-    """Whether the can stands on the table (base within 1 cm of z = 0), tilted less than ~18 deg."""
+    """Whether the can stands on the table (base within 1 cm of z = 0), tilted less than
+    ~18 deg."""
     can_p, can_q = can_pose
     return bool(up_axis(can_q)[2] > 0.95 and abs(can_p[2]) < 0.01)
 
@@ -86,4 +91,3 @@ class TaskJudge:
             return inside, {"can_in_cup": inside}
         upright = can_upright_on_table(final_poses["can"])
         return self.poured and upright, {"tilted_over_cup": self.poured, "upright_at_end": upright}
-

@@ -99,16 +99,25 @@ class CartesianDriver:
             return np.zeros(3)
         # First-order low-pass filtered noise (about 5 Hz bandwidth), stationary std = tremor.
         a = np.exp(-2 * np.pi * 5.0 * self.ik_period)
-        self._tremor_state = a * self._tremor_state + np.sqrt(1 - a * a) * self.rng.normal(0, self.tremor, 3)
+        self._tremor_state = a * self._tremor_state + np.sqrt(1 - a * a) * self.rng.normal(
+            0, self.tremor, 3
+        )
         return self._tremor_state
 
-    def _go(self, position: np.ndarray, quaternion: np.ndarray,
-            gripper_width: float | None = None) -> None:
+    def _go(
+        self, position: np.ndarray, quaternion: np.ndarray, gripper_width: float | None = None
+    ) -> None:
         """Solve IK for the pose (position [m], quaternion wxyz) and ramp the command there over
         one IK period."""
-        q_new = self.ik.solve(position, quaternion, self.q, max_iterations=100,
-                              position_tolerance=1e-8, orientation_tolerance=1e-8,
-                              posture_gain=0.0)
+        q_new = self.ik.solve(
+            position,
+            quaternion,
+            self.q,
+            max_iterations=100,
+            position_tolerance=1e-8,
+            orientation_tolerance=1e-8,
+            posture_gain=0.0,
+        )
         q_old = self.q
         for k in range(1, self.controls_per_ik + 1):
             self.sim.set_arm_command(q_old + (k / self.controls_per_ik) * (q_new - q_old))
@@ -137,7 +146,8 @@ class CartesianDriver:
             self._go(self.position + self._tremor(), self.quaternion)
 
     def gripper_to(self, width: float, duration: float) -> None:
-        """Move the gripper target to ``width`` [m] with a minimum-jerk profile, holding the pose."""
+        """Move the gripper target to ``width`` [m] with a minimum-jerk profile, holding the
+        pose."""
         w0 = self.sim.gripper_command()
         n = max(1, int(round(duration / self.ik_period)))
         for i in range(1, n + 1):

@@ -29,7 +29,9 @@ class FrameRecorder:
         Camera of the scene: ``"overview"`` or ``"front"``.
     """
 
-    def __init__(self, period: float = 0.1, width: int = 480, height: int = 360, camera: str = "overview"):
+    def __init__(
+        self, period: float = 0.1, width: int = 480, height: int = 360, camera: str = "overview"
+    ):
         self.period = float(period)
         self.width, self.height, self.camera = int(width), int(height), camera
         self.frames: list = []
@@ -66,7 +68,14 @@ def save_gif(frames, path: str, fps: float = 10.0) -> str:
         raise ValueError("frames must not be empty")
     images = [Image.fromarray(np.asarray(f, dtype=np.uint8)) for f in frames]
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0, optimize=True)
+    images[0].save(
+        path,
+        save_all=True,
+        append_images=images[1:],
+        duration=int(1000 / fps),
+        loop=0,
+        optimize=True,
+    )
     return path
 
 
@@ -81,12 +90,16 @@ def main(argv=None) -> int:
     """Console script ``render_run``: film a teacher demonstration to PNG frames and a GIF."""
     parser = argparse.ArgumentParser(
         prog="render_run",
-        description="Film a scripted demonstration offscreen (MUJOCO_GL=egl) to PNG frames and a GIF.",
+        description=(
+            "Film a scripted demonstration offscreen (MUJOCO_GL=egl) to PNG frames and a GIF."
+        ),
     )
     parser.add_argument("--task", choices=("coke_in_cup", "pouring"), default="coke_in_cup")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True, help="output directory (frames/ and <task>.gif)")
-    parser.add_argument("--fps", type=float, default=10.0, help="frames per second of simulated time")
+    parser.add_argument(
+        "--fps", type=float, default=10.0, help="frames per second of simulated time"
+    )
     parser.add_argument("--camera", default="overview", choices=("overview", "front"))
     parser.add_argument("--size", default="480x360", help="WIDTHxHEIGHT in pixels")
     args = parser.parse_args(argv)

@@ -1,6 +1,7 @@
 """Robot model files: an arm with its gripper, composed from robosuite's MJCF assets.
 
-The robots and their data are :data:`dmp_lfd.kinematics.robots.ROBOTS`. :func:`model_path` writes one MJCF file per robot (arm + gripper, position servos, gravity
+The robots and their data are :data:`dmp_lfd.kinematics.robots.ROBOTS`. :func:`model_path`
+writes one MJCF file per robot (arm + gripper, position servos, gravity
 compensation) into a cache directory. The same file is loaded by MuJoCo (inside the scene, see
 :mod:`sim_bridge.scene`) and by ``pinocchio.buildModelFromMJCF``, so controller and simulator
 share their kinematics.
@@ -120,8 +121,9 @@ def build_robot_spec(robot: str):
         arm.joint(joint).armature = 0.05
     lo, hi = sorted(info.gripper_coordinate_range)
     for joint, sign in zip(info.gripper_actuated_joints, info.gripper_actuator_sign):
-        act = _position_servo(arm, mujoco, joint, info.gripper_kp, info.gripper_kv,
-                              info.gripper_force_limit)
+        act = _position_servo(
+            arm, mujoco, joint, info.gripper_kp, info.gripper_kv, info.gripper_force_limit
+        )
         act.ctrllimited = 1
         act.ctrlrange = sorted([sign * lo, sign * hi])
     # Marker sites of the gripper file stay out of the pictures (group 4 is hidden by default).
@@ -169,4 +171,3 @@ def model_path(robot: str) -> str:
             handle.write(xml)
         os.replace(tmp, path)
     return path
-

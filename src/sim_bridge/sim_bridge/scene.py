@@ -171,9 +171,15 @@ def build_scene_spec(robot: str, scene: SceneConfig | None = None):
     spec.visual.global_.offheight = 960
     world = spec.worldbody
 
-    world.add_light(name="sun", pos=[0.5, -0.5, 2.0], dir=[-0.2, 0.3, -1.0], diffuse=[0.8, 0.8, 0.8])
-    world.add_light(name="fill", pos=[-0.5, 1.0, 1.5], dir=[0.3, -0.5, -1.0], diffuse=[0.3, 0.3, 0.3])
-    world.add_geom(name="floor", type=0, size=[3, 3, 0.1], pos=[0, 0, -0.75], rgba=[0.55, 0.55, 0.5, 1])
+    world.add_light(
+        name="sun", pos=[0.5, -0.5, 2.0], dir=[-0.2, 0.3, -1.0], diffuse=[0.8, 0.8, 0.8]
+    )
+    world.add_light(
+        name="fill", pos=[-0.5, 1.0, 1.5], dir=[0.3, -0.5, -1.0], diffuse=[0.3, 0.3, 0.3]
+    )
+    world.add_geom(
+        name="floor", type=0, size=[3, 3, 0.1], pos=[0, 0, -0.75], rgba=[0.55, 0.55, 0.5, 1]
+    )
     world.add_geom(
         name="table",
         type=6,
@@ -184,7 +190,9 @@ def build_scene_spec(robot: str, scene: SceneConfig | None = None):
         contype=1,
         conaffinity=3,
     )
-    world.add_camera(name="overview", pos=[1.45, -1.1, 0.85], xyaxes=[0.6, 0.8, 0, -0.3, 0.22, 0.93])
+    world.add_camera(
+        name="overview", pos=[1.45, -1.1, 0.85], xyaxes=[0.6, 0.8, 0, -0.3, 0.22, 0.93]
+    )
     world.add_camera(name="front", pos=[1.4, 0.0, 0.45], xyaxes=[0, 1, 0, -0.3, 0, 1])
 
     # The robot comes from the very file Pinocchio loads, so both see the same numbers.

@@ -50,7 +50,8 @@ class SerializedMessage:
 
     @classmethod
     def from_message(cls, msg, stamp) -> "SerializedMessage":
-        """Serialize the rclpy message ``msg``; ``stamp`` (e.g. ``msg.header.stamp``) is set to the marker."""
+        """Serialize the rclpy message ``msg``; ``stamp`` (e.g. ``msg.header.stamp``) is set to
+        the marker."""
         from rclpy.serialization import serialize_message
 
         stamp.sec, stamp.nanosec = STAMP_MARKER
@@ -63,7 +64,8 @@ class SerializedMessage:
         return offset
 
     def view(self, markers) -> np.ndarray:
-        """A writable float64 view of the serialized bytes where the ``markers`` values sit, in order."""
+        """A writable float64 view of the serialized bytes where the ``markers`` values sit, in
+        order."""
         dtype = np.dtype(self._order + "f8")
         values = np.asarray(markers, dtype=dtype)
         if values.size == 0:

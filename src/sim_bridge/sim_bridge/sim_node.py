@@ -32,21 +32,20 @@ from dataclasses import dataclass, field
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
-
-from lfd_msgs.msg import SceneObject, TrackedObjects
-from lfd_msgs.srv import MoveObject, ResetScene
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from dmp_lfd.io.conversions import pose_from_msg, stamp_fields_from_seconds, xyzw_from_wxyz
+from dmp_lfd.kinematics.robots import ROBOTS
 from dmp_lfd.ros.parameters import declare_settings
 from dmp_lfd.ros.run import run_node
 from dmp_lfd.ros.wait_loop import WaitLoop, loop_node
 from dmp_lfd.settings import spec
+from lfd_msgs.msg import SceneObject, TrackedObjects
+from lfd_msgs.srv import MoveObject, ResetScene
 
-from dmp_lfd.kinematics.robots import ROBOTS
 from .scene import SceneConfig
 from .serialized import SerializedMessage, marker_doubles
 from .simulation import Simulation
@@ -63,28 +62,54 @@ MAX_LAG = 0.25  # [s] of wall time behind which the backlog is dropped (times th
 class SimNodeSettings:
     """The parameters of ``sim_node`` (see the module docstring)."""
 
-    robot: str = field(default="panda", metadata=spec(
-        "Arm + gripper: 'ur5e' (2F-140) or 'panda' (Franka hand)", choices=tuple(ROBOTS)))
-    arm_controller: str = field(default="arm_controller", metadata=spec(
-        "Arm commands arrive on /<arm_controller>/commands"))
-    can_position: tuple = field(default=(0.45, -0.15), metadata=spec(
-        "Can base centre (x, y) on the table, world frame", "m"))
-    cup_position: tuple = field(default=(0.40, 0.15), metadata=spec(
-        "Cup base centre (x, y) on the table, world frame", "m"))
-    joint_state_rate: float = field(default=500.0, metadata=spec(
-        "Rate of /joint_states, /gripper_width and /clock in simulated time", "Hz", 1.0, 1000.0))
-    object_pose_rate: float = field(default=100.0, metadata=spec(
-        "Rate of /sim/object_poses in simulated time", "Hz", 1.0, 1000.0))
-    real_time_factor: float = field(default=1.0, metadata=spec(
-        "Simulated seconds per wall-clock second; 0 = as fast as possible", "1", 0.0, 100.0))
-    timestep: float = field(default=0.001, metadata=spec(
-        "Physics timestep", "s", 0.0002, 0.005))
-    pacing_period: float = field(default=0.0, metadata=spec(
-        "Wall-clock period of the pacing timer; 0 = one /joint_states period at the real-time "
-        "factor (at least 1 ms), so /clock arrives sample by sample, not in bursts",
-        "s", 0.0, 0.05))
-    seed: int = field(default=0, metadata=spec(
-        "Seed of the simulation's random generator", "1", 0, 2**31 - 1))
+    robot: str = field(
+        default="panda",
+        metadata=spec(
+            "Arm + gripper: 'ur5e' (2F-140) or 'panda' (Franka hand)", choices=tuple(ROBOTS)
+        ),
+    )
+    arm_controller: str = field(
+        default="arm_controller",
+        metadata=spec("Arm commands arrive on /<arm_controller>/commands"),
+    )
+    can_position: tuple = field(
+        default=(0.45, -0.15),
+        metadata=spec("Can base centre (x, y) on the table, world frame", "m"),
+    )
+    cup_position: tuple = field(
+        default=(0.40, 0.15),
+        metadata=spec("Cup base centre (x, y) on the table, world frame", "m"),
+    )
+    joint_state_rate: float = field(
+        default=500.0,
+        metadata=spec(
+            "Rate of /joint_states, /gripper_width and /clock in simulated time", "Hz", 1.0, 1000.0
+        ),
+    )
+    object_pose_rate: float = field(
+        default=100.0,
+        metadata=spec("Rate of /sim/object_poses in simulated time", "Hz", 1.0, 1000.0),
+    )
+    real_time_factor: float = field(
+        default=1.0,
+        metadata=spec(
+            "Simulated seconds per wall-clock second; 0 = as fast as possible", "1", 0.0, 100.0
+        ),
+    )
+    timestep: float = field(default=0.001, metadata=spec("Physics timestep", "s", 0.0002, 0.005))
+    pacing_period: float = field(
+        default=0.0,
+        metadata=spec(
+            "Wall-clock period of the pacing timer; 0 = one /joint_states period at the real-time "
+            "factor (at least 1 ms), so /clock arrives sample by sample, not in bursts",
+            "s",
+            0.0,
+            0.05,
+        ),
+    )
+    seed: int = field(
+        default=0, metadata=spec("Seed of the simulation's random generator", "1", 0, 2**31 - 1)
+    )
 
 
 def _pacing_period(settings: SimNodeSettings) -> float:
@@ -101,10 +126,14 @@ class _Samples:
         self.capacity = capacity
         self.count = 0
         self.time = np.zeros(capacity)
-        self.position, self.velocity, self.effort = (np.zeros((capacity, n_joints)) for _ in range(3))
+        self.position, self.velocity, self.effort = (
+            np.zeros((capacity, n_joints)) for _ in range(3)
+        )
         self.width = np.zeros(capacity)
         self.objects_due = np.zeros(capacity, dtype=bool)
-        self.object_poses = np.zeros((capacity, n_objects, 7))  # position x y z, quaternion x y z w
+        self.object_poses = np.zeros(
+            (capacity, n_objects, 7)
+        )  # position x y z, quaternion x y z w
 
     def full(self) -> bool:
         return self.count == self.capacity
@@ -131,8 +160,9 @@ class SimNode(Node):
         self.joint_state_rate = own.joint_state_rate
         self.object_pose_rate = own.object_pose_rate
         self.real_time_factor = own.real_time_factor
-        scene = SceneConfig(can_position=own.can_position, cup_position=own.cup_position,
-                            timestep=own.timestep)
+        scene = SceneConfig(
+            can_position=own.can_position, cup_position=own.cup_position, timestep=own.timestep
+        )
         self.sim = Simulation(own.robot, scene=scene, seed=own.seed)
         self.n_arm = len(self.sim.info.arm_joint_names)
         self._dt = dt = self.sim.timestep
@@ -141,7 +171,9 @@ class SimNode(Node):
         self._step_count = 0
         self._next_objects = 0.0
 
-        reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+        reliable = QoSProfile(
+            depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST
+        )
         self.pub_joints = self.create_publisher(JointState, "/joint_states", reliable)
         self.pub_width = self.create_publisher(JointState, "/gripper_width", reliable)
         self.pub_clock = self.create_publisher(ClockMsg, "/clock", reliable)
@@ -151,8 +183,9 @@ class SimNode(Node):
         # executor cost a callback); the services stay here and share the simulation under a lock.
         self._loop_node = loop_node(self)
         self._sim_lock = threading.Lock()
-        self._loop_node.create_subscription(Float64MultiArray, f"/{own.arm_controller}/commands",
-                                            self._on_arm_command, 10)
+        self._loop_node.create_subscription(
+            Float64MultiArray, f"/{own.arm_controller}/commands", self._on_arm_command, 10
+        )
         self._loop_node.create_subscription(
             Float64MultiArray, "/gripper_controller/commands", self._on_gripper_command, 10
         )
@@ -188,7 +221,8 @@ class SimNode(Node):
     def _on_arm_command(self, msg: Float64MultiArray) -> None:
         if len(msg.data) != self.n_arm:
             self.get_logger().warn(
-                f"arm command needs {self.n_arm} values (order of /joint_states), got {len(msg.data)}",
+                f"arm command needs {self.n_arm} values (order of /joint_states), "
+                f"got {len(msg.data)}",
                 throttle_duration_sec=1.0,
             )
             return
@@ -200,7 +234,9 @@ class SimNode(Node):
     @_holding_sim_lock
     def _on_gripper_command(self, msg: Float64MultiArray) -> None:
         if len(msg.data) != 1 or not np.isfinite(msg.data[0]):
-            self.get_logger().warn("gripper command needs one finite value (opening [m])", throttle_duration_sec=1.0)
+            self.get_logger().warn(
+                "gripper command needs one finite value (opening [m])", throttle_duration_sec=1.0
+            )
             return
         self.sim.set_gripper_command(float(msg.data[0]))
 
@@ -229,12 +265,17 @@ class SimNode(Node):
             response.success, response.message = False, str(err)
             return response
         response.success = True
-        response.message = f"moving {request.name} over {request.duration:g} s" if request.duration > 0 else "teleported"
+        response.message = (
+            f"moving {request.name} over {request.duration:g} s"
+            if request.duration > 0
+            else "teleported"
+        )
         return response
 
     @_holding_sim_lock
     def _on_tick(self) -> None:
-        """Advance the simulation to where the wall clock says it should be, publishing on the way."""
+        """Advance the simulation to where the wall clock says it should be, publishing on the
+        way."""
         now = time.monotonic()
         if self._wall_origin is None:
             self._wall_origin, self._sim_origin = now, self.sim.time
@@ -255,7 +296,8 @@ class SimNode(Node):
 
         while self.context.ok() and behind():
             # Simulate a batch of publish periods, then publish their samples: physics and
-            # publishing each keep their data in the cache (measured: ~15 % faster than alternating).
+            # publishing each keep their data in the cache (measured: ~15 % faster than
+            # alternating).
             while behind() and not self._samples.full():
                 n = self._steps_per_publish - (self._step_count % self._steps_per_publish)
                 self.sim.step(n)
@@ -265,13 +307,16 @@ class SimNode(Node):
 
     # ------------------------------------------------------------ publishing
     def _build_messages(self) -> None:
-        """Serialize the published messages once; each sample patches stamps and values in place."""
+        """Serialize the published messages once; each sample patches stamps and values in
+        place."""
         clock = ClockMsg()
         self._clock = SerializedMessage.from_message(clock, clock.clock)
 
         names = list(self.sim.joint_names)
         joints = JointState(name=names)
-        joints.position, joints.velocity, joints.effort = (marker_doubles(len(names)) for _ in range(3))
+        joints.position, joints.velocity, joints.effort = (
+            marker_doubles(len(names)) for _ in range(3)
+        )
         self._joints = SerializedMessage.from_message(joints, joints.header.stamp)
         self._position = self._joints.view(joints.position)
         self._velocity = self._joints.view(joints.velocity)

@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from dmp_lfd.kinematics.robots import ROBOTS, RobotInfo
+
 from . import judge
 from .scene import SceneConfig, build_scene_spec
 
@@ -32,7 +33,9 @@ def _slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
 def _index(addresses: np.ndarray):
     """``addresses`` as a slice when they are consecutive (indexing with it is cheaper)."""
     addresses = np.asarray(addresses)
-    if addresses.size and np.array_equal(addresses, np.arange(addresses[0], addresses[0] + addresses.size)):
+    if addresses.size and np.array_equal(
+        addresses, np.arange(addresses[0], addresses[0] + addresses.size)
+    ):
         return slice(int(addresses[0]), int(addresses[0]) + addresses.size)
     return addresses
 
@@ -54,7 +57,11 @@ class _Move:
         self.p0, self.q0, self.p1, self.q1 = p0, q0, p1, q1
 
     def pose(self, t: float):
-        s = 1.0 if self.duration <= 0 else min(max((t - self.start_time) / self.duration, 0.0), 1.0)
+        s = (
+            1.0
+            if self.duration <= 0
+            else min(max((t - self.start_time) / self.duration, 0.0), 1.0)
+        )
         return self.p0 + s * (self.p1 - self.p0), _slerp(self.q0, self.q1, s), s >= 1.0
 
 
@@ -115,7 +122,9 @@ class Simulation:
         # Where the arm and gripper joint states sit (read at every published sample).
         self._joint_q = _index(np.concatenate([self._arm_qadr, self._grip_qadr]))
         self._joint_v = _index(np.concatenate([self._arm_vadr, self._grip_vadr]))
-        self._arm_act = np.array([m.actuator(p + f"{n}_position").id for n in info.arm_joint_names])
+        self._arm_act = np.array(
+            [m.actuator(p + f"{n}_position").id for n in info.arm_joint_names]
+        )
         self._grip_act = np.array(
             [m.actuator(p + f"{n}_position").id for n in info.gripper_actuated_joints]
         )
@@ -164,7 +173,11 @@ class Simulation:
     def _width_inputs(self, d):
         """Views into ``d`` of both pad positions and the tool's y axis (closing direction)."""
         pad_a, pad_b = self._pads
-        return d.geom_xpos[pad_a], d.geom_xpos[pad_b], d.xmat[self._tcp, 1::3]  # column 1 of the rotation
+        return (
+            d.geom_xpos[pad_a],
+            d.geom_xpos[pad_b],
+            d.xmat[self._tcp, 1::3],
+        )  # column 1 of the rotation
 
     def _width_from(self, d) -> float:
         return self._pad_opening(*self._width_inputs(d))
@@ -189,7 +202,8 @@ class Simulation:
         return self.info.joint_names
 
     def arm_joint_positions(self) -> np.ndarray:
-        """Arm joint positions [rad], shape (n_arm,), in ``ROBOTS[robot].arm_joint_names`` order."""
+        """Arm joint positions [rad], shape (n_arm,), in ``ROBOTS[robot].arm_joint_names``
+        order."""
         return self.data.qpos[self._arm_qadr].copy()
 
     def arm_joint_velocities(self) -> np.ndarray:
@@ -244,14 +258,16 @@ class Simulation:
     def can_in_cup(self) -> bool:
         """Whether the can's centre is inside the cup: within its inner radius, below its rim."""
         poses = self.object_poses()
-        return judge.can_in_cup(poses["can"], poses["cup"], self.scene.objects["can"],
-                                self.scene.objects["cup"])
+        return judge.can_in_cup(
+            poses["can"], poses["cup"], self.scene.objects["can"], self.scene.objects["cup"]
+        )
 
     def can_pours_into_cup(self) -> bool:
         """Whether the can is tilted over the cup with its mouth above the opening, now."""
         poses = self.object_poses()
-        return judge.can_pours_into_cup(poses["can"], poses["cup"], self.scene.objects["can"],
-                                        self.scene.objects["cup"])
+        return judge.can_pours_into_cup(
+            poses["can"], poses["cup"], self.scene.objects["can"], self.scene.objects["cup"]
+        )
 
     # --------------------------------------------------------------- commands
     def set_arm_command(self, q) -> None:
@@ -282,7 +298,9 @@ class Simulation:
         width = float(width)
         if not np.isfinite(width):
             raise ValueError("width must be finite")
-        self._gripper_target = float(np.clip(width, self.gripper_closed_width, self.gripper_open_width))
+        self._gripper_target = float(
+            np.clip(width, self.gripper_closed_width, self.gripper_open_width)
+        )
         c = float(np.interp(self._gripper_target, self._cal_width, self._cal_coord))
         self.data.ctrl[self._grip_act] = np.array(self.info.gripper_actuator_sign) * c
 
@@ -290,7 +308,9 @@ class Simulation:
         """Current target opening [m]."""
         return self._gripper_target
 
-    def move_object(self, name: str, position, quaternion_wxyz=None, duration: float = 0.0) -> None:
+    def move_object(
+        self, name: str, position, quaternion_wxyz=None, duration: float = 0.0
+    ) -> None:
         """Teleport an object, or push it along a straight line over ``duration`` [s].
 
         While pushed, the object follows the line kinematically (whatever it hits is pushed);
@@ -347,7 +367,9 @@ class Simulation:
         """
         q = np.asarray(joint_positions, dtype=float)
         if q.shape != (len(self.joint_names),):
-            raise ValueError(f"joint_positions needs {len(self.joint_names)} values, got {q.shape}")
+            raise ValueError(
+                f"joint_positions needs {len(self.joint_names)} values, got {q.shape}"
+            )
         self.data.qpos[self._arm_qadr] = q[: self._n_arm]
         self.data.qpos[self._grip_qadr] = q[self._n_arm :]
         self.data.qvel[:] = 0.0
@@ -419,7 +441,9 @@ class Simulation:
         if arm_configuration is not None:
             q = np.asarray(arm_configuration, dtype=float).reshape(-1)
             if q.shape != self._initial_arm.shape:
-                raise ValueError(f"arm_configuration must have shape {self._initial_arm.shape}, got {q.shape}")
+                raise ValueError(
+                    f"arm_configuration must have shape {self._initial_arm.shape}, got {q.shape}"
+                )
             self._initial_arm = q
         mj.mj_resetData(m, d)
         self._moves.clear()
@@ -445,7 +469,10 @@ class Simulation:
             (height, width, 3) uint8 RGB image.
         """
         mj = self._mj
-        if self._renderer is None or (self._renderer.width, self._renderer.height) != (width, height):
+        if self._renderer is None or (self._renderer.width, self._renderer.height) != (
+            width,
+            height,
+        ):
             if self._renderer is not None:
                 self._renderer.close()
             self._renderer = mj.Renderer(self.model, height=height, width=width)

@@ -11,12 +11,14 @@ Tasks (thesis section 4.2):
 ``coke_in_cup``
     grasp the can, put it near the cup, release, grasp it again, release it over the cup, go home.
 ``pouring``
-    grasp the can, move it over the cup, roll to pour, roll back, put the can back, release, go home.
+    grasp the can, move it over the cup, roll to pour, roll back, put the can back, release, go
+    home.
 
 Grasps are from above (tool z down, fingers closing along the world y axis); the pouring roll is
 a rotation about the tool's x axis (horizontal, perpendicular to the fingers' closing direction).
-So its demonstrations are learned with ``roll_axis`` :data:`ROLL_AXIS` (``learn_cli --roll-axis 0``,
-the learning node's ``roll_axis`` parameter), not the default z (the approach axis of a side grasp).
+So its demonstrations are learned with ``roll_axis`` :data:`ROLL_AXIS`
+(``learn_cli --roll-axis 0``, the learning node's ``roll_axis`` parameter), not the default z (the
+approach axis of a side grasp).
 """
 
 from __future__ import annotations
@@ -30,11 +32,12 @@ import sys
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from . import judge
-from .motion import CartesianDriver
 from dmp_lfd.io.bags import DemonstrationBagWriter
 from dmp_lfd.kinematics.robots import TOOL_DOWN
 from dmp_lfd.transforms import quaternion_from_matrix
+
+from . import judge
+from .motion import CartesianDriver
 from .scene import SceneConfig
 from .simulation import Simulation
 from .tracking import ObjectTracker, TrackerConfig
@@ -93,7 +96,9 @@ class _Recorder:
         self.sim = sim
         self.joint_period = 1.0 / config.joint_state_rate
         self.tracking_period = 1.0 / config.tracking_rate
-        self.tracker = ObjectTracker(TrackerConfig(noise_std=config.tracking_noise, seed=int(rng.integers(2**31))))
+        self.tracker = ObjectTracker(
+            TrackerConfig(noise_std=config.tracking_noise, seed=int(rng.integers(2**31)))
+        )
         self.joints, self.widths, self.objects = [], [], []
         self._next_joint = sim.time
         self._next_track = sim.time
@@ -101,7 +106,9 @@ class _Recorder:
     def __call__(self, sim: Simulation) -> None:
         t = sim.time
         if t + 1e-9 >= self._next_joint:
-            self.joints.append((t, sim.joint_positions(), sim.joint_velocities(), sim.joint_efforts()))
+            self.joints.append(
+                (t, sim.joint_positions(), sim.joint_velocities(), sim.joint_efforts())
+            )
             self.widths.append((t, sim.gripper_width()))
             self._next_joint += self.joint_period
         self.tracker.observe(t, sim.object_poses())
@@ -124,7 +131,9 @@ class _Script:
         return self.sim.time
 
     def event(self, kind: str, obj: str, t: float | None = None, **extra) -> None:
-        self.events.append(dict(kind=kind, object=obj, t_sim=self.t() if t is None else t, **extra))
+        self.events.append(
+            dict(kind=kind, object=obj, t_sim=self.t() if t is None else t, **extra)
+        )
 
     def move(self, position, duration, rotation=TOOL_DOWN):
         """Move the tool to ``position`` (3,) [m] with the orientation ``rotation`` (3, 3)."""
@@ -319,7 +328,9 @@ def record_demonstration(task: str, seed: int, out_dir: str, config: TeacherConf
         robot=sim.robot,
         end_effector_frame=sim.info.end_effector_frame,
         speed=speed,
-        success=bool(sim.can_in_cup()) if task == "coke_in_cup" else judge.can_upright_on_table(sim.object_poses()["can"]),
+        success=bool(sim.can_in_cup())
+        if task == "coke_in_cup"
+        else judge.can_upright_on_table(sim.object_poses()["can"]),
         duration=rel(rec.joints[-1][0]),
         time_origin="first /joint_states sample",
         bag=os.path.basename(bag_path),
@@ -344,38 +355,59 @@ def record_demonstration(task: str, seed: int, out_dir: str, config: TeacherConf
 
 def _poses_json(poses: dict) -> dict:
     return {
-        name: {"position": [round(float(v), 6) for v in p], "quaternion_wxyz": [round(float(v), 6) for v in q]}
+        name: {
+            "position": [round(float(v), 6) for v in p],
+            "quaternion_wxyz": [round(float(v), 6) for v in q],
+        }
         for name, (p, q) in poses.items()
     }
 
 
 def main(argv=None) -> int:
-    """Console script ``record_demo``; its bags are learned with ``--roll-axis`` :data:`ROLL_AXIS`."""
+    """Console script ``record_demo``; its bags are learned with ``--roll-axis``
+    :data:`ROLL_AXIS`."""
     parser = argparse.ArgumentParser(
         prog="record_demo",
         description=(
-            "Perform one of the thesis's tasks with a scripted kinesthetic teacher on the simulated "
-            "UR5e and record it: a rosbag2 MCAP bag of /joint_states (500 Hz), /gripper_width and "
-            "/tracked_objects (30 Hz), as `ros2 bag record` would, plus OUT/<task>_seed<N>.json "
-            "with the true event times [s] from the first joint-state sample. The teacher grasps "
+            "Perform one of the thesis's tasks with a scripted kinesthetic teacher on the "
+            "simulated UR5e and record it: a rosbag2 MCAP bag of /joint_states (500 Hz), "
+            "/gripper_width and /tracked_objects (30 Hz), as `ros2 bag record` would, plus "
+            "OUT/<task>_seed<N>.json with the true event times [s] from the first joint-state "
+            "sample. The teacher grasps "
             f"from above and pours by rolling about the tool's x axis: learn its bags with "
             f"--roll-axis {ROLL_AXIS} (learn_dmp_lfd parameter roll_axis:={ROLL_AXIS})."
         ),
-        epilog=("Example: record_demo --task pouring --seed 3 --out demos/ && "
-                f"learn_cli demos/pouring_seed3 --robot ur5e --ee-frame tcp --roll-axis {ROLL_AXIS} "
-                "--out tasks/"),
+        epilog=(
+            "Example: record_demo --task pouring --seed 3 --out demos/ && "
+            f"learn_cli demos/pouring_seed3 --robot ur5e --ee-frame tcp --roll-axis {ROLL_AXIS} "
+            "--out tasks/"
+        ),
     )
-    parser.add_argument("--task", choices=TASKS, required=True, help="coke_in_cup or pouring (thesis 4.2)")
-    parser.add_argument("--seed", type=int, default=0, help="seeds placement, speed, tremor, noise (default 0)")
+    parser.add_argument(
+        "--task", choices=TASKS, required=True, help="coke_in_cup or pouring (thesis 4.2)"
+    )
+    parser.add_argument(
+        "--seed", type=int, default=0, help="seeds placement, speed, tremor, noise (default 0)"
+    )
     parser.add_argument("--out", required=True, help="output directory (bag: OUT/<task>_seed<N>/)")
-    parser.add_argument("--tremor", type=float, default=0.0005, help="hand tremor std [m] (default 0.0005)")
-    parser.add_argument("--noise", type=float, default=0.001, help="tracked position noise std [m] (default 0.001)")
+    parser.add_argument(
+        "--tremor", type=float, default=0.0005, help="hand tremor std [m] (default 0.0005)"
+    )
+    parser.add_argument(
+        "--noise", type=float, default=0.001, help="tracked position noise std [m] (default 0.001)"
+    )
     args = parser.parse_args(argv)
     bag_path, truth = record_demonstration(
-        args.task, args.seed, args.out, TeacherConfig(tremor=args.tremor, tracking_noise=args.noise)
+        args.task,
+        args.seed,
+        args.out,
+        TeacherConfig(tremor=args.tremor, tracking_noise=args.noise),
     )
     print(f"bag: {bag_path}")
-    print(f"ground truth: {bag_path}.json ({len(truth['events'])} events, success={truth['success']})")
+    print(
+        f"ground truth: {bag_path}.json ({len(truth['events'])} events, "
+        f"success={truth['success']})"
+    )
     for e in truth["events"]:
         print(f"  {e['t']:8.3f} s  {e['kind']:<15} {e['object']}")
     return 0 if truth["success"] else 1

@@ -18,13 +18,17 @@ from dataclasses import dataclass, field, replace
 
 from rclpy.node import Node
 
-from lfd_msgs.msg import SceneObject, TrackedObjects
-
-from dmp_lfd.io.conversions import (RclpyTypes, pose_from_msg, pose_msg_from_pose,
-                                   seconds_from_time, stamp_fields_from_seconds)
+from dmp_lfd.io.conversions import (
+    RclpyTypes,
+    pose_from_msg,
+    pose_msg_from_pose,
+    seconds_from_time,
+    stamp_fields_from_seconds,
+)
 from dmp_lfd.ros.parameters import declare_settings
 from dmp_lfd.ros.run import run_node
 from dmp_lfd.settings import spec
+from lfd_msgs.msg import SceneObject, TrackedObjects
 
 from .tracking import ObjectTracker, TrackerConfig, parse_hidden_windows
 
@@ -36,12 +40,18 @@ class TrackObjectSettings:
     """The node's own parameters (besides the numbers of
     :class:`~sim_bridge.tracking.TrackerConfig`)."""
 
-    objects: tuple = field(default=("can", "cup"), metadata=spec(
-        "Names of the objects to track (empty = all)"))
+    objects: tuple = field(
+        default=("can", "cup"), metadata=spec("Names of the objects to track (empty = all)")
+    )
     rate: float = field(default=30.0, metadata=spec("Publishing rate", "Hz", 0.1, 1000.0))
-    hidden_windows: tuple = field(default=(), metadata=spec(
-        "Objects hidden for a time window, 'name:start:end' in observation time", "s",
-        type=tuple[str, ...]))
+    hidden_windows: tuple = field(
+        default=(),
+        metadata=spec(
+            "Objects hidden for a time window, 'name:start:end' in observation time",
+            "s",
+            type=tuple[str, ...],
+        ),
+    )
 
 
 class TrackObjectNode(Node):
@@ -52,8 +62,13 @@ class TrackObjectNode(Node):
         own = self.node_settings = declare_settings(self, TrackObjectSettings)
         config = declare_settings(self, TrackerConfig)
         self.frame_id = "world"
-        self.tracker = ObjectTracker(replace(config, objects=list(own.objects) or None,
-                                             hidden=parse_hidden_windows(own.hidden_windows)))
+        self.tracker = ObjectTracker(
+            replace(
+                config,
+                objects=list(own.objects) or None,
+                hidden=parse_hidden_windows(own.hidden_windows),
+            )
+        )
         self._latest = None
         self.pub = self.create_publisher(TrackedObjects, "/tracked_objects", 10)
         self.create_subscription(TrackedObjects, "/sim/object_poses", self._on_truth, 10)

@@ -70,15 +70,18 @@ class TrackerConfig:
     """
 
     objects: list | None = None
-    noise_std: float = field(default=0.0, metadata=spec(
-        "Position noise standard deviation", "m", 0.0, 1.0))
-    latency: float = field(default=0.0, metadata=spec(
-        "Delay from observation to publication", "s", 0.0, 10.0))
-    dropout_probability: float = field(default=0.0, metadata=spec(
-        "Probability that an object is missing from one message", "1", 0.0, 1.0))
+    noise_std: float = field(
+        default=0.0, metadata=spec("Position noise standard deviation", "m", 0.0, 1.0)
+    )
+    latency: float = field(
+        default=0.0, metadata=spec("Delay from observation to publication", "s", 0.0, 10.0)
+    )
+    dropout_probability: float = field(
+        default=0.0,
+        metadata=spec("Probability that an object is missing from one message", "1", 0.0, 1.0),
+    )
     hidden: list = field(default_factory=list)
-    seed: int = field(default=0, metadata=spec(
-        "Seed of noise and drop-outs", "1", 0, 2**31 - 1))
+    seed: int = field(default=0, metadata=spec("Seed of noise and drop-outs", "1", 0, 2**31 - 1))
 
     def __post_init__(self):
         """Raise ``ValueError`` naming a field outside its spec
@@ -99,8 +102,11 @@ class ObjectTracker:
         self._buffer: deque = deque()
 
     def observe(self, t: float, poses: dict) -> None:
-        """Store the ground truth ``poses`` (name -> (position (3,), quaternion wxyz (4,))) at ``t`` [s]."""
-        self._buffer.append((float(t), {k: (np.array(p), np.array(q)) for k, (p, q) in poses.items()}))
+        """Store the ground truth ``poses`` (name -> (position (3,), quaternion wxyz (4,))) at
+        ``t`` [s]."""
+        self._buffer.append(
+            (float(t), {k: (np.array(p), np.array(q)) for k, (p, q) in poses.items()})
+        )
         # Keep what a sample might still need: everything newer than now - latency, plus one.
         horizon = float(t) - self.config.latency
         while len(self._buffer) > 1 and self._buffer[1][0] <= horizon:
@@ -112,9 +118,9 @@ class ObjectTracker:
         Returns
         -------
         tuple or None
-            ``(stamp, poses)``: the observation time [s] (``<= now - latency``) and the objects seen
-            then, name -> (position (3,), quaternion wxyz (4,)); None when nothing was observed
-            early enough.
+            ``(stamp, poses)``: the observation time [s] (``<= now - latency``) and the objects
+            seen then, name -> (position (3,), quaternion wxyz (4,)); None when nothing was
+            observed early enough.
         """
         horizon = float(now) - self.config.latency
         chosen = None

@@ -24,8 +24,16 @@ import numpy as np
 from dmp_lfd.kinematics.robots import ROBOTS
 from dmp_lfd.learning.segmentation import GripperAction
 
-__all__ = ["NOMINAL", "PUSH_CLEARANCE", "Scenario", "PushPlan", "sample_scenario",
-           "tool_distance", "run_in_process", "trial_record"]
+__all__ = [
+    "NOMINAL",
+    "PUSH_CLEARANCE",
+    "Scenario",
+    "PushPlan",
+    "sample_scenario",
+    "tool_distance",
+    "run_in_process",
+    "trial_record",
+]
 
 #: Nominal (can, cup) positions (x, y) [m] of each task's scene.
 NOMINAL = {"coke_in_cup": ((0.45, -0.15), (0.40, 0.15)), "pouring": ((0.45, -0.12), (0.42, 0.14))}
@@ -39,8 +47,9 @@ UNIT = np.array([1.0, 0.0, 0.0, 0.0])
 
 
 def tool_distance(tool, base, name: str):
-    """Distance [m] from tool position(s) ``tool`` (..., 3) to object ``name`` standing at ``base``:
-    to the nearest point of its axis, from the base to the rim (``sim_bridge.scene`` sizes)."""
+    """Distance [m] from tool position(s) ``tool`` (..., 3) to object ``name`` standing at
+    ``base``: to the nearest point of its axis, from the base to the rim (``sim_bridge.scene``
+    sizes)."""
     from sim_bridge.scene import CAN, CUP
 
     height = {"can": CAN.height, "cup": CUP.height}[name]
@@ -121,8 +130,9 @@ class PushPlan:
         p, q = poses[self.moved]
         reach = tool_distance(tool, p, self.moved)
         # Due at the drawn moment, or before it when the tool is about to come too close.
-        due = (segment_index != self.segment or phase < self.at_phase
-               or reach < PUSH_CLEARANCE + 0.03)
+        due = (
+            segment_index != self.segment or phase < self.at_phase or reach < PUSH_CLEARANCE + 0.03
+        )
         if not (due and reach > PUSH_CLEARANCE and now >= self.retry_at):
             return None
         other = poses["cup" if self.moved == "can" else "can"][0][:2]
@@ -171,12 +181,20 @@ def sample_scenario(task, task_name: str, robot: str, seed: int) -> Scenario:
     can, cup = _sample_scene(rng, task_name)
     home = np.array(ROBOTS[robot].home_configuration)
     start_q = home + rng.uniform(-START_RANGE, START_RANGE, home.size)
-    first_grasp = next((i for i, s in enumerate(task.segments)
-                        if s.reference_object == "can" and s.gripper_action == GripperAction.GRASP),
-                       None)
-    candidates = [i for i, s in enumerate(task.segments)
-                  if (s.reference_object == "cup" or s.held_object == "can")
-                  and _push_possible(task, i, "cup")]
+    first_grasp = next(
+        (
+            i
+            for i, s in enumerate(task.segments)
+            if s.reference_object == "can" and s.gripper_action == GripperAction.GRASP
+        ),
+        None,
+    )
+    candidates = [
+        i
+        for i, s in enumerate(task.segments)
+        if (s.reference_object == "cup" or s.held_object == "can")
+        and _push_possible(task, i, "cup")
+    ]
     if first_grasp is not None:
         candidates.append(first_grasp)
     k = int(rng.choice(candidates))
@@ -186,15 +204,23 @@ def sample_scenario(task, task_name: str, robot: str, seed: int) -> Scenario:
     at_phase = float(rng.uniform(0.2, 0.95))
     # A task that puts the can back where it was grasped (pouring) will occupy that spot again;
     # only one object is pushed per trial, so when it is the cup, that spot is the can's start.
-    puts_back = any(s.reference_object and s.reference_object == s.held_object
-                    for s in task.segments)
+    puts_back = any(
+        s.reference_object and s.reference_object == s.held_object for s in task.segments
+    )
     reserved = [can] if puts_back and moved == "cup" else []
     push = PushPlan(k, later, moved, distance, at_phase, reserved, rng)
     return Scenario(task_name, robot, seed, can, cup, start_q, push, home)
 
 
-def trial_record(scenario: Scenario, success: bool, judged: dict, final_poses: dict,
-                 result, wall: float, index: int) -> dict:
+def trial_record(
+    scenario: Scenario,
+    success: bool,
+    judged: dict,
+    final_poses: dict,
+    result,
+    wall: float,
+    index: int,
+) -> dict:
     """The JSON record of one trial (the same fields for both ways of running it).
 
     ``result`` has ``success``, ``error_code`` (an IntEnum), ``error_msg``,
@@ -202,24 +228,36 @@ def trial_record(scenario: Scenario, success: bool, judged: dict, final_poses: d
     """
     push = scenario.push
     return dict(
-        task=scenario.task_name, robot=scenario.robot, trial=index, seed=scenario.seed,
-        success=bool(success), execution_success=bool(result.success),
-        error_code=result.error_code.name, error_msg=result.error_msg,
-        segments_completed=int(result.segments_completed), goal_updates=int(result.goal_updates),
-        sim_time=round(float(result.duration), 2), wall_time=round(wall, 2),
-        can_start=scenario.can.round(3).tolist(), cup_start=scenario.cup.round(3).tolist(),
+        task=scenario.task_name,
+        robot=scenario.robot,
+        trial=index,
+        seed=scenario.seed,
+        success=bool(success),
+        execution_success=bool(result.success),
+        error_code=result.error_code.name,
+        error_msg=result.error_msg,
+        segments_completed=int(result.segments_completed),
+        goal_updates=int(result.goal_updates),
+        sim_time=round(float(result.duration), 2),
+        wall_time=round(wall, 2),
+        can_start=scenario.can.round(3).tolist(),
+        cup_start=scenario.cup.round(3).tolist(),
         can_end=np.asarray(final_poses["can"][0]).round(3).tolist(),
         start_offset_max=float(np.abs(scenario.start_configuration - scenario.home).max()),
         pushed=push.moved if push.time is not None else "",
         push_distance=round(push.distance, 3),
-        push_missed="" if push.time is not None else (
-            push.missed or f"the tool stayed within {PUSH_CLEARANCE * 100:.0f} cm"),
+        push_missed=""
+        if push.time is not None
+        else (push.missed or f"the tool stayed within {PUSH_CLEARANCE * 100:.0f} cm"),
         push_segment=push.segment,
-        push_time=round(push.time if push.time is not None else -1.0, 2), **judged)
+        push_time=round(push.time if push.time is not None else -1.0, 2),
+        **judged,
+    )
 
 
-def run_in_process(task, scenario: Scenario, sim, tracking: dict, index: int = 0,
-                   frames: list | None = None) -> dict:
+def run_in_process(
+    task, scenario: Scenario, sim, tracking: dict, index: int = 0, frames: list | None = None
+) -> dict:
     """Run ``scenario`` on ``sim`` (a :class:`sim_bridge.simulation.Simulation` of
     ``scenario.robot``) in this process; returns :func:`trial_record`.
 
@@ -230,13 +268,17 @@ def run_in_process(task, scenario: Scenario, sim, tracking: dict, index: int = 0
     from sim_bridge.in_process import SimulatedTracker, run_in_simulation
     from sim_bridge.judge import TaskJudge
 
-    sim.reset(object_poses=scenario.object_poses(), arm_configuration=scenario.start_configuration,
-              seed=scenario.seed)
+    sim.reset(
+        object_poses=scenario.object_poses(),
+        arm_configuration=scenario.start_configuration,
+        seed=scenario.seed,
+    )
     judge = TaskJudge(scenario.task_name)
 
     def on_tick(s, execution, command):
-        push = scenario.push.due(execution.index, command.phase, s.end_effector_pose()[0],
-                                 s.object_poses(), s.time)
+        push = scenario.push.due(
+            execution.index, command.phase, s.end_effector_pose()[0], s.object_poses(), s.time
+        )
         if push is not None:
             name, position, quaternion, duration = push
             s.move_object(name, position, quaternion, duration=duration)
@@ -244,13 +286,20 @@ def run_in_process(task, scenario: Scenario, sim, tracking: dict, index: int = 0
 
     tracker = SimulatedTracker(rate=30.0, seed=scenario.seed, **tracking)
     t0 = time.perf_counter()
-    run = run_in_simulation(sim, segments_from_task(task), tracker=tracker, on_tick=on_tick,
-                            max_time=90.0, settle_after=1.0,
-                            settings=ExecutionSettings(symmetric_objects=("can", "cup")),
-                            frame_every=0.25 if frames is not None else 0.0)
+    run = run_in_simulation(
+        sim,
+        segments_from_task(task),
+        tracker=tracker,
+        on_tick=on_tick,
+        max_time=90.0,
+        settle_after=1.0,
+        settings=ExecutionSettings(symmetric_objects=("can", "cup")),
+        frame_every=0.25 if frames is not None else 0.0,
+    )
     if frames is not None:
         frames.extend(run.frames)
     final = sim.object_poses()
     success, judged = judge.verdict(final)
-    return trial_record(scenario, success, judged, final, run.result,
-                        time.perf_counter() - t0, index)
+    return trial_record(
+        scenario, success, judged, final, run.result, time.perf_counter() - t0, index
+    )

@@ -3,20 +3,26 @@
 The tasks here are built by hand from minimum-jerk paths, so these tests do not depend on the
 learning pipeline (tests/test_end_to_end.py covers learn + execute).
 """
+
 import numpy as np
 import pytest
 
 pytest.importorskip("mujoco")
 sim_mod = pytest.importorskip("sim_bridge.simulation")
 from dmp_core import CartesianDMP  # noqa: E402
-
-from dmp_lfd.execution import (ExecuteErrorCode, ExecutionError, ExecutionSegment,  # noqa: E402
-                               ExecutionSettings, ExecutionState, TaskExecution)
+from dmp_lfd.execution import (
+    ExecuteErrorCode,
+    ExecutionError,
+    ExecutionSegment,  # noqa: E402
+    ExecutionSettings,
+    ExecutionState,
+    TaskExecution,
+)
 from dmp_lfd.learning.segmentation import GripperAction  # noqa: E402
 from sim_bridge.in_process import SimulatedTracker, run_in_simulation  # noqa: E402
 
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z down, fingers closing along world y (wxyz)
-GRASP_Z = 0.07   # tcp above the can's base when grasping [m]
+GRASP_Z = 0.07  # tcp above the can's base when grasping [m]
 RELEASE_Z = 0.21  # tcp above the cup's base when releasing [m]
 
 
@@ -40,19 +46,31 @@ def _segment(points, durations, **kw):
 
 
 def coke_in_cup_segments(sim, grasp_offset=(0.0, 0.0, GRASP_Z)):
-    """Approach + grasp the can, carry it above the cup + release, retreat (thesis experiment I)."""
+    """Approach + grasp the can, carry it above the cup + release, retreat (thesis experiment
+    I)."""
     poses = sim.object_poses()
     can, cup = poses["can"][0], poses["cup"][0]
     home = sim.end_effector_pose()[0]
     g = np.asarray(grasp_offset)
     r = np.array([0.0, 0.0, RELEASE_Z])
     return [
-        _segment([home, can + [0, 0, 0.22], can + g], [1.5, 1.2], reference_object="can",
-                 goal_offset_position=g, goal_offset_quaternion=DOWN,
-                 gripper_action=GripperAction.GRASP),
-        _segment([can + g, can + [0, 0, 0.25], cup + r], [1.0, 1.5], reference_object="cup",
-                 goal_offset_position=r, goal_offset_quaternion=DOWN,
-                 gripper_action=GripperAction.RELEASE, held_object="can"),
+        _segment(
+            [home, can + [0, 0, 0.22], can + g],
+            [1.5, 1.2],
+            reference_object="can",
+            goal_offset_position=g,
+            goal_offset_quaternion=DOWN,
+            gripper_action=GripperAction.GRASP,
+        ),
+        _segment(
+            [can + g, can + [0, 0, 0.25], cup + r],
+            [1.0, 1.5],
+            reference_object="cup",
+            goal_offset_position=r,
+            goal_offset_quaternion=DOWN,
+            gripper_action=GripperAction.RELEASE,
+            held_object="can",
+        ),
         _segment([cup + r, cup + [0, 0, 0.32]], [1.0]),
     ]
 
@@ -74,6 +92,7 @@ def _push_cup(dy):
     def push(s):
         p, q = s.object_poses()["cup"]
         s.move_object("cup", p + [0.0, dy, 0.0], q, duration=1.0)
+
     return push
 
 
@@ -86,8 +105,12 @@ def test_error_codes_match_the_action_definition():
 
 def test_can_ends_in_the_cup_after_the_cup_is_pushed_mid_run(sim):
     segments = coke_in_cup_segments(sim)
-    run = run_in_simulation(sim, segments, events=[(3.8, _push_cup(0.10))],
-                            tracker=SimulatedTracker(rate=30, noise=0.001, latency=0.03, seed=1))
+    run = run_in_simulation(
+        sim,
+        segments,
+        events=[(3.8, _push_cup(0.10))],
+        tracker=SimulatedTracker(rate=30, noise=0.001, latency=0.03, seed=1),
+    )
     assert run.result.success, run.result.error_msg
     assert run.result.segments_completed == 3
     assert run.result.goal_updates > 3
@@ -98,8 +121,9 @@ def test_can_ends_in_the_cup_after_the_cup_is_pushed_mid_run(sim):
 def test_commanded_motion_is_smooth_across_segments(sim):
     segments = coke_in_cup_segments(sim)
     targets = []
-    run = run_in_simulation(sim, segments,
-                            on_tick=lambda s, e, c: targets.append(c.position.copy()))
+    run = run_in_simulation(
+        sim, segments, on_tick=lambda s, e, c: targets.append(c.position.copy())
+    )
     assert run.result.success, run.result.error_msg
     steps = np.linalg.norm(np.diff(np.array(targets), axis=0), axis=1)
     assert steps.max() < 0.002  # < 1 m/s at 500 Hz: no jump at a hand-over
@@ -165,8 +189,9 @@ def test_symmetric_objects_keep_the_demonstrated_orientation(sim):
     p, q = sim.end_effector_pose()
     can = sim.object_poses()["can"][0]
     for symmetric, expect_turn in (((), True), (("can",), False)):
-        execution = TaskExecution(segments, 0.08,
-                                  settings=ExecutionSettings(symmetric_objects=symmetric))
+        execution = TaskExecution(
+            segments, 0.08, settings=ExecutionSettings(symmetric_objects=symmetric)
+        )
         execution.update_object("can", can, yaw, 0.0)
         execution.start(0.0, p, q)
         gp, gq = execution.goal

@@ -1,4 +1,5 @@
 """The simulator's success judges, on poses a user can picture."""
+
 import numpy as np
 
 from sim_bridge.judge import can_in_cup, can_pours_into_cup, can_upright_on_table
@@ -52,11 +53,15 @@ def test_task_judge_remembers_a_pour_and_needs_the_can_back_upright():
     judge.observe({"can": pouring, "cup": CUP_POSE})
     judge.observe({"can": back_on_table, "cup": CUP_POSE})  # the pour is remembered
     assert judge.verdict({"can": back_on_table, "cup": CUP_POSE}) == (
-        True, {"tilted_over_cup": True, "upright_at_end": True})
+        True,
+        {"tilted_over_cup": True, "upright_at_end": True},
+    )
     fallen = (back_on_table[0], tilted_about_x(90.0))
     assert judge.verdict({"can": fallen, "cup": CUP_POSE})[0] is False
     coke = TaskJudge("coke_in_cup")
     assert coke.verdict({"can": (np.array([0.4, 0.15, 0.01]), UPRIGHT), "cup": CUP_POSE}) == (
-        True, {"can_in_cup": True})
+        True,
+        {"can_in_cup": True},
+    )
     with pytest.raises(ValueError, match="no verdict"):
         TaskJudge("stacking")

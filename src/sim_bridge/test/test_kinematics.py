@@ -20,7 +20,9 @@ def test_model_file_kinematics_match_pinocchio(robot):
     pin_data = pin_model.createData()
     assert pin_model.existFrame(info.end_effector_frame)
     frame = pin_model.getFrameId(info.end_effector_frame)
-    assert [pin_model.names[i] for i in range(1, 1 + len(info.arm_joint_names))] == info.arm_joint_names
+    assert [
+        pin_model.names[i] for i in range(1, 1 + len(info.arm_joint_names))
+    ] == info.arm_joint_names
 
     rng = np.random.default_rng(0)
     lower, upper = pin_model.lowerPositionLimit, pin_model.upperPositionLimit
@@ -32,7 +34,9 @@ def test_model_file_kinematics_match_pinocchio(robot):
         pin.framesForwardKinematics(pin_model, pin_data, q)
         body = mj_data.body(info.end_effector_frame)
         np.testing.assert_allclose(pin_data.oMf[frame].translation, body.xpos, atol=1e-9)
-        np.testing.assert_allclose(pin_data.oMf[frame].rotation, body.xmat.reshape(3, 3), atol=1e-9)
+        np.testing.assert_allclose(
+            pin_data.oMf[frame].rotation, body.xmat.reshape(3, 3), atol=1e-9
+        )
 
 
 @pytest.mark.parametrize("robot", ["ur5e", "panda"])

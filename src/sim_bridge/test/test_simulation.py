@@ -1,12 +1,13 @@
-"""Physics a user relies on: grasps hold by friction, objects go where asked, runs repeat exactly."""
+"""Physics a user relies on: grasps hold by friction, objects go where asked, runs repeat
+exactly."""
 
 import numpy as np
 import pytest
 
-from sim_bridge.in_process import arm_ik
-from sim_bridge.motion import CartesianDriver
 from dmp_lfd.kinematics.robots import TOOL_DOWN
 from dmp_lfd.transforms import quaternion_from_matrix
+from sim_bridge.in_process import arm_ik
+from sim_bridge.motion import CartesianDriver
 from sim_bridge.simulation import Simulation
 
 GRASP_HEIGHT = 0.09  # tool frame above the can's base [m]
@@ -35,7 +36,9 @@ def test_grasp_lifts_can_when_fingers_around_it_and_fails_3cm_off(robot):
     assert z_centred > 0.13, "a centred grasp must lift the can with the gripper"
     assert 0.05 < width < 0.075, "the fingers must rest on the can (6 cm), not close through it"
     z_off, width_off = _grasp_and_lift(robot, 0.03)
-    assert z_off < 0.04, "a grasp 3 cm off must not lift the can (it stays on the table, maybe tipped)"
+    assert z_off < 0.04, (
+        "a grasp 3 cm off must not lift the can (it stays on the table, maybe tipped)"
+    )
     assert width_off < 0.02, "3 cm off, the fingers close past the can"
 
 
@@ -87,7 +90,9 @@ def test_simulation_is_deterministic_for_a_fixed_seed():
         sim.set_gripper_command(0.02)
         sim.move_object("cup", [0.5, 0.2, 0.0], duration=0.2)
         sim.step(500)
-        return np.concatenate([sim.joint_positions(), *sim.object_poses()["can"], *sim.object_poses()["cup"]])
+        return np.concatenate(
+            [sim.joint_positions(), *sim.object_poses()["can"], *sim.object_poses()["cup"]]
+        )
 
     a, b, c = run(3), run(3), run(4)
     np.testing.assert_array_equal(a, b)

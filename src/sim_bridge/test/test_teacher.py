@@ -40,8 +40,14 @@ def test_recorded_coke_in_cup_demo_is_a_readable_bag_with_true_events(tmp_path):
                 objects.append((t, {o.name: o for o in msg.objects}))
 
     t_joint = np.array([j[0] for j in joints])
-    assert joints[0][1][:6] == ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
-                                "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]
+    assert joints[0][1][:6] == [
+        "shoulder_pan_joint",
+        "shoulder_lift_joint",
+        "elbow_joint",
+        "wrist_1_joint",
+        "wrist_2_joint",
+        "wrist_3_joint",
+    ]
     assert 495 < 1.0 / np.median(np.diff(t_joint)) < 505, "joint states at 500 Hz"
     t_obj = np.array([o[0] for o in objects])
     assert 25 < 1.0 / np.median(np.diff(t_obj)) < 35, "tracked objects at about 30 Hz"
@@ -58,7 +64,11 @@ def test_recorded_coke_in_cup_demo_is_a_readable_bag_with_true_events(tmp_path):
     for event in truth["events"]:
         before, after = width_at(event["t"] - 0.05), width_at(event["t_end"] + 0.3)
         if event["kind"] == "grasp":
-            assert before > 0.09 and 0.05 < after < 0.07, (event, before, after)  # closed on the can
+            assert before > 0.09 and 0.05 < after < 0.07, (
+                event,
+                before,
+                after,
+            )  # closed on the can
         else:
             assert before < 0.07 and after > 0.09, (event, before, after)
     assert truth["duration"] == round(t_joint[-1] - t0, 6)

@@ -10,11 +10,23 @@ from sim_bridge.tracking import ObjectTracker, TrackerConfig, parse_hidden_windo
 
 def _feed(tracker, t_end=2.0, dt=0.01):
     for t in np.arange(0.0, t_end, dt):
-        tracker.observe(t, {"can": (np.array([t, 0.0, 0.0]), np.array([1.0, 0, 0, 0])), "cup": (np.zeros(3), np.array([1.0, 0, 0, 0]))})
+        tracker.observe(
+            t,
+            {
+                "can": (np.array([t, 0.0, 0.0]), np.array([1.0, 0, 0, 0])),
+                "cup": (np.zeros(3), np.array([1.0, 0, 0, 0])),
+            },
+        )
 
 
 def test_tracker_latency_noise_dropouts_and_hidden_windows():
-    config = TrackerConfig(objects=["can"], noise_std=0.002, latency=0.3, hidden=parse_hidden_windows(["can:0.5:0.8"]), seed=7)
+    config = TrackerConfig(
+        objects=["can"],
+        noise_std=0.002,
+        latency=0.3,
+        hidden=parse_hidden_windows(["can:0.5:0.8"]),
+        seed=7,
+    )
     tracker = ObjectTracker(config)
     _feed(tracker)
     stamp, poses = tracker.sample(1.99)
@@ -57,7 +69,9 @@ def test_render_frames_to_png_and_gif(tmp_path):
     assert len(frames.frames) == 3
     first = frames.frames[0]
     assert first.shape == (120, 160, 3) and first.std() > 5, "a picture, not a blank frame"
-    assert np.abs(frames.frames[-1].astype(int) - first).mean() > 0.5, "the arm moved between frames"
+    assert np.abs(frames.frames[-1].astype(int) - first).mean() > 0.5, (
+        "the arm moved between frames"
+    )
     paths = save_pngs(frames.frames, str(tmp_path / "frames"))
     gif = save_gif(frames.frames, str(tmp_path / "run.gif"))
     assert Image.open(paths[0]).size == (160, 120)

@@ -30,7 +30,8 @@ class ExecuteErrorCode(IntEnum):
 
 
 class ExecutionError(CodedError, RuntimeError):
-    """An execution fault; ``code`` is an :class:`ExecuteErrorCode`, the message says what happened."""
+    """An execution fault; ``code`` is an :class:`ExecuteErrorCode`, the message says what
+    happened."""
 
     codes = ExecuteErrorCode
 
@@ -39,9 +40,9 @@ class ExecutionState(IntEnum):
     """Where a :class:`TaskExecution` is."""
 
     IDLE = 0
-    WAITING = 1      # holding the pose until the segment's reference object is first seen
-    MOVING = 2       # stepping the segment's DMP towards its goal
-    SETTLING = 3     # DMP converged; waiting for the arm to arrive
-    GRIPPER = 4      # waiting for the gripper action to finish
+    WAITING = 1  # holding the pose until the segment's reference object is first seen
+    MOVING = 2  # stepping the segment's DMP towards its goal
+    SETTLING = 3  # DMP converged; waiting for the arm to arrive
+    GRIPPER = 4  # waiting for the gripper action to finish
     SUCCEEDED = 5
     FAILED = 6

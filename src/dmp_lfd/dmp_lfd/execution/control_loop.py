@@ -67,24 +67,43 @@ class LoopSettings:
         execution's :attr:`ExecutionSettings.future_stamp_tolerance`.
     """
 
-    control_rate: float = field(default=500.0, metadata=spec(
-        "DMP steps per second on the node's clock", "Hz", 10.0, 2000.0))
-    feedback_rate: float = field(default=20.0, metadata=spec(
-        "Feedback messages a second", "Hz", 0.1, 500.0))
-    joint_state_timeout: float = field(default=0.25, metadata=spec(
-        "Joint states older than this abort", "s", 0.005, 10.0))
-    joint_state_wall_timeout: float = field(default=0.5, metadata=spec(
-        "Joint states not received for this long in wall time abort, whatever /clock does",
-        "s", 0.1, 10.0))
-    max_tick_gap: float = field(default=0.1, metadata=spec(
-        "Longest step the DMP integrates at once: a late tick integrates its real duration up "
-        "to this, a stall does not make the target leap (keep it above one control period)",
-        "s", 0.001, 1.0))
-    watchdog_period: float = field(default=0.05, metadata=spec(
-        "Wall time between two checks of joint_state_wall_timeout", "s", 0.001, 1.0))
-    future_stamp_tolerance: float = field(default=ExecutionSettings.future_stamp_tolerance,
-                                          metadata=same_as(ExecutionSettings,
-                                                           "future_stamp_tolerance"))
+    control_rate: float = field(
+        default=500.0,
+        metadata=spec("DMP steps per second on the node's clock", "Hz", 10.0, 2000.0),
+    )
+    feedback_rate: float = field(
+        default=20.0, metadata=spec("Feedback messages a second", "Hz", 0.1, 500.0)
+    )
+    joint_state_timeout: float = field(
+        default=0.25, metadata=spec("Joint states older than this abort", "s", 0.005, 10.0)
+    )
+    joint_state_wall_timeout: float = field(
+        default=0.5,
+        metadata=spec(
+            "Joint states not received for this long in wall time abort, whatever /clock does",
+            "s",
+            0.1,
+            10.0,
+        ),
+    )
+    max_tick_gap: float = field(
+        default=0.1,
+        metadata=spec(
+            "Longest step the DMP integrates at once: a late tick integrates its real duration up "
+            "to this, a stall does not make the target leap (keep it above one control period)",
+            "s",
+            0.001,
+            1.0,
+        ),
+    )
+    watchdog_period: float = field(
+        default=0.05,
+        metadata=spec("Wall time between two checks of joint_state_wall_timeout", "s", 0.001, 1.0),
+    )
+    future_stamp_tolerance: float = field(
+        default=ExecutionSettings.future_stamp_tolerance,
+        metadata=same_as(ExecutionSettings, "future_stamp_tolerance"),
+    )
 
 
 @dataclass
@@ -135,7 +154,7 @@ class _Run:
 class _Sensors:
     q: np.ndarray | None = None
     q_stamp: float | None = None  # loop clock [s] when the last joint state arrived
-    q_wall: float | None = None   # wall clock [s] when it arrived
+    q_wall: float | None = None  # wall clock [s] when it arrived
     width: float | None = None
     controller_error: str | None = None
     objects: dict = field(default_factory=dict)  # name -> (position, quaternion, stamp)
@@ -155,8 +174,9 @@ class ControlLoop:
         Without it the caller sends the target pose to a Cartesian controller.
     """
 
-    def __init__(self, forward_kinematics: Callable, settings: LoopSettings | None = None,
-                 ik=None):
+    def __init__(
+        self, forward_kinematics: Callable, settings: LoopSettings | None = None, ik=None
+    ):
         self.forward_kinematics = forward_kinematics
         self.settings = settings or LoopSettings()
         self.ik = ik
@@ -180,8 +200,14 @@ class ControlLoop:
         if message:
             self._sensors.controller_error = message
 
-    def on_objects(self, names: Sequence[str], positions: np.ndarray, quaternions: np.ndarray,
-                   stamp: float, now: float) -> tuple[list[tuple[str, str]], bool]:
+    def on_objects(
+        self,
+        names: Sequence[str],
+        positions: np.ndarray,
+        quaternions: np.ndarray,
+        stamp: float,
+        now: float,
+    ) -> tuple[list[tuple[str, str]], bool]:
         """Tracked object poses observed at ``stamp``, received at ``now`` [s].
 
         Returns
@@ -202,8 +228,12 @@ class ControlLoop:
                 self._sensors.objects[name] = (p, q, stamp)
             if run is not None:
                 run.execution.update_object(name, p, q, stamp, now)
-        react = (run is not None and run.started and run.ended is None
-                 and run.execution.current_segment.reference_object in names)
+        react = (
+            run is not None
+            and run.started
+            and run.ended is None
+            and run.execution.current_segment.reference_object in names
+        )
         return faults, react
 
     # -- goals -----------------------------------------------------------------------------------
@@ -229,8 +259,9 @@ class ControlLoop:
             ``JOINT_STATES_STALE`` without a recent joint state.
         """
         if not self.joint_states_fresh(now):
-            raise ExecutionError(ExecuteErrorCode.JOINT_STATES_STALE,
-                                 "no recent joint states with the arm joints")
+            raise ExecutionError(
+                ExecuteErrorCode.JOINT_STATES_STALE, "no recent joint states with the arm joints"
+            )
         for name, (p, q, stamp) in list(self._sensors.objects.items()):
             execution.update_object(name, p, q, stamp, now)
         self._sensors.controller_error = None
@@ -271,22 +302,33 @@ class ControlLoop:
         if run.last_tick is not None and now == run.last_tick:
             return None  # the (simulated) clock has not moved
         nominal = 1.0 / self.settings.control_rate
-        dt = nominal if run.last_tick is None else min(now - run.last_tick,
-                                                        self.settings.max_tick_gap)
+        dt = (
+            nominal
+            if run.last_tick is None
+            else min(now - run.last_tick, self.settings.max_tick_gap)
+        )
         run.last_tick = now
         ended = self._check_stale(run, dt, nominal)
         if ended is not None:
             return LoopOutput(ended=ended)
         try:
             command = self._step(run, now, dt)
-            joint_command = (self.ik.step(command.position, command.quaternion, dt)
-                             if self.ik is not None else None)
+            joint_command = (
+                self.ik.step(command.position, command.quaternion, dt)
+                if self.ik is not None
+                else None
+            )
         except ExecutionError as exc:
             return LoopOutput(ended=self._end(run, exc.code, str(exc), now))
         except Exception as exc:  # a bug, or the IK's own errors: never leave the goal hanging
-            code = (ExecuteErrorCode.IK_FAILED if self.ik is not None and _is_ik_error(exc)
-                    else ExecuteErrorCode.INTERNAL_ERROR)
-            text = str(exc) if code == ExecuteErrorCode.IK_FAILED else f"{type(exc).__name__}: {exc}"
+            code = (
+                ExecuteErrorCode.IK_FAILED
+                if self.ik is not None and _is_ik_error(exc)
+                else ExecuteErrorCode.INTERNAL_ERROR
+            )
+            text = (
+                str(exc) if code == ExecuteErrorCode.IK_FAILED else f"{type(exc).__name__}: {exc}"
+            )
             return LoopOutput(ended=self._end(run, code, text, now))
         return self._outputs(run, now, command, joint_command)
 
@@ -309,9 +351,13 @@ class ControlLoop:
             run.stale_time += min(dt, 2 * nominal)
         timeout = self.settings.joint_state_timeout
         if s.q is None or run.stale_time > timeout:
-            return self._end(run, ExecuteErrorCode.JOINT_STATES_STALE,
-                             f"/joint_states not received for {run.stale_time:.3f} s of control "
-                             f"ticks (timeout {timeout:g} s)", None)
+            return self._end(
+                run,
+                ExecuteErrorCode.JOINT_STATES_STALE,
+                f"/joint_states not received for {run.stale_time:.3f} s of control "
+                f"ticks (timeout {timeout:g} s)",
+                None,
+            )
         return None
 
     def _step(self, run: _Run, now: float, dt: float) -> ExecutionCommand:
@@ -326,8 +372,9 @@ class ControlLoop:
             run.execution.start(now, p, q)
         return run.execution.step(now, dt, p, q, s.width)
 
-    def _outputs(self, run: _Run, now: float, command: ExecutionCommand,
-                 joint_command) -> LoopOutput:
+    def _outputs(
+        self, run: _Run, now: float, command: ExecutionCommand, joint_command
+    ) -> LoopOutput:
         execution = run.execution
         out = LoopOutput(command=command, joint_command=joint_command)
         waiting = execution.state == ExecutionState.WAITING
@@ -347,10 +394,14 @@ class ControlLoop:
         return out
 
     def _time_went_back(self, run: _Run, now: float) -> tuple:
-        return self._end(run, ExecuteErrorCode.TIME_WENT_BACKWARDS,
-                         f"the clock went back from {run.last_tick:.3f} s to {now:.3f} s: the "
-                         "simulator or the robot restarted under the goal; it does not resume in "
-                         "the new world", None)
+        return self._end(
+            run,
+            ExecuteErrorCode.TIME_WENT_BACKWARDS,
+            f"the clock went back from {run.last_tick:.3f} s to {now:.3f} s: the "
+            "simulator or the robot restarted under the goal; it does not resume in "
+            "the new world",
+            None,
+        )
 
     def watchdog(self, wall: float, now: float) -> tuple | None:
         """Wall-clock check of the running goal at ``wall`` [s]: joint states still coming, the
@@ -375,10 +426,14 @@ class ControlLoop:
         run.last_watchdog = wall
         timeout = self.settings.joint_state_wall_timeout
         if run.wall_stale_time > timeout:
-            return self._end(run, ExecuteErrorCode.JOINT_STATES_STALE,
-                             f"/joint_states not received for {run.wall_stale_time:.2f} s of wall "
-                             f"time (joint_state_wall_timeout {timeout:g} s): is the simulator "
-                             "or the robot driver running?", None)
+            return self._end(
+                run,
+                ExecuteErrorCode.JOINT_STATES_STALE,
+                f"/joint_states not received for {run.wall_stale_time:.2f} s of wall "
+                f"time (joint_state_wall_timeout {timeout:g} s): is the simulator "
+                "or the robot driver running?",
+                None,
+            )
         return None
 
 

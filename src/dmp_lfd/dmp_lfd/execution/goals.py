@@ -11,7 +11,14 @@ import numpy as np
 #: segment from its start (a point 10 cm from the tool centre).
 DEPARTURE_LEVER = 0.1
 
-__all__ = ["DEPARTURE_LEVER", "departure_profile", "descent_profile", "compose", "grasp_turn", "rotation_angle"]
+__all__ = [
+    "DEPARTURE_LEVER",
+    "departure_profile",
+    "descent_profile",
+    "compose",
+    "grasp_turn",
+    "rotation_angle",
+]
 
 
 def departure_profile(dmp, distance: float, dt: float = 0.01):
@@ -28,13 +35,14 @@ def departure_profile(dmp, distance: float, dt: float = 0.01):
     t, positions, _, _, quaternions, _ = dmp.rollout(dt)
     dmp.reset()
     angle = np.array([rotation_angle(q, quaternions[0]) for q in quaternions])
-    away = np.maximum.accumulate(np.linalg.norm(positions - positions[0], axis=1)
-                                 + DEPARTURE_LEVER * angle)
+    away = np.maximum.accumulate(
+        np.linalg.norm(positions - positions[0], axis=1) + DEPARTURE_LEVER * angle
+    )
     reach = min(distance, float(away[-1]))
     if reach < 1e-4:
         return None
     x = np.clip(away / reach, 0.0, 1.0)
-    m = x ** 3 * (10.0 - 15.0 * x + 6.0 * x ** 2)
+    m = x**3 * (10.0 - 15.0 * x + 6.0 * x**2)
     m[-1] = 1.0
     return t / t[-1], m
 
@@ -58,7 +66,7 @@ def descent_profile(dmp, tolerance: float, dt: float = 0.01):
     if away.size == 0:
         return None
     last = int(away[-1])
-    clearance = float(np.min(positions[:last + 1, 2] - goal[2]))
+    clearance = float(np.min(positions[: last + 1, 2] - goal[2]))
     if clearance < 0.01:
         return None
     return float(t[last] / t[-1]), clearance
@@ -74,18 +82,27 @@ def compose(p1, q1, p2, q2) -> tuple[np.ndarray, np.ndarray]:
     tx = 2.0 * (y1 * vz - z1 * vy)
     ty = 2.0 * (z1 * vx - x1 * vz)
     tz = 2.0 * (x1 * vy - y1 * vx)
-    p = np.array((float(p1[0]) + vx + w1 * tx + (y1 * tz - z1 * ty),
-                  float(p1[1]) + vy + w1 * ty + (z1 * tx - x1 * tz),
-                  float(p1[2]) + vz + w1 * tz + (x1 * ty - y1 * tx)))
-    q = np.array((w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-                  w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                  w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-                  w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2))
+    p = np.array(
+        (
+            float(p1[0]) + vx + w1 * tx + (y1 * tz - z1 * ty),
+            float(p1[1]) + vy + w1 * ty + (z1 * tx - x1 * tz),
+            float(p1[2]) + vz + w1 * tz + (x1 * ty - y1 * tx),
+        )
+    )
+    q = np.array(
+        (
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        )
+    )
     return p, q / math.sqrt(float(q @ q))
 
 
-def grasp_turn(goal_position, goal_quaternion, object_position, neighbour_position,
-               finger_axis: int = 1) -> tuple[np.ndarray, np.ndarray]:
+def grasp_turn(
+    goal_position, goal_quaternion, object_position, neighbour_position, finger_axis: int = 1
+) -> tuple[np.ndarray, np.ndarray]:
     """A grasp of an object symmetric about its vertical axis, turned about that axis so that the
     fingers close across the line to a neighbouring object, not towards it.
 
@@ -117,8 +134,9 @@ def grasp_turn(goal_position, goal_quaternion, object_position, neighbour_positi
     away = np.asarray(neighbour_position, float)[:2] - np.asarray(object_position, float)[:2]
     if np.linalg.norm(closing[:2]) < 0.3 or np.linalg.norm(away) < 1e-6:
         return np.asarray(goal_position, float), np.asarray(goal_quaternion, float)
-    theta = math.atan2(closing[0] * away[1] - closing[1] * away[0],
-                       closing[0] * away[0] + closing[1] * away[1])  # from closing to away
+    theta = math.atan2(
+        closing[0] * away[1] - closing[1] * away[0], closing[0] * away[0] + closing[1] * away[1]
+    )  # from closing to away
     delta = theta - math.copysign(0.5 * math.pi, theta)
     turn = np.array((math.cos(0.5 * delta), 0.0, 0.0, math.sin(0.5 * delta)))
     center = np.asarray(object_position, float)

@@ -9,8 +9,9 @@ import numpy as np
 __all__ = ["observation_fault"]
 
 
-def observation_fault(position, quaternion, stamp: float, now: float | None,
-                      future_tolerance: float) -> str:
+def observation_fault(
+    position, quaternion, stamp: float, now: float | None, future_tolerance: float
+) -> str:
     """Why a tracked pose must be dropped, or ``""`` when it may be used.
 
     Parameters
@@ -26,8 +27,9 @@ def observation_fault(position, quaternion, stamp: float, now: float | None,
     future_tolerance : float
         [s] how far ``stamp`` may lie after ``now``.
     """
-    if not (np.all(np.isfinite(position)) and np.all(np.isfinite(quaternion))
-            and math.isfinite(stamp)):
+    if not (
+        np.all(np.isfinite(position)) and np.all(np.isfinite(quaternion)) and math.isfinite(stamp)
+    ):
         return "non-finite"
     if np.linalg.norm(quaternion) < 1e-6:
         return "zero quaternion"

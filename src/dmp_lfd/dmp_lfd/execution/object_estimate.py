@@ -56,7 +56,8 @@ class StillObjectEstimate:
         return len(self._kept)
 
     def update(self, position, stamp: float) -> np.ndarray:
-        """Take one observation (3,) [m] made at ``stamp`` [s]; return the new estimate (3,) [m]."""
+        """Take one observation (3,) [m] made at ``stamp`` [s]; return the new estimate (3,)
+        [m]."""
         p = np.asarray(position, dtype=float)
         if self._kept and (self.gate <= 0.0 or np.linalg.norm(p - self.position) > self.gate):
             self._kept.clear()  # it moved: start afresh from this observation

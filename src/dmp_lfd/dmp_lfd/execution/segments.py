@@ -46,7 +46,8 @@ class ExecutionSegment:
 
 
 def segments_from_task(task) -> list[ExecutionSegment]:
-    """Execution segments of a learned :class:`dmp_lfd.learning.task_learning.Task` (DMPs are copied).
+    """Execution segments of a learned :class:`dmp_lfd.learning.task_learning.Task` (DMPs are
+    copied).
 
     Raises
     ------
@@ -59,24 +60,35 @@ def segments_from_task(task) -> list[ExecutionSegment]:
     if not task.segments:
         raise ExecutionError(ExecuteErrorCode.INVALID_TASK, "the task has no segments")
     out = []
-    demo_orientation = {name: np.asarray(q, dtype=float)
-                        for name, q in zip(task.object_names, task.object_quaternions)}
+    demo_orientation = {
+        name: np.asarray(q, dtype=float)
+        for name, q in zip(task.object_names, task.object_quaternions)
+    }
     for i, s in enumerate(task.segments):
-        offset = np.r_[np.asarray(s.offset_position, float), np.asarray(s.offset_quaternion, float)]
-        if offset.shape != (7,) or not np.all(np.isfinite(offset)) or \
-                abs(np.linalg.norm(offset[3:]) - 1.0) > 1e-3:
-            raise ExecutionError(ExecuteErrorCode.INVALID_TASK,
-                                 f"segments[{i}].goal_offset must be a finite position and a unit "
-                                 f"quaternion, got {offset.tolist()}")
-        out.append(ExecutionSegment(
-            dmp=CartesianDMP.from_dict(s.dmp.to_dict()),
-            reference_object=s.reference_object,
-            goal_offset_position=np.asarray(s.offset_position, dtype=float).copy(),
-            goal_offset_quaternion=np.asarray(s.offset_quaternion, dtype=float).copy(),
-            gripper_action=GripperAction(int(s.gripper_action)),
-            held_object=s.held_object,
-            reference_demo_quaternion=demo_orientation.get(s.reference_object),
-        ))
+        offset = np.r_[
+            np.asarray(s.offset_position, float), np.asarray(s.offset_quaternion, float)
+        ]
+        if (
+            offset.shape != (7,)
+            or not np.all(np.isfinite(offset))
+            or abs(np.linalg.norm(offset[3:]) - 1.0) > 1e-3
+        ):
+            raise ExecutionError(
+                ExecuteErrorCode.INVALID_TASK,
+                f"segments[{i}].goal_offset must be a finite position and a unit "
+                f"quaternion, got {offset.tolist()}",
+            )
+        out.append(
+            ExecutionSegment(
+                dmp=CartesianDMP.from_dict(s.dmp.to_dict()),
+                reference_object=s.reference_object,
+                goal_offset_position=np.asarray(s.offset_position, dtype=float).copy(),
+                goal_offset_quaternion=np.asarray(s.offset_quaternion, dtype=float).copy(),
+                gripper_action=GripperAction(int(s.gripper_action)),
+                held_object=s.held_object,
+                reference_demo_quaternion=demo_orientation.get(s.reference_object),
+            )
+        )
     return out
 
 

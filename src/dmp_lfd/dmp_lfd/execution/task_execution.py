@@ -1,8 +1,9 @@
 """Reproduction of a learned task with reference objects (thesis section 3.2.2), without ROS.
 
-A task is a sequence of Cartesian DMP segments. :class:`TaskExecution` runs them in order as a state
-machine that :class:`dmp_lfd.execution.control_loop.ControlLoop` ticks at the control rate (for
-``execute_node`` and for the in-process runner :func:`sim_bridge.in_process.run_in_simulation`):
+A task is a sequence of Cartesian DMP segments. :class:`TaskExecution` runs them in order as a
+state machine that :class:`dmp_lfd.execution.control_loop.ControlLoop` ticks at the control rate
+(for ``execute_node`` and for the in-process runner
+:func:`sim_bridge.in_process.run_in_simulation`):
 
 1. A segment starts from the robot's current commanded pose and velocity (the previous segment's
    final DMP state, so the hand-over is smooth; the first segment starts from the measured pose at
@@ -58,8 +59,13 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from dmp_lfd.execution.codes import ExecuteErrorCode, ExecutionError, ExecutionState
-from dmp_lfd.execution.goals import (compose, departure_profile, descent_profile, grasp_turn,
-                                     rotation_angle)
+from dmp_lfd.execution.goals import (
+    compose,
+    departure_profile,
+    descent_profile,
+    grasp_turn,
+    rotation_angle,
+)
 from dmp_lfd.execution.guards import observation_fault
 from dmp_lfd.execution.object_estimate import StillObjectEstimate
 from dmp_lfd.execution.segments import ExecutionCommand, ExecutionResult, ExecutionSegment
@@ -67,8 +73,6 @@ from dmp_lfd.execution.settings import CARRY_RADIUS, ExecutionSettings
 from dmp_lfd.learning.segmentation import GripperAction
 
 __all__ = ["TaskExecution"]
-
-
 
 
 def _normalised_time(dmp) -> float:
@@ -100,8 +104,13 @@ class TaskExecution:
         ``INVALID_TASK`` for an empty task, ``INVALID_TIME_SCALE`` for a bad time scale.
     """
 
-    def __init__(self, segments: Sequence[ExecutionSegment], gripper_open_width: float,
-                 gripper_closed_width: float = 0.0, settings: ExecutionSettings | None = None):
+    def __init__(
+        self,
+        segments: Sequence[ExecutionSegment],
+        gripper_open_width: float,
+        gripper_closed_width: float = 0.0,
+        settings: ExecutionSettings | None = None,
+    ):
         self.settings = settings or ExecutionSettings()
         self.settings.validate()
         self.segments = list(segments)
@@ -113,8 +122,10 @@ class TaskExecution:
         for i, seg in enumerate(self.segments):
             tau = float(seg.dmp.tau)
             if not (math.isfinite(tau) and tau > 0.0):
-                raise ExecutionError(ExecuteErrorCode.INVALID_TASK,
-                                     f"segments[{i}].dmp.duration must be > 0, got {tau}")
+                raise ExecutionError(
+                    ExecuteErrorCode.INVALID_TASK,
+                    f"segments[{i}].dmp.duration must be > 0, got {tau}",
+                )
             self._durations.append(tau)
             if seg.dmp.goal_filter_gain == 0.0 and self.settings.goal_filter_gain > 0.0:
                 seg.dmp.goal_filter_gain = self.settings.goal_filter_gain
@@ -122,20 +133,26 @@ class TaskExecution:
                 seg.dmp.phase_stop_gain = self.settings.phase_stop_gain
         # Demonstrated displacement (goal - start) and departure blend of every segment; only a
         # segment that starts in contact (after a grasp or a release) departs as demonstrated.
-        self._displacements = [np.asarray(seg.dmp.goal_position, dtype=float)
-                               - np.asarray(seg.dmp.start_position_, dtype=float)
-                               for seg in self.segments]
+        self._displacements = [
+            np.asarray(seg.dmp.goal_position, dtype=float)
+            - np.asarray(seg.dmp.start_position_, dtype=float)
+            for seg in self.segments
+        ]
         self._departures = [
             departure_profile(seg.dmp, self.settings.departure_distance)
-            if i > 0 and self.segments[i - 1].gripper_action != GripperAction.NONE else None
-            for i, seg in enumerate(self.segments)]
+            if i > 0 and self.segments[i - 1].gripper_action != GripperAction.NONE
+            else None
+            for i, seg in enumerate(self.segments)
+        ]
         self._blend_start = np.zeros(3)  # start + demonstrated displacement of the running segment
         self._blending = False
         # Final vertical descent of every grasp approach, and the current raise of its goal [m].
         self._descents = [
             descent_profile(seg.dmp, self.settings.descent_tolerance)
             if seg.gripper_action == GripperAction.GRASP and self.settings.descent_slope > 0.0
-            else None for seg in self.segments]
+            else None
+            for seg in self.segments
+        ]
         self._lift = 0.0
         self.state = ExecutionState.IDLE
         self.index = 0
@@ -164,8 +181,9 @@ class TaskExecution:
 
     # -- inputs ---------------------------------------------------------------------------------
 
-    def update_object(self, name: str, position, quaternion, stamp: float,
-                      now: float | None = None) -> bool:
+    def update_object(
+        self, name: str, position, quaternion, stamp: float, now: float | None = None
+    ) -> bool:
         """Record a tracked object pose observed at ``stamp`` [s]; True if it was taken.
 
         A pose older than the stored one is ignored, unless the stored one lies in the future
@@ -182,30 +200,41 @@ class TaskExecution:
             self.poses_dropped += 1
             return False
         old = self.objects.get(name)
-        if old is not None and stamp < old[2] and not (
-                now is not None and old[2] > now + s.future_stamp_tolerance):
+        if (
+            old is not None
+            and stamp < old[2]
+            and not (now is not None and old[2] > now + s.future_stamp_tolerance)
+        ):
             return False
         if old is not None and s.max_object_speed > 0.0 and self._is_running_reference(name):
             jump = float(np.linalg.norm(p - old[0]))
             allowed = s.max_object_speed * max(stamp - old[2], 0.0) + s.object_jump_tolerance
-            if jump > allowed and self.state not in (ExecutionState.FAILED,
-                                                     ExecutionState.SUCCEEDED):
-                self._fail(ExecutionError(
-                    ExecuteErrorCode.OBJECT_IMPLAUSIBLE,
-                    f"reference object {name!r} of segment {self.index} jumped {jump:.3f} m in "
-                    f"{stamp - old[2]:.3f} s (at most {allowed:.3f} m at max_object_speed "
-                    f"{s.max_object_speed:g} m/s): a tracking glitch; the arm holds"))
+            if jump > allowed and self.state not in (
+                ExecutionState.FAILED,
+                ExecutionState.SUCCEEDED,
+            ):
+                self._fail(
+                    ExecutionError(
+                        ExecuteErrorCode.OBJECT_IMPLAUSIBLE,
+                        f"reference object {name!r} of segment {self.index} "
+                        f"jumped {jump:.3f} m in "
+                        f"{stamp - old[2]:.3f} s (at most {allowed:.3f} m at max_object_speed "
+                        f"{s.max_object_speed:g} m/s): a tracking glitch; the arm holds",
+                    )
+                )
                 return False
         estimate = self._estimates.get(name)
         if estimate is None:
-            estimate = self._estimates[name] = StillObjectEstimate(s.tracking_gate,
-                                                                   s.tracking_window)
+            estimate = self._estimates[name] = StillObjectEstimate(
+                s.tracking_gate, s.tracking_window
+            )
         self.objects[name] = (estimate.update(p, stamp), q, stamp)
         self._observed[name] = p
         return True
 
-    def update_objects(self, poses: Mapping[str, tuple], stamp: float,
-                       now: float | None = None) -> None:
+    def update_objects(
+        self, poses: Mapping[str, tuple], stamp: float, now: float | None = None
+    ) -> None:
         """Record several poses observed at the same ``stamp``: name -> (position, quaternion)."""
         for name, (p, q) in poses.items():
             self.update_object(name, p, q, stamp, now)
@@ -251,16 +280,20 @@ class TaskExecution:
         seen = self.objects.get(seg.reference_object)
         age = now - self._segment_start if seen is None else now - seen[2]
         if age > self.settings.object_timeout:
-            what = (f"never seen in {age:.2f} s" if seen is None
-                    else f"not seen for {age:.2f} s")
+            what = f"never seen in {age:.2f} s" if seen is None else f"not seen for {age:.2f} s"
             raise ExecutionError(
                 ExecuteErrorCode.OBJECT_LOST,
                 f"reference object {seg.reference_object!r} of segment {self.index} {what} "
-                f"(timeout {self.settings.object_timeout:.2f} s)")
+                f"(timeout {self.settings.object_timeout:.2f} s)",
+            )
         if seen is None:
             return None  # not seen yet, still within the timeout
-        p, q = compose(seen[0], self._object_orientation(seg, seen[1]), seg.goal_offset_position,
-                        seg.goal_offset_quaternion)
+        p, q = compose(
+            seen[0],
+            self._object_orientation(seg, seen[1]),
+            seg.goal_offset_position,
+            seg.goal_offset_quaternion,
+        )
         p, q = self._clear_neighbour(seg, seen[0], p, q)
         self._check_reach(seg, p)
         return p, q, seen[2]
@@ -271,14 +304,22 @@ class TaskExecution:
         s = self.settings
         if s.grasp_clearance <= 0.0:
             return p, q
-        if seg.gripper_action == GripperAction.GRASP and seg.reference_object in s.symmetric_objects:
+        if (
+            seg.gripper_action == GripperAction.GRASP
+            and seg.reference_object in s.symmetric_objects
+        ):
             axis, skip, inside = object_position, (seg.reference_object, seg.held_object), 0.0
-        elif seg.gripper_action == GripperAction.RELEASE and seg.held_object in s.symmetric_objects:
+        elif (
+            seg.gripper_action == GripperAction.RELEASE and seg.held_object in s.symmetric_objects
+        ):
             axis, skip, inside = p, (seg.held_object,), s.release_into_radius
         else:
             return p, q
-        near = [(float(np.linalg.norm(pose[0][:2] - axis[:2])), pose[0])
-                for name, pose in self.objects.items() if name not in skip]
+        near = [
+            (float(np.linalg.norm(pose[0][:2] - axis[:2])), pose[0])
+            for name, pose in self.objects.items()
+            if name not in skip
+        ]
         near = [(gap, o) for gap, o in near if inside < gap < s.grasp_clearance]
         if not near:
             return p, q
@@ -294,8 +335,10 @@ class TaskExecution:
         if distance > radius:
             raise ExecutionError(
                 ExecuteErrorCode.OBJECT_IMPLAUSIBLE,
-                f"segment {self.index}: the goal from {seg.reference_object!r} lies {distance:.2f} m "
-                f"from the arm's base, beyond its reach of {radius:.2f} m; the arm holds")
+                f"segment {self.index}: the goal from {seg.reference_object!r} "
+                f"lies {distance:.2f} m "
+                f"from the arm's base, beyond its reach of {radius:.2f} m; the arm holds",
+            )
 
     def _put_back_goal(self, seg: ExecutionSegment):
         """Goal (position, quaternion, inf) of a put-back: the grasp place composed with the
@@ -303,14 +346,20 @@ class TaskExecution:
         place = self.grasp_places.get(seg.reference_object)
         if place is None:
             return seg.dmp.goal_position, seg.dmp.goal_quaternion, math.inf
-        p, q = compose(place[0], self._object_orientation(seg, place[1]),
-                        seg.goal_offset_position, seg.goal_offset_quaternion)
+        p, q = compose(
+            place[0],
+            self._object_orientation(seg, place[1]),
+            seg.goal_offset_position,
+            seg.goal_offset_quaternion,
+        )
         return p, q, math.inf
 
     def _object_orientation(self, seg: ExecutionSegment, tracked_quaternion):
         """The tracked orientation, or the demonstration's for a symmetric object."""
-        if seg.reference_object in self.settings.symmetric_objects and \
-                seg.reference_demo_quaternion is not None:
+        if (
+            seg.reference_object in self.settings.symmetric_objects
+            and seg.reference_demo_quaternion is not None
+        ):
             return seg.reference_demo_quaternion
         return tracked_quaternion
 
@@ -327,8 +376,11 @@ class TaskExecution:
 
     # -- running --------------------------------------------------------------------------------
 
-    def start(self, now: float, position, quaternion, velocity=None, angular_velocity=None) -> None:
-        """Begin with the first segment from the measured pose (at rest unless velocities are given).
+    def start(
+        self, now: float, position, quaternion, velocity=None, angular_velocity=None
+    ) -> None:
+        """Begin with the first segment from the measured pose (at rest unless velocities are
+        given).
 
         Raises
         ------
@@ -342,8 +394,9 @@ class TaskExecution:
         self.grasp_places = {}
         v = np.zeros(3) if velocity is None else np.asarray(velocity, dtype=float)
         w = np.zeros(3) if angular_velocity is None else np.asarray(angular_velocity, dtype=float)
-        self._begin_segment(now, np.asarray(position, dtype=float),
-                            np.asarray(quaternion, dtype=float), v, w)
+        self._begin_segment(
+            now, np.asarray(position, dtype=float), np.asarray(quaternion, dtype=float), v, w
+        )
 
     def _begin_segment(self, now, p, q, v, w):
         self._carry_start = None
@@ -390,8 +443,10 @@ class TaskExecution:
         gp, gq, stamp = self._segment_goal(seg, now)
         self._check_not_carried(seg)
         self._goal_stamp = stamp
-        moved = np.linalg.norm(gp - self._goal[0]) > self.settings.goal_update_position or \
-            rotation_angle(gq, self._goal[1]) > self.settings.goal_update_angle
+        moved = (
+            np.linalg.norm(gp - self._goal[0]) > self.settings.goal_update_position
+            or rotation_angle(gq, self._goal[1]) > self.settings.goal_update_angle
+        )
         if moved:
             self._goal = (gp, gq)
             self._apply_goal()
@@ -416,7 +471,8 @@ class TaskExecution:
                 ExecuteErrorCode.REFERENCE_CARRIED,
                 f"reference object {name!r} of segment {self.index} rose {rise * 100:.1f} cm next "
                 f"to the gripper: it moves with the arm (taken along with "
-                f"{seg.held_object or 'the gripper'!r}), so its goal cannot follow it")
+                f"{seg.held_object or 'the gripper'!r}), so its goal cannot follow it",
+            )
 
     def _apply_goal(self) -> None:
         """Pass the goal to the DMP, its position blended from the demonstrated displacement
@@ -440,14 +496,17 @@ class TaskExecution:
         if _normalised_time(self.segments[self.index].dmp) < u_descent:
             return  # not yet descending in the demonstration
         off = float(np.linalg.norm(self._target[0][:2] - self._goal[0][:2]))
-        lift = min(clearance, self.settings.descent_slope
-                   * max(off - self.settings.descent_tolerance, 0.0))
+        lift = min(
+            clearance,
+            self.settings.descent_slope * max(off - self.settings.descent_tolerance, 0.0),
+        )
         if abs(lift - self._lift) > 1e-4:
             self._lift = lift
             self._apply_goal()
 
-    def step(self, now: float, dt: float, position, quaternion,
-             gripper_width: float | None = None) -> ExecutionCommand:
+    def step(
+        self, now: float, dt: float, position, quaternion, gripper_width: float | None = None
+    ) -> ExecutionCommand:
         """Advance by one control period.
 
         Parameters
@@ -497,14 +556,18 @@ class TaskExecution:
         duration = dmp.tau
         if self.state == ExecutionState.MOVING:
             if elapsed >= duration:
-                converged = (np.linalg.norm(tp - self._goal[0]) < s.goal_position_tolerance and
-                             rotation_angle(tq, self._goal[1]) < s.goal_angle_tolerance)
+                converged = (
+                    np.linalg.norm(tp - self._goal[0]) < s.goal_position_tolerance
+                    and rotation_angle(tq, self._goal[1]) < s.goal_angle_tolerance
+                )
                 if converged or elapsed >= duration + s.settle_timeout:
                     self.state = ExecutionState.SETTLING
                     self._phase_start = now
         if self.state == ExecutionState.SETTLING:
-            arrived = (np.linalg.norm(p_meas - tp) < s.arrival_position_tolerance and
-                       rotation_angle(q_meas, tq) < s.arrival_angle_tolerance)
+            arrived = (
+                np.linalg.norm(p_meas - tp) < s.arrival_position_tolerance
+                and rotation_angle(q_meas, tq) < s.arrival_angle_tolerance
+            )
             if arrived or now - self._phase_start >= s.settle_timeout:
                 self._finish_motion(now)
         elif self.state == ExecutionState.GRIPPER:
@@ -522,8 +585,11 @@ class TaskExecution:
         if seg.gripper_action == GripperAction.GRASP and seg.reference_object in self.objects:
             # Where the grasped object stands now is where a put-back returns it.
             self.grasp_places[seg.reference_object] = self.objects[seg.reference_object]
-        self._gripper_command = (self.gripper_closed_width if seg.gripper_action == GripperAction.GRASP
-                                 else self.gripper_open_width)
+        self._gripper_command = (
+            self.gripper_closed_width
+            if seg.gripper_action == GripperAction.GRASP
+            else self.gripper_open_width
+        )
         self.state = ExecutionState.GRIPPER
         self._phase_start = now
         self._last_width = None
@@ -541,22 +607,31 @@ class TaskExecution:
                 else:
                     self._still_since = None
             self._last_width = float(width)
-        done = (waited >= s.gripper_min_time and self._still_since is not None
-                and now - self._still_since >= s.gripper_still_time)
+        done = (
+            waited >= s.gripper_min_time
+            and self._still_since is not None
+            and now - self._still_since >= s.gripper_still_time
+        )
         if width is None and waited >= s.gripper_min_time + s.gripper_still_time:
             done = True  # no width feedback: wait the minimum and go on
         if done:
-            if (seg.gripper_action == GripperAction.GRASP and width is not None
-                    and width < s.grasp_min_width):
+            if (
+                seg.gripper_action == GripperAction.GRASP
+                and width is not None
+                and width < s.grasp_min_width
+            ):
                 raise ExecutionError(
                     ExecuteErrorCode.GRIPPER_FAILED,
                     f"segment {self.index}: the grasp closed to {width * 1e3:.1f} mm: "
-                    f"nothing held")
+                    f"nothing held",
+                )
             self._next_segment(now)
         elif waited >= s.gripper_timeout:
             raise ExecutionError(
                 ExecuteErrorCode.GRIPPER_FAILED,
-                f"segment {self.index}: the gripper did not finish within {s.gripper_timeout:.1f} s")
+                f"segment {self.index}: the gripper did not finish "
+                f"within {s.gripper_timeout:.1f} s",
+            )
 
     def _next_segment(self, now: float) -> None:
         self.segments_completed += 1
@@ -570,16 +645,32 @@ class TaskExecution:
 
     def _command(self) -> ExecutionCommand:
         p, q, v, w = self._target
-        return ExecutionCommand(p, q, v, w, self._gripper_command, self.state, self.index,
-                                float(self.segments[self.index].dmp.phase))
+        return ExecutionCommand(
+            p,
+            q,
+            v,
+            w,
+            self._gripper_command,
+            self.state,
+            self.index,
+            float(self.segments[self.index].dmp.phase),
+        )
 
     def hold_command(self) -> ExecutionCommand:
         """The last commanded pose with zero velocity (what to hold after an end or a fault)."""
         if self._target is None:
             raise RuntimeError("start() was not called")
         p, q, _, _ = self._target
-        return ExecutionCommand(p.copy(), q.copy(), np.zeros(3), np.zeros(3), self._gripper_command,
-                                self.state, self.index, float(self.segments[self.index].dmp.phase))
+        return ExecutionCommand(
+            p.copy(),
+            q.copy(),
+            np.zeros(3),
+            np.zeros(3),
+            self._gripper_command,
+            self.state,
+            self.index,
+            float(self.segments[self.index].dmp.phase),
+        )
 
     def result(self, now: float, position, quaternion) -> ExecutionResult:
         """Summary at ``now`` with the measured end-effector pose (errors to the last goal)."""
@@ -588,9 +679,12 @@ class TaskExecution:
         err = self.error
         return ExecutionResult(
             success=ok,
-            error_code=ExecuteErrorCode.SUCCESS if ok else (
-                err.code if err else ExecuteErrorCode.INTERNAL_ERROR),
-            error_msg="" if ok else (str(err) if err else f"execution ended in state {self.state.name}"),
+            error_code=ExecuteErrorCode.SUCCESS
+            if ok
+            else (err.code if err else ExecuteErrorCode.INTERNAL_ERROR),
+            error_msg=""
+            if ok
+            else (str(err) if err else f"execution ended in state {self.state.name}"),
             segments_completed=self.segments_completed,
             final_position_error=float(np.linalg.norm(np.asarray(position) - gp)),
             final_orientation_error=rotation_angle(np.asarray(quaternion), gq),

@@ -25,17 +25,31 @@ from pathlib import Path
 
 import numpy as np
 
-from dmp_lfd.io.conversions import (RclpyTypes, RosbagsTypes, pose_msg_from_pose, task_from_msg,
-                                   task_msg_from_task, time_from_seconds)
-from dmp_lfd.learning.demonstration import Demonstration
 from dmp_lfd.errors import ErrorCode, LearningError
+from dmp_lfd.io.conversions import (
+    RclpyTypes,
+    RosbagsTypes,
+    pose_msg_from_pose,
+    task_from_msg,
+    task_msg_from_task,
+    time_from_seconds,
+)
+from dmp_lfd.learning.demonstration import Demonstration
 from dmp_lfd.learning.task_learning import Task
 from dmp_lfd.transforms import make_quaternions_continuous
 
 __all__ = [
-    "TASK_TOPIC", "TASK_TYPE", "DemonstrationTopics", "lfd_typestore", "lfd_msgs_directory",
-    "read_demonstration", "DemonstrationBagWriter", "write_demonstration", "write_task",
-    "read_task", "read_task_msg",
+    "TASK_TOPIC",
+    "TASK_TYPE",
+    "DemonstrationTopics",
+    "lfd_typestore",
+    "lfd_msgs_directory",
+    "read_demonstration",
+    "DemonstrationBagWriter",
+    "write_demonstration",
+    "write_task",
+    "read_task",
+    "read_task_msg",
 ]
 
 TASK_TOPIC = "/dmp_lfd_task"
@@ -53,7 +67,8 @@ class DemonstrationTopics:
 
 
 def lfd_msgs_directory() -> Path:
-    """Directory holding the lfd_msgs ``msg/`` files (installed share first, then the source tree)."""
+    """Directory holding the lfd_msgs ``msg/`` files (installed share first, then the source
+    tree)."""
     candidates = []
     try:
         from ament_index_python.packages import get_package_share_directory
@@ -87,14 +102,16 @@ def lfd_typestore():
     return _TYPESTORE
 
 
-# -- tasks ------------------------------------------------------------------------------------------
+# -- tasks ----------------------------------------------------------------------------------------
+
 
 def _stamp_ns(stamp) -> int:
     return int(stamp[0]) * 1_000_000_000 + int(stamp[1])
 
 
 def write_task(task: Task, path: str | os.PathLike, overwrite: bool = True) -> str:
-    """Write ``task`` as a rosbag2 bag (MCAP) with one ``DMPLfDTask`` message on :data:`TASK_TOPIC`.
+    """Write ``task`` as a rosbag2 bag (MCAP) with one ``DMPLfDTask`` message on
+    :data:`TASK_TOPIC`.
 
     Parameters
     ----------
@@ -126,7 +143,8 @@ def write_task(task: Task, path: str | os.PathLike, overwrite: bool = True) -> s
 
 
 def read_task(path: str | os.PathLike) -> Task:
-    """The task of a bag written by :func:`write_task` (or recorded by rosbag2), as a :class:`Task`.
+    """The task of a bag written by :func:`write_task` (or recorded by rosbag2), as a
+    :class:`Task`.
 
     The message is decoded with the definitions the bag carries, so bags written before a field
     was added to the task messages still read (the new fields take their defaults).
@@ -147,7 +165,8 @@ def read_task_msg(path: str | os.PathLike):
     return task_msg_from_task(read_task(path), RclpyTypes())
 
 
-# -- demonstrations -----------------------------------------------------------------------------------
+# -- demonstrations -------------------------------------------------------------------------------
+
 
 def _stamp_seconds(header, log_ns: int) -> float:
     s = header.stamp.sec + 1e-9 * header.stamp.nanosec
@@ -191,13 +210,15 @@ class _RecordedSamples:
             for o in msg.objects:
                 p, q = o.pose.position, o.pose.orientation
                 self.objects.setdefault(o.name, []).append(
-                    (stamp, p.x, p.y, p.z, q.w, q.x, q.y, q.z))
+                    (stamp, p.x, p.y, p.z, q.w, q.x, q.y, q.z)
+                )
 
     def _add_joint_state(self, msg, log_ns: int) -> None:
         names = list(msg.name)
         if self.joint_names is None:
-            self.joint_names = [j for j in names
-                                if self.known_joints is None or j in self.known_joints]
+            self.joint_names = [
+                j for j in names if self.known_joints is None or j in self.known_joints
+            ]
         index = self._index
         if index is None or len(names) != len(index[1]) or names != index[1]:
             missing = [j for j in self.joint_names if j not in names]
@@ -244,8 +265,10 @@ def _object_tracks(objects: dict, t_abs: np.ndarray):
         first_q.append(rows[0, 4:8])
         quats = make_quaternions_continuous(rows[:, 4:8])
         qi = _interp_rows(t_abs, rows[:, 0], quats)
-        trajectories[name] = (_interp_rows(t_abs, rows[:, 0], rows[:, 1:4]),
-                              qi / np.linalg.norm(qi, axis=1, keepdims=True))
+        trajectories[name] = (
+            _interp_rows(t_abs, rows[:, 0], rows[:, 1:4]),
+            qi / np.linalg.norm(qi, axis=1, keepdims=True),
+        )
     return names, first_p, first_q, trajectories
 
 
@@ -302,14 +325,19 @@ def read_demonstration(
     names, first_p, first_q, trajectories = _object_tracks(samples.objects, t_abs)
     sec = int(np.floor(t_abs[0]))
     demo = Demonstration(
-        t=t_abs - t_abs[0], joint_names=list(samples.joint_names), joint_positions=q,
-        gripper_width=width, object_names=names,
+        t=t_abs - t_abs[0],
+        joint_names=list(samples.joint_names),
+        joint_positions=q,
+        gripper_width=width,
+        object_names=names,
         object_positions=np.asarray(first_p, dtype=float).reshape(-1, 3),
         object_quaternions=np.asarray(first_q, dtype=float).reshape(-1, 4),
-        robot_description=robot_description, end_effector_frame=end_effector_frame,
+        robot_description=robot_description,
+        end_effector_frame=end_effector_frame,
         frame_id=samples.frame_id or "world",
         stamp=(sec, int(round((t_abs[0] - sec) * 1e9)) % 1_000_000_000),
-        source=str(Path(path).absolute()), object_trajectories=trajectories,
+        source=str(Path(path).absolute()),
+        object_trajectories=trajectories,
     )
     return demo
 
@@ -336,8 +364,13 @@ class DemonstrationBagWriter:
         ``header.frame_id`` of the object poses (the joint states have none).
     """
 
-    def __init__(self, path: str | os.PathLike, storage: str = "mcap",
-                 topics: DemonstrationTopics | None = None, frame_id: str = "world"):
+    def __init__(
+        self,
+        path: str | os.PathLike,
+        storage: str = "mcap",
+        topics: DemonstrationTopics | None = None,
+        frame_id: str = "world",
+    ):
         from rosbags.rosbag2 import StoragePlugin, Writer
 
         plugin = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}[storage]
@@ -353,7 +386,8 @@ class DemonstrationBagWriter:
             for kind, topic, msgtype in (
                 ("joints", topics.joint_states, "sensor_msgs/msg/JointState"),
                 ("gripper", topics.gripper, "sensor_msgs/msg/JointState"),
-                ("objects", topics.objects, "lfd_msgs/msg/TrackedObjects"))
+                ("objects", topics.objects, "lfd_msgs/msg/TrackedObjects"),
+            )
         }
 
     def __enter__(self) -> "DemonstrationBagWriter":
@@ -363,13 +397,15 @@ class DemonstrationBagWriter:
         self.close()
 
     def _header(self, stamp: float, frame_id: str):
-        return self._types("std_msgs/msg/Header", stamp=time_from_seconds(self._types, stamp),
-                           frame_id=frame_id)
+        return self._types(
+            "std_msgs/msg/Header", stamp=time_from_seconds(self._types, stamp), frame_id=frame_id
+        )
 
     def _write(self, kind: str, t: float, msg) -> None:
         connection, msgtype = self._connections[kind]
-        self._writer.write(connection, int(round(t * 1e9)),
-                           self._store.serialize_cdr(msg, msgtype))
+        self._writer.write(
+            connection, int(round(t * 1e9)), self._store.serialize_cdr(msg, msgtype)
+        )
 
     def joint_state(self, t: float, names, position, velocity=(), effort=()) -> None:
         """Write one joint state, stamped and logged at ``t``.
@@ -386,16 +422,33 @@ class DemonstrationBagWriter:
             Joint velocities [rad/s or m/s] and efforts [N m or N]; empty by default.
         """
         f = self._types.float_array
-        self._write("joints", t, self._types(
-            "sensor_msgs/msg/JointState", header=self._header(t, ""), name=list(names),
-            position=f(position), velocity=f(velocity), effort=f(effort)))
+        self._write(
+            "joints",
+            t,
+            self._types(
+                "sensor_msgs/msg/JointState",
+                header=self._header(t, ""),
+                name=list(names),
+                position=f(position),
+                velocity=f(velocity),
+                effort=f(effort),
+            ),
+        )
 
     def gripper_width(self, t: float, width: float) -> None:
         """Write one gripper opening ``width`` [m], stamped and logged at ``t`` [s]."""
-        self._write("gripper", t, self._types(
-            "sensor_msgs/msg/JointState", header=self._header(t, ""), name=[GRIPPER_JOINT],
-            position=self._types.float_array([width]), velocity=self._types.float_array([]),
-            effort=self._types.float_array([])))
+        self._write(
+            "gripper",
+            t,
+            self._types(
+                "sensor_msgs/msg/JointState",
+                header=self._header(t, ""),
+                name=[GRIPPER_JOINT],
+                position=self._types.float_array([width]),
+                velocity=self._types.float_array([]),
+                effort=self._types.float_array([]),
+            ),
+        )
 
     def tracked_objects(self, t: float, poses, stamp: float | None = None) -> None:
         """Write one ``TrackedObjects`` message, logged at ``t`` and stamped ``stamp``.
@@ -411,12 +464,19 @@ class DemonstrationBagWriter:
             Time [s] the poses were observed (default ``t``).
         """
         types = self._types
-        objects = [types("lfd_msgs/msg/SceneObject", name=name,
-                         pose=pose_msg_from_pose(types, p, q))
-                   for name, (p, q) in poses.items()]
-        self._write("objects", t, types(
-            "lfd_msgs/msg/TrackedObjects",
-            header=self._header(t if stamp is None else stamp, self.frame_id), objects=objects))
+        objects = [
+            types("lfd_msgs/msg/SceneObject", name=name, pose=pose_msg_from_pose(types, p, q))
+            for name, (p, q) in poses.items()
+        ]
+        self._write(
+            "objects",
+            t,
+            types(
+                "lfd_msgs/msg/TrackedObjects",
+                header=self._header(t if stamp is None else stamp, self.frame_id),
+                objects=objects,
+            ),
+        )
 
     def close(self) -> None:
         """Finish the bag (writes ``metadata.yaml``)."""
@@ -449,11 +509,15 @@ def write_demonstration(
     if gripper_rate:
         g_idx = np.searchsorted(demo.t, np.arange(0.0, end, 1.0 / gripper_rate))
     # (sample time [s], topic, sample index) in the order a recorder receives them.
-    samples = sorted([(float(demo.t[i]), 0, i) for i in range(demo.n_samples)]
-                     + [(float(demo.t[i]), 1, int(i)) for i in g_idx]
-                     + [(float(t), 2, 0) for t in np.arange(0.0, end, 1.0 / objects_rate)])
-    objects = {n: (p, q) for n, p, q in zip(demo.object_names, demo.object_positions,
-                                             demo.object_quaternions)}
+    samples = sorted(
+        [(float(demo.t[i]), 0, i) for i in range(demo.n_samples)]
+        + [(float(demo.t[i]), 1, int(i)) for i in g_idx]
+        + [(float(t), 2, 0) for t in np.arange(0.0, end, 1.0 / objects_rate)]
+    )
+    objects = {
+        n: (p, q)
+        for n, p, q in zip(demo.object_names, demo.object_positions, demo.object_quaternions)
+    }
     with DemonstrationBagWriter(path, storage, topics, demo.frame_id) as writer:
         for t, topic, i in samples:
             ts = start_time + t

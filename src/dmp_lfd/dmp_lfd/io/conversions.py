@@ -17,22 +17,34 @@ import array
 import importlib
 
 import numpy as np
-from dmp_core import quaternion_wxyz_from_xyzw, quaternion_xyzw_from_wxyz
 
-from dmp_lfd.learning.demonstration import Demonstration
+from dmp_core import quaternion_wxyz_from_xyzw, quaternion_xyzw_from_wxyz
 from dmp_lfd.errors import ErrorCode, LearningError
+from dmp_lfd.learning.demonstration import Demonstration
 from dmp_lfd.learning.parameters import SegmentationParameters
 from dmp_lfd.learning.segmentation import EventKind, GripperAction
 from dmp_lfd.learning.task_learning import Task, TaskSegment
 
 __all__ = [
-    "MessageFactory", "RclpyTypes", "RosbagsTypes",
-    "wxyz_from_xyzw", "xyzw_from_wxyz",
-    "demonstration_from_msg", "demonstration_msg_from_demonstration",
-    "task_msg_from_task", "task_from_msg",
-    "dmp_msg_from_dmp", "dmp_from_msg", "pose_msg_from_pose", "pose_from_msg", "arrays_from_poses",
-    "parameters_msg_from_parameters", "parameters_from_msg",
-    "time_from_seconds", "seconds_from_time", "stamp_fields_from_seconds",
+    "MessageFactory",
+    "RclpyTypes",
+    "RosbagsTypes",
+    "wxyz_from_xyzw",
+    "xyzw_from_wxyz",
+    "demonstration_from_msg",
+    "demonstration_msg_from_demonstration",
+    "task_msg_from_task",
+    "task_from_msg",
+    "dmp_msg_from_dmp",
+    "dmp_from_msg",
+    "pose_msg_from_pose",
+    "pose_from_msg",
+    "arrays_from_poses",
+    "parameters_msg_from_parameters",
+    "parameters_from_msg",
+    "time_from_seconds",
+    "seconds_from_time",
+    "stamp_fields_from_seconds",
 ]
 
 
@@ -41,7 +53,8 @@ wxyz_from_xyzw = quaternion_wxyz_from_xyzw
 xyzw_from_wxyz = quaternion_xyzw_from_wxyz
 
 
-# -- factories --------------------------------------------------------------------------------------
+# -- factories ------------------------------------------------------------------------------------
+
 
 class MessageFactory:
     """Builds messages by type name (``"lfd_msgs/msg/DMP"``) from keyword fields."""
@@ -90,7 +103,8 @@ class RosbagsTypes(MessageFactory):
         return np.ascontiguousarray(values, dtype=np.float64).reshape(-1)
 
 
-# -- small types -------------------------------------------------------------------------------------
+# -- small types ----------------------------------------------------------------------------------
+
 
 def stamp_fields_from_seconds(seconds: float) -> tuple[int, int]:
     """The ``(sec, nanosec)`` fields of a ``builtin_interfaces/Time`` for a time in seconds.
@@ -126,9 +140,11 @@ def seconds_from_time(stamp) -> float:
 
 
 def _header(types, stamp, frame_id):
-    return types("std_msgs/msg/Header",
-                 stamp=types("builtin_interfaces/msg/Time", sec=int(stamp[0]), nanosec=int(stamp[1])),
-                 frame_id=frame_id)
+    return types(
+        "std_msgs/msg/Header",
+        stamp=types("builtin_interfaces/msg/Time", sec=int(stamp[0]), nanosec=int(stamp[1])),
+        frame_id=frame_id,
+    )
 
 
 def pose_msg_from_pose(types, position, quaternion_wxyz):
@@ -136,8 +152,12 @@ def pose_msg_from_pose(types, position, quaternion_wxyz):
     x, y, z, w = (float(v) for v in xyzw_from_wxyz(quaternion_wxyz))
     return types(
         "geometry_msgs/msg/Pose",
-        position=types("geometry_msgs/msg/Point", x=float(position[0]), y=float(position[1]),
-                       z=float(position[2])),
+        position=types(
+            "geometry_msgs/msg/Point",
+            x=float(position[0]),
+            y=float(position[1]),
+            z=float(position[2]),
+        ),
         orientation=types("geometry_msgs/msg/Quaternion", x=x, y=y, z=z, w=w),
     )
 
@@ -162,7 +182,8 @@ def pose_from_msg(msg) -> tuple[np.ndarray, np.ndarray]:
     return positions[0], quaternions[0]
 
 
-# -- demonstration -----------------------------------------------------------------------------------
+# -- demonstration --------------------------------------------------------------------------------
+
 
 def _stacked_floats(rows, width: int, what: str) -> np.ndarray:
     """Stack per-point float64 sequences (rclpy array.array or numpy) into (n, width)."""
@@ -215,11 +236,15 @@ def demonstration_from_msg(msg, source: str = "service request") -> Demonstratio
         t = sample_times.copy()
     else:
         n = len(points)
-        jp = _stacked_floats([p.positions for p in points], len(joint_names),
-                             "joint_trajectory.points[{}].positions")
+        jp = _stacked_floats(
+            [p.positions for p in points],
+            len(joint_names),
+            "joint_trajectory.points[{}].positions",
+        )
         t = np.fromiter(
             (p.time_from_start.sec + 1e-9 * p.time_from_start.nanosec for p in points),
-            dtype=float, count=n,
+            dtype=float,
+            count=n,
         )
     if n:
         t = t - t[0]
@@ -229,18 +254,26 @@ def demonstration_from_msg(msg, source: str = "service request") -> Demonstratio
     names = [o.name for o in msg.objects]
     op, oq = arrays_from_poses([o.pose for o in msg.objects])
     return Demonstration(
-        t=t, joint_names=joint_names, joint_positions=jp,
+        t=t,
+        joint_names=joint_names,
+        joint_positions=jp,
         gripper_width=np.asarray(msg.gripper_width, dtype=float).reshape(-1),
-        object_names=names, object_positions=op, object_quaternions=oq,
-        positions=positions, quaternions=quaternions,
-        robot_description=msg.robot_description, end_effector_frame=msg.end_effector_frame,
-        frame_id=msg.header.frame_id, stamp=(int(msg.header.stamp.sec), int(msg.header.stamp.nanosec)),
+        object_names=names,
+        object_positions=op,
+        object_quaternions=oq,
+        positions=positions,
+        quaternions=quaternions,
+        robot_description=msg.robot_description,
+        end_effector_frame=msg.end_effector_frame,
+        frame_id=msg.header.frame_id,
+        stamp=(int(msg.header.stamp.sec), int(msg.header.stamp.nanosec)),
         source=source,
     )
 
 
-def demonstration_msg_from_demonstration(demo: Demonstration, types: MessageFactory,
-                                          compact: bool = True):
+def demonstration_msg_from_demonstration(
+    demo: Demonstration, types: MessageFactory, compact: bool = True
+):
     """:class:`Demonstration` -> ``lfd_msgs/msg/LfDDemonstration``.
 
     ``compact`` (default) fills ``sample_times``/``joint_positions`` instead of one
@@ -252,17 +285,23 @@ def demonstration_msg_from_demonstration(demo: Demonstration, types: MessageFact
         joint_positions = types.float_array(np.asarray(demo.joint_positions, float).reshape(-1))
     else:
         points = [
-            types("trajectory_msgs/msg/JointTrajectoryPoint",
-                  positions=types.float_array(demo.joint_positions[i]),
-                  velocities=types.float_array([]), accelerations=types.float_array([]),
-                  effort=types.float_array([]),
-                  time_from_start=time_from_seconds(types, demo.t[i], "Duration"))
+            types(
+                "trajectory_msgs/msg/JointTrajectoryPoint",
+                positions=types.float_array(demo.joint_positions[i]),
+                velocities=types.float_array([]),
+                accelerations=types.float_array([]),
+                effort=types.float_array([]),
+                time_from_start=time_from_seconds(types, demo.t[i], "Duration"),
+            )
             for i in range(demo.n_samples)
         ]
         sample_times = joint_positions = types.float_array([])
-    traj = types("trajectory_msgs/msg/JointTrajectory",
-                 header=_header(types, demo.stamp, demo.frame_id),
-                 joint_names=list(demo.joint_names), points=points)
+    traj = types(
+        "trajectory_msgs/msg/JointTrajectory",
+        header=_header(types, demo.stamp, demo.frame_id),
+        joint_names=list(demo.joint_names),
+        points=points,
+    )
     poses = []
     if demo.has_poses:
         poses = [pose_msg_from_pose(types, p, q) for p, q in zip(demo.positions, demo.quaternions)]
@@ -273,44 +312,56 @@ def demonstration_msg_from_demonstration(demo: Demonstration, types: MessageFact
     return types(
         "lfd_msgs/msg/LfDDemonstration",
         header=_header(types, demo.stamp, demo.frame_id),
-        robot_description=demo.robot_description, end_effector_frame=demo.end_effector_frame,
-        joint_trajectory=traj, sample_times=sample_times, joint_positions=joint_positions,
+        robot_description=demo.robot_description,
+        end_effector_frame=demo.end_effector_frame,
+        joint_trajectory=traj,
+        sample_times=sample_times,
+        joint_positions=joint_positions,
         end_effector_poses=poses,
-        gripper_width=types.float_array(demo.gripper_width), objects=objects,
+        gripper_width=types.float_array(demo.gripper_width),
+        objects=objects,
     )
 
 
-# -- parameters ----------------------------------------------------------------------------------------
+# -- parameters -----------------------------------------------------------------------------------
 
 _MSG_PARAMETERS = (
-    "min_segment_duration", "gripper_change_threshold", "gripper_change_min_duration",
-    "gripper_change_distance_duration", "roll_angle_change_threshold",
-    "roll_angle_change_min_duration", "roll_angle_change_distance_duration",
-    "object_distance_threshold", "smoothing_sigma",
+    "min_segment_duration",
+    "gripper_change_threshold",
+    "gripper_change_min_duration",
+    "gripper_change_distance_duration",
+    "roll_angle_change_threshold",
+    "roll_angle_change_min_duration",
+    "roll_angle_change_distance_duration",
+    "object_distance_threshold",
+    "smoothing_sigma",
 )
 
 
 def parameters_msg_from_parameters(params: SegmentationParameters, types: MessageFactory):
     """:class:`SegmentationParameters` -> ``lfd_msgs/msg/SegmentationParameters``."""
-    return types("lfd_msgs/msg/SegmentationParameters",
-                 **{k: float(getattr(params, k)) for k in _MSG_PARAMETERS},
-                 roll_axis=int(params.roll_axis), put_back_reference=bool(params.put_back_reference),
-                 put_back_radius=float(params.put_back_radius))
+    return types(
+        "lfd_msgs/msg/SegmentationParameters",
+        **{k: float(getattr(params, k)) for k in _MSG_PARAMETERS},
+        roll_axis=int(params.roll_axis),
+        put_back_reference=bool(params.put_back_reference),
+        put_back_radius=float(params.put_back_radius),
+    )
 
 
 def parameters_from_msg(msg) -> SegmentationParameters:
     """Task parameters from a message (from a task bag older than ``roll_axis``,
     ``put_back_reference`` or ``put_back_radius``, which did not record them: their defaults)."""
     d = SegmentationParameters
-    return SegmentationParameters(**{k: float(getattr(msg, k)) for k in _MSG_PARAMETERS},
-                                  roll_axis=int(getattr(msg, "roll_axis", d.roll_axis)),
-                                  put_back_reference=bool(getattr(msg, "put_back_reference",
-                                                                  d.put_back_reference)),
-                                  put_back_radius=float(getattr(msg, "put_back_radius",
-                                                                d.put_back_radius)))
+    return SegmentationParameters(
+        **{k: float(getattr(msg, k)) for k in _MSG_PARAMETERS},
+        roll_axis=int(getattr(msg, "roll_axis", d.roll_axis)),
+        put_back_reference=bool(getattr(msg, "put_back_reference", d.put_back_reference)),
+        put_back_radius=float(getattr(msg, "put_back_radius", d.put_back_radius)),
+    )
 
 
-# -- DMP -----------------------------------------------------------------------------------------------
+# -- DMP ------------------------------------------------------------------------------------------
 
 _FORMULATIONS = {"original": 0, "modified": 1}
 
@@ -318,14 +369,22 @@ _FORMULATIONS = {"original": 0, "modified": 1}
 def dmp_msg_from_dmp(dmp, types: MessageFactory):
     """dmp_core ``CartesianDMP`` (fitted) -> ``lfd_msgs/msg/DMP``."""
     d = dmp.to_dict()
-    twist = types("geometry_msgs/msg/Twist", linear=_vector3(types, d["start_velocity"]),
-                  angular=_vector3(types, d["start_angular_velocity"]))
+    twist = types(
+        "geometry_msgs/msg/Twist",
+        linear=_vector3(types, d["start_velocity"]),
+        angular=_vector3(types, d["start_angular_velocity"]),
+    )
     return types(
         "lfd_msgs/msg/DMP",
-        formulation=_FORMULATIONS[d["formulation"]], k=float(d["k"]), d=float(d["d"]),
-        alpha_s=float(d["alpha_s"]), duration=float(d["duration"]),
-        goal_filter_alpha=float(d["goal_filter_gain"]), phase_stop_alpha=float(d["phase_stop_gain"]),
-        centers=types.float_array(d["centers"]), widths=types.float_array(d["widths"]),
+        formulation=_FORMULATIONS[d["formulation"]],
+        k=float(d["k"]),
+        d=float(d["d"]),
+        alpha_s=float(d["alpha_s"]),
+        duration=float(d["duration"]),
+        goal_filter_alpha=float(d["goal_filter_gain"]),
+        phase_stop_alpha=float(d["phase_stop_gain"]),
+        centers=types.float_array(d["centers"]),
+        widths=types.float_array(d["widths"]),
         weights=types.float_array(np.asarray(d["weights"], dtype=float).reshape(-1)),
         start=pose_msg_from_pose(types, d["start_position"], d["start_quaternion"]),
         goal=pose_msg_from_pose(types, d["goal_position"], d["goal_quaternion"]),
@@ -348,31 +407,47 @@ def dmp_from_msg(msg):
     sp, sq = arrays_from_poses([msg.start])
     gp, gq = arrays_from_poses([msg.goal])
     v, w = msg.start_velocity.linear, msg.start_velocity.angular
-    return CartesianDMP.from_dict({
-        "type": "CartesianDMP", "quaternion_order": "wxyz", "formulation": formulation,
-        "k": float(msg.k), "d": float(msg.d), "alpha_s": float(msg.alpha_s), "n_basis": n_basis,
-        "centers": centers.tolist(), "widths": np.asarray(msg.widths, dtype=float).tolist(),
-        "goal_filter_gain": float(msg.goal_filter_alpha),
-        "phase_stop_gain": float(msg.phase_stop_alpha),
-        "weights": weights.reshape(6, n_basis).tolist(),
-        "start_position": sp[0].tolist(), "start_quaternion": sq[0].tolist(),
-        "goal_position": gp[0].tolist(), "goal_quaternion": gq[0].tolist(),
-        "start_velocity": [v.x, v.y, v.z], "start_angular_velocity": [w.x, w.y, w.z],
-        "duration": float(msg.duration),
-    })
+    return CartesianDMP.from_dict(
+        {
+            "type": "CartesianDMP",
+            "quaternion_order": "wxyz",
+            "formulation": formulation,
+            "k": float(msg.k),
+            "d": float(msg.d),
+            "alpha_s": float(msg.alpha_s),
+            "n_basis": n_basis,
+            "centers": centers.tolist(),
+            "widths": np.asarray(msg.widths, dtype=float).tolist(),
+            "goal_filter_gain": float(msg.goal_filter_alpha),
+            "phase_stop_gain": float(msg.phase_stop_alpha),
+            "weights": weights.reshape(6, n_basis).tolist(),
+            "start_position": sp[0].tolist(),
+            "start_quaternion": sq[0].tolist(),
+            "goal_position": gp[0].tolist(),
+            "goal_quaternion": gq[0].tolist(),
+            "start_velocity": [v.x, v.y, v.z],
+            "start_angular_velocity": [w.x, w.y, w.z],
+            "duration": float(msg.duration),
+        }
+    )
 
 
-# -- task ----------------------------------------------------------------------------------------------
+# -- task -----------------------------------------------------------------------------------------
+
 
 def task_msg_from_task(task: Task, types: MessageFactory):
     """:class:`Task` -> ``lfd_msgs/msg/DMPLfDTask``."""
     segments = [
         types(
             "lfd_msgs/msg/DMPLfDTaskSegment",
-            dmp=dmp_msg_from_dmp(s.dmp, types), reference_object=s.reference_object,
+            dmp=dmp_msg_from_dmp(s.dmp, types),
+            reference_object=s.reference_object,
             goal_offset=pose_msg_from_pose(types, s.offset_position, s.offset_quaternion),
-            gripper_action=int(s.gripper_action), event_kind=int(s.event_kind),
-            held_object=s.held_object, start_time=float(s.start_time), end_time=float(s.end_time),
+            gripper_action=int(s.gripper_action),
+            event_kind=int(s.event_kind),
+            held_object=s.held_object,
+            start_time=float(s.start_time),
+            end_time=float(s.end_time),
         )
         for s in task.segments
     ]
@@ -382,9 +457,13 @@ def task_msg_from_task(task: Task, types: MessageFactory):
     ]
     return types(
         "lfd_msgs/msg/DMPLfDTask",
-        header=_header(types, task.stamp, task.frame_id), name=task.name, source=task.source,
-        robot_description=task.robot_description, end_effector_frame=task.end_effector_frame,
-        objects=objects, segments=segments,
+        header=_header(types, task.stamp, task.frame_id),
+        name=task.name,
+        source=task.source,
+        robot_description=task.robot_description,
+        end_effector_frame=task.end_effector_frame,
+        objects=objects,
+        segments=segments,
         parameters=parameters_msg_from_parameters(task.parameters, types),
     )
 
@@ -394,19 +473,31 @@ def task_from_msg(msg) -> Task:
     segments = []
     for s in msg.segments:
         op, oq = arrays_from_poses([s.goal_offset])
-        segments.append(TaskSegment(
-            dmp=dmp_from_msg(s.dmp), reference_object=s.reference_object,
-            offset_position=op[0], offset_quaternion=oq[0],
-            gripper_action=GripperAction(int(s.gripper_action)),
-            event_kind=EventKind(int(s.event_kind)), held_object=s.held_object,
-            start_time=float(s.start_time), end_time=float(s.end_time),
-        ))
+        segments.append(
+            TaskSegment(
+                dmp=dmp_from_msg(s.dmp),
+                reference_object=s.reference_object,
+                offset_position=op[0],
+                offset_quaternion=oq[0],
+                gripper_action=GripperAction(int(s.gripper_action)),
+                event_kind=EventKind(int(s.event_kind)),
+                held_object=s.held_object,
+                start_time=float(s.start_time),
+                end_time=float(s.end_time),
+            )
+        )
     names = [o.name for o in msg.objects]
     op, oq = arrays_from_poses([o.pose for o in msg.objects])
     return Task(
-        name=msg.name, source=msg.source, robot_description=msg.robot_description,
-        end_effector_frame=msg.end_effector_frame, frame_id=msg.header.frame_id,
+        name=msg.name,
+        source=msg.source,
+        robot_description=msg.robot_description,
+        end_effector_frame=msg.end_effector_frame,
+        frame_id=msg.header.frame_id,
         stamp=(int(msg.header.stamp.sec), int(msg.header.stamp.nanosec)),
-        object_names=names, object_positions=op, object_quaternions=oq, segments=segments,
+        object_names=names,
+        object_positions=op,
+        object_quaternions=oq,
+        segments=segments,
         parameters=parameters_from_msg(msg.parameters),
     )

@@ -11,8 +11,8 @@ the previous solution (warm start), which tracks a smoothly moving target to sec
 
 with the frame Jacobian :math:`J` (6, n) expressed in the world frame (``LOCAL_WORLD_ALIGNED``), so
 position and orientation errors are both world-frame vectors. The second term pulls the joints
-towards a posture :math:`q_n` inside the null space of the task (it only acts on redundant arms such
-as the 7-DoF Panda; on the 6-DoF UR5e the null space is empty away from singularities).
+towards a posture :math:`q_n` inside the null space of the task (it only acts on redundant arms
+such as the 7-DoF Panda; on the 6-DoF UR5e the null space is empty away from singularities).
 
 Limits: a joint that would leave its position range (minus a margin) is clamped at the margin and
 the step is solved again for the remaining joints (at most ``n`` passes, usually one); then the
@@ -23,8 +23,9 @@ The numerical part runs in one numba kernel; Pinocchio computes the pose and Jac
 about 10 us on a 7-DoF arm (see ``bench/bench_execution.py``).
 
 Targets the arm cannot follow (out of reach, blocked by joint limits) show as a residual error
-that does not vanish; :meth:`CartesianIK.step` raises :class:`~dmp_lfd.kinematics.ik_exceptions.TargetUnreachable`
-once it has persisted for ``unreachable_timeout`` seconds.
+that does not vanish; :meth:`CartesianIK.step` raises
+:class:`~dmp_lfd.kinematics.ik_exceptions.TargetUnreachable` once it has persisted for
+``unreachable_timeout`` seconds.
 
 Quaternions are **wxyz** (scalar first) everywhere in this module.
 """
@@ -36,8 +37,8 @@ from dataclasses import dataclass, field, replace
 from typing import Sequence
 
 import numpy as np
-from dmp_core import jit
 
+from dmp_core import jit
 from dmp_lfd.kinematics.ik_exceptions import (
     FrameNotFound,
     InvalidConfiguration,
@@ -46,7 +47,6 @@ from dmp_lfd.kinematics.ik_exceptions import (
     TargetUnreachable,
 )
 from dmp_lfd.settings import spec
-
 
 __all__ = ["CartesianIK", "IKStatus", "IKSettings"]
 
@@ -119,32 +119,45 @@ def _rotation_log(r, out):
 @jit
 def _cholesky_solve_6(a, b, n_rhs):
     """Solve a x = b in place for symmetric positive definite a (6, 6), b (6, n_rhs)."""
-    l = np.zeros((6, 6))
+    lower = np.zeros((6, 6))
     for i in range(6):
         for j in range(i + 1):
             s = a[i, j]
             for k in range(j):
-                s -= l[i, k] * l[j, k]
+                s -= lower[i, k] * lower[j, k]
             if i == j:
-                l[i, i] = math.sqrt(s if s > 1e-300 else 1e-300)
+                lower[i, i] = math.sqrt(s if s > 1e-300 else 1e-300)
             else:
-                l[i, j] = s / l[j, j]
+                lower[i, j] = s / lower[j, j]
     for c in range(n_rhs):
         for i in range(6):
             s = b[i, c]
             for k in range(i):
-                s -= l[i, k] * b[k, c]
-            b[i, c] = s / l[i, i]
+                s -= lower[i, k] * b[k, c]
+            b[i, c] = s / lower[i, i]
         for i in range(5, -1, -1):
             s = b[i, c]
             for k in range(i + 1, 6):
-                s -= l[k, i] * b[k, c]
-            b[i, c] = s / l[i, i]
+                s -= lower[k, i] * b[k, c]
+            b[i, c] = s / lower[i, i]
 
 
 @jit
-def _dls_step(jac, pose, p_tgt, q_tgt, q, q_posture, lower, upper, dq_max, damping,
-              posture_gain_dt, q_out, info):
+def _dls_step(
+    jac,
+    pose,
+    p_tgt,
+    q_tgt,
+    q,
+    q_posture,
+    lower,
+    upper,
+    dq_max,
+    damping,
+    posture_gain_dt,
+    q_out,
+    info,
+):
     """One clamped damped-least-squares step. Fills q_out (n,) and info (5,).
 
     info = [status, position error, orientation error, residual position, residual orientation]
@@ -281,8 +294,8 @@ class IKSettings:
         near singularities and less exact.
     posture_gain : float or None
         Rate [1/s] at which the null-space term pulls the joints towards the posture. None (the
-        default) means 2 1/s on redundant arms (more than 6 joints) and 0 otherwise: with damping the
-        null-space projector of a 6-DoF arm is not exactly zero and would bias the solution.
+        default) means 2 1/s on redundant arms (more than 6 joints) and 0 otherwise: with damping
+        the null-space projector of a 6-DoF arm is not exactly zero and would bias the solution.
     position_margin : float
         Distance [rad] kept from each joint's position limits.
     position_tolerance : float
@@ -296,19 +309,34 @@ class IKSettings:
         caught up), hence the default of 2 s.
     """
 
-    damping: float = field(default=1e-4, metadata=spec(
-        "DLS damping added to J J^T", "m^2", 0.0, 1.0))
-    posture_gain: float | None = field(default=None, metadata=spec(
-        "Null-space posture rate; -1 = 2 on redundant arms, 0 otherwise", "1/s", 0.0, 100.0,
-        none=-1.0, type=float))
-    position_margin: float = field(default=0.02, metadata=spec(
-        "Distance kept from joint limits", "rad", 0.0, 0.5))
-    position_tolerance: float = field(default=0.005, metadata=spec(
-        "Residual position error counted as not followed", "m", 1e-5, 1.0))
-    orientation_tolerance: float = field(default=0.03, metadata=spec(
-        "Residual orientation error counted as not followed", "rad", 1e-5, 3.2))
-    unreachable_timeout: float = field(default=2.0, metadata=spec(
-        "Time a target may stay not followed", "s", 0.0, 10.0))
+    damping: float = field(
+        default=1e-4, metadata=spec("DLS damping added to J J^T", "m^2", 0.0, 1.0)
+    )
+    posture_gain: float | None = field(
+        default=None,
+        metadata=spec(
+            "Null-space posture rate; -1 = 2 on redundant arms, 0 otherwise",
+            "1/s",
+            0.0,
+            100.0,
+            none=-1.0,
+            type=float,
+        ),
+    )
+    position_margin: float = field(
+        default=0.02, metadata=spec("Distance kept from joint limits", "rad", 0.0, 0.5)
+    )
+    position_tolerance: float = field(
+        default=0.005,
+        metadata=spec("Residual position error counted as not followed", "m", 1e-5, 1.0),
+    )
+    orientation_tolerance: float = field(
+        default=0.03,
+        metadata=spec("Residual orientation error counted as not followed", "rad", 1e-5, 3.2),
+    )
+    unreachable_timeout: float = field(
+        default=2.0, metadata=spec("Time a target may stay not followed", "s", 0.0, 10.0)
+    )
 
 
 @dataclass
@@ -364,12 +392,18 @@ class CartesianIK:
         A name in ``joint_names`` is not a 1-DoF joint of ``model``.
     """
 
-    def __init__(self, model, frame: str, joint_names: Sequence[str] | None = None, *,
-                 velocity_limits: Sequence[float] | None = None,
-                 default_velocity_limit: float = 2.0,
-                 posture: Sequence[float] | None = None,
-                 locked_configuration: np.ndarray | None = None,
-                 settings: IKSettings | None = None):
+    def __init__(
+        self,
+        model,
+        frame: str,
+        joint_names: Sequence[str] | None = None,
+        *,
+        velocity_limits: Sequence[float] | None = None,
+        default_velocity_limit: float = 2.0,
+        posture: Sequence[float] | None = None,
+        locked_configuration: np.ndarray | None = None,
+        settings: IKSettings | None = None,
+    ):
         import pinocchio as pin
 
         self._pin = pin
@@ -391,8 +425,11 @@ class CartesianIK:
         self.joint_names = list(joint_names)
         keep = set(self.joint_names)
         lock = [j for j in range(1, model.njoints) if model.names[j] not in keep]
-        full_q = pin.neutral(model) if locked_configuration is None else np.asarray(
-            locked_configuration, dtype=float)
+        full_q = (
+            pin.neutral(model)
+            if locked_configuration is None
+            else np.asarray(locked_configuration, dtype=float)
+        )
         reduced = pin.buildReducedModel(model, lock, full_q) if lock else model.copy()
         # The reduced model orders joints by the kinematic tree; map to the requested order.
         order = [reduced.joints[reduced.getJointId(n)].idx_q for n in self.joint_names]
@@ -420,8 +457,9 @@ class CartesianIK:
             if vel.shape != (n,):
                 raise ValueError(f"velocity_limits must have shape ({n},), got {vel.shape}")
         self.velocity_limits = vel
-        self.posture = (0.5 * (lower + upper) if posture is None
-                        else self._check_q(posture, "posture"))
+        self.posture = (
+            0.5 * (lower + upper) if posture is None else self._check_q(posture, "posture")
+        )
         self.q = self.posture.copy()
         self.status = IKStatus()
         self._info = np.zeros(5)
@@ -434,9 +472,11 @@ class CartesianIK:
     # -- construction ---------------------------------------------------------------------------
 
     @classmethod
-    def from_description(cls, description: str, frame: str,
-                         joint_names: Sequence[str] | None = None, **kwargs) -> "CartesianIK":
-        """Load a URDF/MJCF file or a built-in robot name through :class:`dmp_lfd.kinematics.robot_model.RobotModel`.
+    def from_description(
+        cls, description: str, frame: str, joint_names: Sequence[str] | None = None, **kwargs
+    ) -> "CartesianIK":
+        """Load a URDF/MJCF file or a built-in robot name through
+        :class:`dmp_lfd.kinematics.robot_model.RobotModel`.
 
         Raises
         ------
@@ -465,7 +505,8 @@ class CartesianIK:
         return q
 
     def update_limits(self) -> None:
-        """Recompute the bounds used by :meth:`step` after changing limits or ``position_margin``."""
+        """Recompute the bounds used by :meth:`step` after changing limits or
+        ``position_margin``."""
         m = self.settings.position_margin
         lo = self.lower_limits + m
         hi = self.upper_limits - m
@@ -475,7 +516,8 @@ class CartesianIK:
         self._dq_max_dt = -1.0
 
     def forward_kinematics(self, q) -> tuple[np.ndarray, np.ndarray]:
-        """Pose of the frame at ``q`` (n,) [rad]: position (3,) [m], quaternion (4,) wxyz, w >= 0."""
+        """Pose of the frame at ``q`` (n,) [rad]: position (3,) [m], quaternion (4,) wxyz,
+        w >= 0."""
         q = self._check_q(q)
         placement = self._placement(q)
         return placement.translation.copy(), self._quaternion_wxyz(placement.rotation)
@@ -518,6 +560,30 @@ class CartesianIK:
 
     # -- solving --------------------------------------------------------------------------------
 
+    def _update_status(self, p, qt, dt: float) -> None:
+        """Store the errors of the last step; raise once the target stayed unreachable too long."""
+        info = self._info
+        s = self.settings
+        st = self.status
+        st.position_error, st.orientation_error = float(info[1]), float(info[2])
+        st.residual_position, st.residual_orientation = float(info[3]), float(info[4])
+        if (
+            st.residual_position > s.position_tolerance
+            or st.residual_orientation > s.orientation_tolerance
+        ):
+            st.not_followed_time += dt
+            if st.not_followed_time > s.unreachable_timeout:
+                raise TargetUnreachable(
+                    p,
+                    qt,
+                    st.residual_position,
+                    st.residual_orientation,
+                    self.q,
+                    f"not followed for {st.not_followed_time:.2f} s",
+                )
+        else:
+            st.not_followed_time = 0.0
+
     def step(self, position, quaternion, dt: float) -> np.ndarray:
         """One IK step towards a target pose; returns the new joint command.
 
@@ -547,8 +613,9 @@ class CartesianIK:
         qt = np.asarray(quaternion, dtype=float)
         q_full = self._q_full
         q_full[self._order] = self.q
-        jac = pin.computeFrameJacobian(self.model, self.data, q_full, self.frame_id,
-                                       pin.LOCAL_WORLD_ALIGNED)
+        jac = pin.computeFrameJacobian(
+            self.model, self.data, q_full, self.frame_id, pin.LOCAL_WORLD_ALIGNED
+        )
         pose = self.data.oMf[self.frame_id].homogeneous
         if self._reordered:
             jac = jac[:, self._order]
@@ -556,31 +623,44 @@ class CartesianIK:
         if dt != self._dq_max_dt:
             self._dq_max = self.velocity_limits * dt
             self._dq_max_dt = dt
-        _dls_step(jac, pose, p, qt, self.q, self.posture,
-                  self._lo, self._hi, self._dq_max, s.damping, s.posture_gain * dt,
-                  self._q_out, self._info)
+        _dls_step(
+            jac,
+            pose,
+            p,
+            qt,
+            self.q,
+            self.posture,
+            self._lo,
+            self._hi,
+            self._dq_max,
+            s.damping,
+            s.posture_gain * dt,
+            self._q_out,
+            self._info,
+        )
         info = self._info
         if info[0] != _STATUS_OK:
-            reason = ("quaternion is not of unit norm" if info[0] == _STATUS_BAD_QUATERNION
-                      else "position is not finite")
+            reason = (
+                "quaternion is not of unit norm"
+                if info[0] == _STATUS_BAD_QUATERNION
+                else "position is not finite"
+            )
             raise InvalidTarget(reason, p, qt)
         self.q = self._q_out.copy()
-        st = self.status
-        st.position_error, st.orientation_error = float(info[1]), float(info[2])
-        st.residual_position, st.residual_orientation = float(info[3]), float(info[4])
-        if st.residual_position > s.position_tolerance or \
-                st.residual_orientation > s.orientation_tolerance:
-            st.not_followed_time += dt
-            if st.not_followed_time > s.unreachable_timeout:
-                raise TargetUnreachable(p, qt, st.residual_position, st.residual_orientation,
-                                        self.q, f"not followed for {st.not_followed_time:.2f} s")
-        else:
-            st.not_followed_time = 0.0
+        self._update_status(p, qt, dt)
         return self.q
 
-    def solve(self, position, quaternion, q0=None, max_iterations: int = 300,
-              position_tolerance: float = 1e-4, orientation_tolerance: float = 1e-3,
-              dt: float = 0.05, posture_gain: float | None = None) -> np.ndarray:
+    def solve(
+        self,
+        position,
+        quaternion,
+        q0=None,
+        max_iterations: int = 300,
+        position_tolerance: float = 1e-4,
+        orientation_tolerance: float = 1e-3,
+        dt: float = 0.05,
+        posture_gain: float | None = None,
+    ) -> np.ndarray:
         """Iterate :meth:`step` on a fixed target until it converges (e.g. a start configuration).
 
         Parameters
@@ -621,12 +701,19 @@ class CartesianIK:
         try:
             for _ in range(max_iterations):
                 self.step(position, quaternion, dt)
-                if (self.status.position_error < position_tolerance
-                        and self.status.orientation_error < orientation_tolerance):
+                if (
+                    self.status.position_error < position_tolerance
+                    and self.status.orientation_error < orientation_tolerance
+                ):
                     self.status.not_followed_time = 0.0
                     return self.q
         finally:
             s.unreachable_timeout, s.posture_gain = saved
-        raise TargetUnreachable(position, quaternion, self.status.position_error,
-                                self.status.orientation_error, self.q,
-                                f"{max_iterations} iterations")
+        raise TargetUnreachable(
+            position,
+            quaternion,
+            self.status.position_error,
+            self.status.orientation_error,
+            self.q,
+            f"{max_iterations} iterations",
+        )

@@ -1,8 +1,8 @@
 """Exceptions of the Cartesian inverse kinematics (:mod:`dmp_lfd.kinematics.ik`).
 
 Every error keeps the context needed to act on it: the valid names for a wrong frame or joint, the
-target, the remaining error and the last configuration for a target the arm cannot reach. Nodes catch
-:class:`IKError` at the edge and turn it into an error code.
+target, the remaining error and the last configuration for a target the arm cannot reach. Nodes
+catch :class:`IKError` at the edge and turn it into an error code.
 """
 
 from __future__ import annotations
@@ -46,7 +46,9 @@ class JointNotFound(IKError):
     """Joint names the model does not have (``valid`` lists its 1-DoF joints)."""
 
     def __init__(self, joints: Sequence[str], valid: Sequence[str]):
-        super().__init__(f"joint(s) {list(joints)} are not in the robot model; joints: {list(valid)}")
+        super().__init__(
+            f"joint(s) {list(joints)} are not in the robot model; joints: {list(valid)}"
+        )
         self.joints = list(joints)
         self.valid = list(valid)
 
@@ -72,8 +74,8 @@ class TargetUnreachable(IKError):
     """The frame did not reach the target within the tolerances.
 
     Raised by :meth:`dmp_lfd.kinematics.ik.CartesianIK.solve` after its iteration limit, and by
-    :meth:`dmp_lfd.kinematics.ik.CartesianIK.step` when the tracking error stayed above the tolerances for
-    longer than the solver's ``unreachable_timeout``.
+    :meth:`dmp_lfd.kinematics.ik.CartesianIK.step` when the tracking error stayed above the
+    tolerances for longer than the solver's ``unreachable_timeout``.
 
     Attributes
     ----------
@@ -88,11 +90,20 @@ class TargetUnreachable(IKError):
         The last configuration [rad].
     """
 
-    def __init__(self, position, quaternion, position_error: float, orientation_error: float, q,
-                 detail: str = ""):
+    def __init__(
+        self,
+        position,
+        quaternion,
+        position_error: float,
+        orientation_error: float,
+        q,
+        detail: str = "",
+    ):
         msg = (
-            f"target position {np.round(np.asarray(position, dtype=float), 4).tolist()} m not reached: "
-            f"remaining error {position_error * 1e3:.1f} mm, {np.degrees(orientation_error):.1f} deg"
+            f"target position {np.round(np.asarray(position, dtype=float), 4).tolist()} m "
+            "not reached: "
+            f"remaining error {position_error * 1e3:.1f} mm, "
+            f"{np.degrees(orientation_error):.1f} deg"
         )
         if detail:
             msg += f" ({detail})"

@@ -1,9 +1,9 @@
 """Kinematic model of the demonstration robot on Pinocchio (thesis section 3.2.2, first step).
 
 :class:`RobotModel` loads a URDF or MJCF file, URDF/MJCF text, or a built-in robot name (through
-the registered model provider, :mod:`dmp_lfd.kinematics.robots`) and computes the end-effector pose of many joint samples at once.
-The Pinocchio ``model``/``data`` and the end-effector ``frame_id`` stay public so inverse kinematics
-can reuse the same model.
+the registered model provider, :mod:`dmp_lfd.kinematics.robots`) and computes the end-effector pose
+of many joint samples at once. The Pinocchio ``model``/``data`` and the end-effector ``frame_id``
+stay public so inverse kinematics can reuse the same model.
 
 A description from an untrusted caller (the learning service) is loaded with limits: files only
 from allowed directories (links and ``..`` resolved, one message for every path outside them,
@@ -27,10 +27,15 @@ import xml.parsers.expat
 from typing import Sequence
 
 import numpy as np
-from dmp_core import HAVE_NUMBA, jit
 
-from dmp_lfd.errors import (DescriptionNotAllowed, DescriptionTooLarge, FrameNotFound,
-                     InvalidRobotDescription, UnknownJoint)
+from dmp_core import HAVE_NUMBA, jit
+from dmp_lfd.errors import (
+    DescriptionNotAllowed,
+    DescriptionTooLarge,
+    FrameNotFound,
+    InvalidRobotDescription,
+    UnknownJoint,
+)
 from dmp_lfd.transforms import quaternion_from_matrix
 
 __all__ = ["RobotModel", "resolve_description", "description_format", "MAX_XML_DEPTH"]
@@ -81,18 +86,22 @@ def description_format(description: str) -> str | None:
         return "urdf"
     if root == "mujoco":
         return "mjcf"
-    raise InvalidRobotDescription(description,
-                                  "XML text whose root element is neither <robot> (URDF) nor "
-                                  "<mujoco> (MJCF), or with a DOCTYPE")
+    raise InvalidRobotDescription(
+        description,
+        "XML text whose root element is neither <robot> (URDF) nor "
+        "<mujoco> (MJCF), or with a DOCTYPE",
+    )
 
 
 class _Refused(Exception):
     """Raised from inside the streaming parse to stop it."""
 
 
-def _check_structure(text: str, fmt: str, max_joints: int, description: str,
-                     allow_include: bool) -> None:
-    """Count the joints and the nesting depth of URDF/MJCF ``text`` with expat (streaming, O(size)).
+def _check_structure(
+    text: str, fmt: str, max_joints: int, description: str, allow_include: bool
+) -> None:
+    """Count the joints and the nesting depth of URDF/MJCF ``text`` with expat (streaming,
+    O(size)).
 
     URDF joints are the ``<joint>`` children of ``<robot>`` (not those inside ``<transmission>``);
     MJCF joints every ``<joint>`` and ``<freejoint>`` outside ``<default>``.
@@ -123,8 +132,9 @@ def _check_structure(text: str, fmt: str, max_joints: int, description: str,
             if name == "include" and not allow_include:
                 raise _Refused("MJCF text may not <include> files")
         if joints > max_joints:
-            raise DescriptionTooLarge("the model", joints, "max_description_joints", max_joints,
-                                      "joints or more")
+            raise DescriptionTooLarge(
+                "the model", joints, "max_description_joints", max_joints, "joints or more"
+            )
 
     def end(name):
         nonlocal in_default
@@ -148,8 +158,13 @@ def _check_structure(text: str, fmt: str, max_joints: int, description: str,
 def _check_text_size(text: str, max_size: int) -> None:
     size = len(text.encode("utf-8")) if len(text) <= max_size else len(text)
     if size > max_size:
-        raise DescriptionTooLarge("the text", size, "max_description_size", max_size,
-                                  "bytes or more" if len(text) > max_size else "bytes")
+        raise DescriptionTooLarge(
+            "the text",
+            size,
+            "max_description_size",
+            max_size,
+            "bytes or more" if len(text) > max_size else "bytes",
+        )
 
 
 def _file_under(path: str, directories: Sequence[str], description: str) -> str:
@@ -183,7 +198,9 @@ def _file_under(path: str, directories: Sequence[str], description: str) -> str:
 def _resolve(description: str, allowed_directories: Sequence[str] | None) -> tuple[str, bool]:
     """``(absolute file path, True when the description was a path and not a robot name)``."""
     if not description:
-        raise InvalidRobotDescription(description, "empty (needed when end_effector_poses is empty)")
+        raise InvalidRobotDescription(
+            description, "empty (needed when end_effector_poses is empty)"
+        )
     path = os.path.expanduser(description)
     if os.path.sep in description or path.lower().endswith(_URDF_SUFFIXES + _MJCF_SUFFIXES):
         if allowed_directories is not None:
@@ -202,24 +219,30 @@ def _resolve(description: str, allowed_directories: Sequence[str] | None) -> tup
         return os.path.abspath(path), False
     spec = importlib.util.find_spec("robosuite")
     if spec is not None and spec.submodule_search_locations:
-        asset = os.path.join(spec.submodule_search_locations[0], "models", "assets", "robots",
-                             description, "robot.xml")
+        asset = os.path.join(
+            spec.submodule_search_locations[0],
+            "models",
+            "assets",
+            "robots",
+            description,
+            "robot.xml",
+        )
         if os.path.isfile(asset):
             return asset, False
     raise InvalidRobotDescription(description, reason)
 
 
-def resolve_description(description: str,
-                        allowed_directories: Sequence[str] | None = None) -> str:
+def resolve_description(description: str, allowed_directories: Sequence[str] | None = None) -> str:
     """File path of a robot description given as a path or a built-in robot name.
 
     Parameters
     ----------
     description : str
         A URDF (``.urdf``) or MJCF (``.xml``, ``.mjcf``) file path, or a robot name that
-        registered robot-model provider knows (:func:`dmp_lfd.kinematics.robots.builtin_model_path`:
-        ``"ur5e"``, ``"panda"`` with sim_bridge installed). Without a provider, robosuite's
-        ``robots/<name>/robot.xml`` asset is used when installed.
+        registered robot-model provider knows
+        (:func:`dmp_lfd.kinematics.robots.builtin_model_path`: ``"ur5e"``, ``"panda"`` with
+        sim_bridge installed). Without a provider, robosuite's ``robots/<name>/robot.xml`` asset is
+        used when installed.
     allowed_directories : sequence of str, optional
         When given, a path must lead (links and ``..`` resolved) to a file under one of these; a
         relative path is looked up in each. None (the default) accepts any existing file, for
@@ -358,7 +381,8 @@ class RobotModel:
         return np.array([self._q_index[n] for n in joint_names], dtype=int)
 
     def full_configurations(self, joint_names: Sequence[str], q: np.ndarray) -> np.ndarray:
-        """Model configurations (n, nq): given joints set, the others at the neutral configuration."""
+        """Model configurations (n, nq): given joints set, the others at the neutral
+        configuration."""
         q = np.asarray(q, dtype=float)
         if q.ndim != 2 or q.shape[1] != len(joint_names):
             raise ValueError(f"q must have shape (n, {len(joint_names)}), got {q.shape}")
@@ -403,7 +427,8 @@ class RobotModel:
     # -- internals -----------------------------------------------------------------------------
 
     def _build_chain(self):
-        """Joints from the root to the end-effector frame as (idx_q, placement R, p, kind, axis)."""
+        """Joints from the root to the end-effector frame as (idx_q, placement R, p, kind,
+        axis)."""
         pin = self._pin
         model = self.model
         frame = model.frames[self.frame_id]
@@ -428,8 +453,15 @@ class RobotModel:
             else:
                 return None
             placement = model.jointPlacements[j]
-            chain.append((jm.idx_q, placement.rotation.copy(), placement.translation.copy(), kind,
-                          axis / np.linalg.norm(axis)))
+            chain.append(
+                (
+                    jm.idx_q,
+                    placement.rotation.copy(),
+                    placement.translation.copy(),
+                    kind,
+                    axis / np.linalg.norm(axis),
+                )
+            )
         fp = frame.placement
         self._frame_rot = fp.rotation.copy()
         self._frame_pos = fp.translation.copy()
@@ -447,7 +479,8 @@ class RobotModel:
 
     def _chain_fk(self, full: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         n = full.shape[0]
-        # rot is kept as (n, 3, 3); products with constant matrices go through one (3n, 3) BLAS call.
+        # rot is kept as (n, 3, 3); products with constant matrices go through one (3n, 3) BLAS
+        # call.
         rot = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
         pos = np.zeros((n, 3))
         for idx_q, r_pl, p_pl, kind, axis in self._chain:
@@ -476,7 +509,8 @@ class RobotModel:
 
 
 def _read_limited(path: str, max_size: int | None, description: str) -> str:
-    """The text of ``path``, its size checked with ``os.stat`` before reading (and while reading)."""
+    """The text of ``path``, its size checked with ``os.stat`` before reading (and while
+    reading)."""
     try:
         size = os.stat(path).st_size
         if max_size is not None and size > max_size:
@@ -486,8 +520,9 @@ def _read_limited(path: str, max_size: int | None, description: str) -> str:
     except OSError as exc:
         raise InvalidRobotDescription(description, f"cannot be read: {exc.strerror}") from None
     if max_size is not None and len(data) > max_size:  # grew since, or st_size 0 (a device)
-        raise DescriptionTooLarge("the file", len(data), "max_description_size", max_size,
-                                  "bytes or more")
+        raise DescriptionTooLarge(
+            "the file", len(data), "max_description_size", max_size, "bytes or more"
+        )
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -547,23 +582,27 @@ def _matrix_product(a, b):
     """``a @ b`` of 3x3 matrices given and returned as row-major 9-tuples."""
     a00, a01, a02, a10, a11, a12, a20, a21, a22 = a
     b00, b01, b02, b10, b11, b12, b20, b21, b22 = b
-    return (a00 * b00 + a01 * b10 + a02 * b20,
-            a00 * b01 + a01 * b11 + a02 * b21,
-            a00 * b02 + a01 * b12 + a02 * b22,
-            a10 * b00 + a11 * b10 + a12 * b20,
-            a10 * b01 + a11 * b11 + a12 * b21,
-            a10 * b02 + a11 * b12 + a12 * b22,
-            a20 * b00 + a21 * b10 + a22 * b20,
-            a20 * b01 + a21 * b11 + a22 * b21,
-            a20 * b02 + a21 * b12 + a22 * b22)
+    return (
+        a00 * b00 + a01 * b10 + a02 * b20,
+        a00 * b01 + a01 * b11 + a02 * b21,
+        a00 * b02 + a01 * b12 + a02 * b22,
+        a10 * b00 + a11 * b10 + a12 * b20,
+        a10 * b01 + a11 * b11 + a12 * b21,
+        a10 * b02 + a11 * b12 + a12 * b22,
+        a20 * b00 + a21 * b10 + a22 * b20,
+        a20 * b01 + a21 * b11 + a22 * b21,
+        a20 * b02 + a21 * b12 + a22 * b22,
+    )
 
 
 @jit
 def _matrix_vector(a, x, y, z):
     """``a @ (x, y, z)`` for a 3x3 matrix ``a`` given as a row-major 9-tuple."""
-    return (a[0] * x + a[1] * y + a[2] * z,
-            a[3] * x + a[4] * y + a[5] * z,
-            a[6] * x + a[7] * y + a[8] * z)
+    return (
+        a[0] * x + a[1] * y + a[2] * z,
+        a[3] * x + a[4] * y + a[5] * z,
+        a[6] * x + a[7] * y + a[8] * z,
+    )
 
 
 @jit
@@ -575,9 +614,17 @@ def _axis_rotation(ax, ay, az, angle):
     c = np.cos(angle)
     s = np.sin(angle)
     v = 1.0 - c
-    return (c + ax * ax * v, ax * ay * v - az * s, ax * az * v + ay * s,
-            ay * ax * v + az * s, c + ay * ay * v, ay * az * v - ax * s,
-            az * ax * v - ay * s, az * ay * v + ax * s, c + az * az * v)
+    return (
+        c + ax * ax * v,
+        ax * ay * v - az * s,
+        ax * az * v + ay * s,
+        ay * ax * v + az * s,
+        c + ay * ay * v,
+        ay * az * v - ax * s,
+        az * ax * v - ay * s,
+        az * ay * v + ax * s,
+        c + az * az * v,
+    )
 
 
 @jit
@@ -655,6 +702,12 @@ def warm_up() -> None:
     """Load (or compile) the FK kernel now, so the first real call is fast."""
     if _chain_fk_kernel is not None:
         _chain_fk_kernel(
-            np.zeros((1, 1)), np.zeros(1, dtype=np.int64), np.eye(3)[None], np.zeros((1, 3)),
-            np.zeros(1, dtype=np.bool_), np.array([[0.0, 0.0, 1.0]]), np.eye(3), np.zeros(3),
+            np.zeros((1, 1)),
+            np.zeros(1, dtype=np.int64),
+            np.eye(3)[None],
+            np.zeros((1, 3)),
+            np.zeros(1, dtype=np.bool_),
+            np.array([[0.0, 0.0, 1.0]]),
+            np.eye(3),
+            np.zeros(3),
         )

@@ -25,8 +25,14 @@ from importlib.metadata import entry_points
 
 import numpy as np
 
-__all__ = ["RobotInfo", "ROBOTS", "TOOL_DOWN", "MODEL_PROVIDER_GROUP", "builtin_robot",
-           "builtin_model_path"]
+__all__ = [
+    "RobotInfo",
+    "ROBOTS",
+    "TOOL_DOWN",
+    "MODEL_PROVIDER_GROUP",
+    "builtin_robot",
+    "builtin_model_path",
+]
 
 #: Entry-point group of the functions ``robot name -> model file path``.
 MODEL_PROVIDER_GROUP = "dmp_lfd.robot_models"

@@ -1,17 +1,17 @@
 """Single-linkage clustering of time stamps (thesis section 3.3.2 and appendix B).
 
-The thesis clusters, in the time dimension, the samples whose smoothed velocity lies outside a noise
-band, with single-linkage hierarchical clustering (algorithm B.1) stopped at the minimum cluster
-distance :math:`D_{min}`, using :math:`d(x, y) = |x - y|`. It notes the :math:`\\Theta(n^2)` cost
-and proposes downsampling.
+The thesis clusters, in the time dimension, the samples whose smoothed velocity lies outside a
+noise band, with single-linkage hierarchical clustering (algorithm B.1) stopped at the minimum
+cluster distance :math:`D_{min}`, using :math:`d(x, y) = |x - y|`. It notes the
+:math:`\\Theta(n^2)` cost and proposes downsampling.
 
 In one dimension the single-linkage dendrogram cut at :math:`D_{min}` is exactly the partition of
 the sorted points at every gap larger than :math:`D_{min}`: two neighbours closer than
-:math:`D_{min}` are always merged before the algorithm stops (single linkage uses the closest pair),
-and a gap larger than :math:`D_{min}` between neighbours is the shortest link between everything on
-its left and everything on its right, so it is never bridged. This gives the same clusters as
-``scipy.cluster.hierarchy.fcluster(linkage(x, "single"), D_min, criterion="distance")`` in
-:math:`O(n)` on sorted data, at full sampling rate, without downsampling.
+:math:`D_{min}` are always merged before the algorithm stops (single linkage uses the closest
+pair), and a gap larger than :math:`D_{min}` between neighbours is the shortest link between
+everything on its left and everything on its right, so it is never bridged. This gives the same
+clusters as ``scipy.cluster.hierarchy.fcluster(linkage(x, "single"), D_min, criterion="distance")``
+in :math:`O(n)` on sorted data, at full sampling rate, without downsampling.
 """
 
 from __future__ import annotations

@@ -2,9 +2,9 @@
 
 :func:`validate_demonstration` checks everything the service must reject before any math runs, and
 raises :class:`~dmp_lfd.errors.LearningError` with the error code and the offending field. The
-limits of a request (:class:`~dmp_lfd.learning.parameters.LearningLimits`) come first, so a request too
-large for the node is refused in milliseconds; :func:`check_sizes` is the part a node can run on
-a message's array lengths before converting it.
+limits of a request (:class:`~dmp_lfd.learning.parameters.LearningLimits`) come first, so a request
+too large for the node is refused in milliseconds; :func:`check_sizes` is the part a node can run
+on a message's array lengths before converting it.
 """
 
 from __future__ import annotations
@@ -16,8 +16,14 @@ import numpy as np
 from dmp_lfd.errors import DescriptionTooLarge, ErrorCode, LearningError
 from dmp_lfd.learning.parameters import LearningLimits
 
-__all__ = ["Demonstration", "validate_demonstration", "check_sizes", "QUATERNION_TOLERANCE",
-           "DEFAULT_MAX_SAMPLES", "MIN_SEGMENT_SAMPLES"]
+__all__ = [
+    "Demonstration",
+    "validate_demonstration",
+    "check_sizes",
+    "QUATERNION_TOLERANCE",
+    "DEFAULT_MAX_SAMPLES",
+    "MIN_SEGMENT_SAMPLES",
+]
 
 #: A quaternion counts as unit when ``abs(norm - 1)`` is at most this (it is then normalised).
 QUATERNION_TOLERANCE = 1e-3
@@ -95,7 +101,8 @@ def _finite(name: str, x: np.ndarray) -> None:
     if x.size and not np.all(np.isfinite(x)):
         bad = np.argwhere(~np.isfinite(x))[0]
         raise LearningError(
-            ErrorCode.NON_FINITE_VALUES, f"{name}: non-finite value at index {tuple(int(b) for b in bad)}"
+            ErrorCode.NON_FINITE_VALUES,
+            f"{name}: non-finite value at index {tuple(int(b) for b in bad)}",
         )
 
 
@@ -111,8 +118,13 @@ def _unit(name: str, q: np.ndarray) -> np.ndarray:
     return q / norms[..., None]
 
 
-def check_sizes(n_samples: int, n_joints: int, n_objects: int, limits: LearningLimits,
-                n_message_samples: int = 0) -> None:
+def check_sizes(
+    n_samples: int,
+    n_joints: int,
+    n_objects: int,
+    limits: LearningLimits,
+    n_message_samples: int = 0,
+) -> None:
     """Refuse a demonstration with more samples, joints or objects than ``limits`` allow.
 
     Parameters
@@ -133,15 +145,22 @@ def check_sizes(n_samples: int, n_joints: int, n_objects: int, limits: LearningL
         ``DEMONSTRATION_TOO_LARGE``.
     """
     for count, limit, field_name, what in (
-            (n_samples, limits.max_samples, "max_samples", "joint_trajectory.points: {} samples"),
-            (n_message_samples, limits.max_message_samples, "max_message_samples",
-             "joint_trajectory.points / end_effector_poses: {} messages (use the compact form, "
-             "sample_times and joint_positions)"),
-            (n_joints, limits.max_joints, "max_joints", "joint_trajectory.joint_names: {} joints"),
-            (n_objects, limits.max_objects, "max_objects", "objects: {} objects")):
+        (n_samples, limits.max_samples, "max_samples", "joint_trajectory.points: {} samples"),
+        (
+            n_message_samples,
+            limits.max_message_samples,
+            "max_message_samples",
+            "joint_trajectory.points / end_effector_poses: {} messages (use the compact form, "
+            "sample_times and joint_positions)",
+        ),
+        (n_joints, limits.max_joints, "max_joints", "joint_trajectory.joint_names: {} joints"),
+        (n_objects, limits.max_objects, "max_objects", "objects: {} objects"),
+    ):
         if count > limit:
-            raise LearningError(ErrorCode.DEMONSTRATION_TOO_LARGE,
-                                f"{what.format(count)}, more than {field_name} = {limit}")
+            raise LearningError(
+                ErrorCode.DEMONSTRATION_TOO_LARGE,
+                f"{what.format(count)}, more than {field_name} = {limit}",
+            )
 
 
 def _check_description_length(description: str, limits: LearningLimits) -> None:
@@ -152,8 +171,9 @@ def _check_description_length(description: str, limits: LearningLimits) -> None:
     if size <= limits.max_description_size:
         size, unit = len(description.encode("utf-8")), "bytes"
     if size > limits.max_description_size:
-        raise DescriptionTooLarge("the text", size, "max_description_size",
-                                  limits.max_description_size, unit)
+        raise DescriptionTooLarge(
+            "the text", size, "max_description_size", limits.max_description_size, unit
+        )
 
 
 def _check_duration(t: np.ndarray, limits: LearningLimits) -> None:
@@ -182,7 +202,8 @@ def _check_joint_names(names) -> None:
         if name in seen:
             raise LearningError(
                 ErrorCode.DUPLICATE_JOINT_NAME,
-                f"joint_trajectory.joint_names[{k}] {name!r} appears more than once")
+                f"joint_trajectory.joint_names[{k}] {name!r} appears more than once",
+            )
         seen.add(name)
 
 
@@ -222,8 +243,7 @@ def _check_shapes(demo: Demonstration, n: int) -> tuple[np.ndarray, np.ndarray]:
     width = np.asarray(demo.gripper_width, dtype=float)
     if width.shape != (n,):
         raise LearningError(
-            ErrorCode.INCONSISTENT_LENGTHS,
-            f"gripper_width: {width.size} values for {n} samples",
+            ErrorCode.INCONSISTENT_LENGTHS, f"gripper_width: {width.size} values for {n} samples"
         )
     if demo.has_poses:
         if np.shape(demo.positions) != (n, 3) or np.shape(demo.quaternions) != (n, 4):
@@ -239,13 +259,15 @@ def _check_shapes(demo: Demonstration, n: int) -> tuple[np.ndarray, np.ndarray]:
         )
     m = len(demo.object_names)
     if np.shape(demo.object_positions) != (m, 3) or np.shape(demo.object_quaternions) != (m, 4):
-        raise LearningError(ErrorCode.INCONSISTENT_LENGTHS,
-                            "objects: pose arrays do not match names")
+        raise LearningError(
+            ErrorCode.INCONSISTENT_LENGTHS, "objects: pose arrays do not match names"
+        )
     return jp, width
 
 
-def _check_all_finite(demo: Demonstration, t: np.ndarray, jp: np.ndarray,
-                      width: np.ndarray) -> None:
+def _check_all_finite(
+    demo: Demonstration, t: np.ndarray, jp: np.ndarray, width: np.ndarray
+) -> None:
     _finite("joint_trajectory.points[].time_from_start", t)
     _finite("joint_trajectory.points[].positions", jp)
     _finite("gripper_width", width)
@@ -275,8 +297,10 @@ def _check_object_names(names) -> None:
         if not name:
             raise LearningError(ErrorCode.DUPLICATE_OBJECT_NAME, f"objects[{k}].name is empty")
         if name in seen:
-            raise LearningError(ErrorCode.DUPLICATE_OBJECT_NAME,
-                                f"objects[{k}].name {name!r} appears more than once")
+            raise LearningError(
+                ErrorCode.DUPLICATE_OBJECT_NAME,
+                f"objects[{k}].name {name!r} appears more than once",
+            )
         seen.add(name)
 
 
@@ -293,9 +317,7 @@ def _check_pose_source(demo: Demonstration) -> None:
 
 
 def validate_demonstration(
-    demo: Demonstration,
-    max_samples: int | None = None,
-    limits: LearningLimits | None = None,
+    demo: Demonstration, max_samples: int | None = None, limits: LearningLimits | None = None
 ) -> Demonstration:
     """Check a demonstration; normalise its quaternions in place and return it.
 
@@ -335,12 +357,14 @@ def validate_demonstration(
     _check_gripper_width(width, limits)
     _check_joint_names(demo.joint_names)
     if demo.has_poses:
-        demo.quaternions = _unit("end_effector_poses.orientation",
-                                 np.asarray(demo.quaternions, float))
+        demo.quaternions = _unit(
+            "end_effector_poses.orientation", np.asarray(demo.quaternions, float)
+        )
     if not demo.object_names:
         raise LearningError(ErrorCode.NO_OBJECTS, "objects: empty, at least one object is needed")
-    demo.object_quaternions = _unit("objects[].pose.orientation",
-                                    np.asarray(demo.object_quaternions, float))
+    demo.object_quaternions = _unit(
+        "objects[].pose.orientation", np.asarray(demo.object_quaternions, float)
+    )
     _check_object_names(demo.object_names)
     _check_pose_source(demo)
     demo.t = t

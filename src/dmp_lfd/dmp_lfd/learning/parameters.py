@@ -1,4 +1,5 @@
-"""Parameters of the segmentation (thesis Table 4.1) and of the DMPs, with units, ranges and defaults.
+"""Parameters of the segmentation (thesis Table 4.1) and of the DMPs, with units, ranges and
+defaults.
 
 Durations are in seconds and velocities per second, so any sampling rate works; the thesis assumed
 1 kHz and gave thresholds per 1 ms sample. Each field carries its description, unit and range
@@ -22,8 +23,8 @@ Defaults, and where they differ from Table 4.1
 - ``smoothing_sigma`` 0.05 s: the thesis does not give its Gaussian's width.
 - ``put_back_reference`` True (not in the thesis, whose rule is ``False``): a release may refer to
   the place the released object was grasped from (see
-  :func:`dmp_lfd.learning.segmentation.assign_reference_objects`). Putting a can back where it stood then
-  does not follow the cup it was poured into when someone moves the cup.
+  :func:`dmp_lfd.learning.segmentation.assign_reference_objects`). Putting a can back where it
+  stood then does not follow the cup it was poured into when someone moves the cup.
 - ``put_back_radius`` 0.05 m (not in the thesis): how close to its grasp place a released object
   must be set down to count as put back; the teacher's pouring put-backs land 0.9-1.4 cm from it
   (seeds 0-7), its coke-in-cup put-downs next to the cup 12-21 cm away (seeds 0-11).
@@ -31,10 +32,10 @@ Defaults, and where they differ from Table 4.1
 Limits of one learning request
 ------------------------------
 :class:`LearningLimits` bounds what one request may cost and carries the bounds to
-:func:`dmp_lfd.learning.demonstration.validate_demonstration` and the robot model loader, which refuse a
-request outside them with its own error code before any work. At the defaults, a request of the
-largest size they allow stays below 1 GB of the learning node's memory (at most 670 MiB) and 2 s
-of service time (at most 1.7 s; measured with a learn_node process and an rclpy client, see the
+:func:`dmp_lfd.learning.demonstration.validate_demonstration` and the robot model loader, which
+refuse a request outside them with its own error code before any work. At the defaults, a request
+of the largest size they allow stays below 1 GB of the learning node's memory (at most 670 MiB) and
+2 s of service time (at most 1.7 s; measured with a learn_node process and an rclpy client, see the
 README):
 
 - ``max_samples`` 200,000: 200 s at 1 kHz, 400 s at the 500 Hz of a UR arm (the thesis's
@@ -78,37 +79,86 @@ class LearningLimits:
     (built-in robot names and URDF/MJCF text only, the service's default).
     """
 
-    max_samples: int = field(default=200_000, metadata=spec(
-        "Largest demonstration accepted (default 200 s at 1 kHz, 400 s at 500 Hz).",
-        "samples", 2, 100_000_000))
-    max_message_samples: int = field(default=25_000, metadata=spec(
-        "Largest demonstration accepted in the message-per-sample forms "
-        "(joint_trajectory.points, end_effector_poses): rclpy makes Python objects of every "
-        "point and pose before the node sees the request; longer ones use the compact form "
-        "(sample_times, joint_positions).", "samples", 2, 100_000_000))
-    min_sample_spacing: float = field(default=1e-4, metadata=spec(
-        "Smallest time between two consecutive samples accepted.", "s", 1e-6, 1.0))
-    max_duration: float = field(default=3600.0, metadata=spec(
-        "Longest demonstration accepted (first to last sample).", "s", 1.0, 86_400.0))
-    max_joints: int = field(default=16, metadata=spec(
-        "Most joint names accepted in one demonstration.", "joints", 1, 1000))
-    max_objects: int = field(default=32, metadata=spec(
-        "Most objects accepted in one demonstration.", "objects", 1, 1000))
-    max_gripper_width: float = field(default=0.5, metadata=spec(
-        "Widest gripper opening accepted; openings outside 0 .. this are refused.",
-        "m", 1e-3, 10.0))
-    max_description_size: int = field(default=1_048_576, metadata=spec(
-        "Largest robot_description accepted, as text or as a file (checked before reading it).",
-        "bytes", 1024, 67_108_864))
-    max_description_joints: int = field(default=128, metadata=spec(
-        "Most joints a URDF/MJCF robot_description may declare (Pinocchio's MJCF parser needs "
-        "memory growing with the cube of the joint count).", "joints", 1, 256))
+    max_samples: int = field(
+        default=200_000,
+        metadata=spec(
+            "Largest demonstration accepted (default 200 s at 1 kHz, 400 s at 500 Hz).",
+            "samples",
+            2,
+            100_000_000,
+        ),
+    )
+    max_message_samples: int = field(
+        default=25_000,
+        metadata=spec(
+            "Largest demonstration accepted in the message-per-sample forms "
+            "(joint_trajectory.points, end_effector_poses): rclpy makes Python objects of every "
+            "point and pose before the node sees the request; longer ones use the compact form "
+            "(sample_times, joint_positions).",
+            "samples",
+            2,
+            100_000_000,
+        ),
+    )
+    min_sample_spacing: float = field(
+        default=1e-4,
+        metadata=spec("Smallest time between two consecutive samples accepted.", "s", 1e-6, 1.0),
+    )
+    max_duration: float = field(
+        default=3600.0,
+        metadata=spec(
+            "Longest demonstration accepted (first to last sample).", "s", 1.0, 86_400.0
+        ),
+    )
+    max_joints: int = field(
+        default=16,
+        metadata=spec("Most joint names accepted in one demonstration.", "joints", 1, 1000),
+    )
+    max_objects: int = field(
+        default=32,
+        metadata=spec("Most objects accepted in one demonstration.", "objects", 1, 1000),
+    )
+    max_gripper_width: float = field(
+        default=0.5,
+        metadata=spec(
+            "Widest gripper opening accepted; openings outside 0 .. this are refused.",
+            "m",
+            1e-3,
+            10.0,
+        ),
+    )
+    max_description_size: int = field(
+        default=1_048_576,
+        metadata=spec(
+            "Largest robot_description accepted, as text or as a file "
+            "(checked before reading it).",
+            "bytes",
+            1024,
+            67_108_864,
+        ),
+    )
+    max_description_joints: int = field(
+        default=128,
+        metadata=spec(
+            "Most joints a URDF/MJCF robot_description may declare (Pinocchio's MJCF parser needs "
+            "memory growing with the cube of the joint count).",
+            "joints",
+            1,
+            256,
+        ),
+    )
     model_directories: tuple | None = None
 
 
 #: The limits that concern the demonstration itself (also options of ``learn_cli``).
-DEMONSTRATION_LIMIT_NAMES = ("max_samples", "min_sample_spacing", "max_duration", "max_joints",
-                             "max_objects", "max_gripper_width")
+DEMONSTRATION_LIMIT_NAMES = (
+    "max_samples",
+    "min_sample_spacing",
+    "max_duration",
+    "max_joints",
+    "max_objects",
+    "max_gripper_width",
+)
 
 
 def _live(description: str, unit: str = "", low=None, high=None) -> dict:
@@ -120,51 +170,131 @@ def _live(description: str, unit: str = "", low=None, high=None) -> dict:
 class SegmentationParameters:
     """Segmentation parameters (thesis Table 4.1), durations in seconds; see the module docstring.
 
-    ``roll_axis`` (0, 1 or 2: x, y or z of the end-effector frame) is the axis whose rotation is the
-    roll; z is the approach axis of the usual tool frames (Franka hand, UR tool0).
+    ``roll_axis`` (0, 1 or 2: x, y or z of the end-effector frame) is the axis whose rotation is
+    the roll; z is the approach axis of the usual tool frames (Franka hand, UR tool0).
 
     ``put_back_reference``: a release within ``put_back_radius`` of the place the released object
     was grasped from refers to that place; False is the thesis rule (held object excluded).
     """
 
-    min_segment_duration: float = field(default=1.0, metadata=_live(
-        "Minimum duration of one DMP segment; a proximity candidate nearer than this to another "
-        "event (or the demonstration's start or end) is rejected (thesis 1.0 s).", "s", 0.0, 60.0))
-    gripper_change_threshold: float = field(default=0.01, metadata=_live(
-        "Half-width of the noise band of the smoothed gripper-width velocity; samples outside "
-        "it are gripper motion (thesis 5e-5 per 1 ms sample of the Katana finger).",
-        "m/s", 1e-6, 10.0))
-    gripper_change_min_duration: float = field(default=0.1, metadata=_live(
-        "Minimum time the gripper velocity stays outside the band for a grasp or release "
-        "(thesis 1.0 s for the slow Katana gripper).", "s", 0.0, 60.0))
-    gripper_change_distance_duration: float = field(default=1.5, metadata=_live(
-        "Single-linkage cut distance: minimum time between two gripper events (thesis 1.5 s).",
-        "s", 0.0, 60.0))
-    roll_angle_change_threshold: float = field(default=0.2, metadata=_live(
-        "Half-width of the noise band of the smoothed end-effector roll velocity "
-        "(thesis 2e-4 rad per 1 ms sample = 0.2 rad/s).", "rad/s", 1e-6, 100.0))
-    roll_angle_change_min_duration: float = field(default=0.5, metadata=_live(
-        "Minimum time the roll velocity stays outside the band for a rotation event "
-        "(thesis 1.0 s).", "s", 0.0, 60.0))
-    roll_angle_change_distance_duration: float = field(default=1.0, metadata=_live(
-        "Single-linkage cut distance: minimum time between two rotation events (thesis 1.0 s).",
-        "s", 0.0, 60.0))
-    object_distance_threshold: float = field(default=0.13, metadata=_live(
-        "Maximum end-effector to object distance of a proximity candidate (thesis 0.13 m).",
-        "m", 0.0, 10.0))
-    put_back_radius: float = field(default=0.05, metadata=_live(
-        "A release that sets the held object down this close to where it was grasped puts it "
-        "back: its goal refers to that place (put_back_reference; not in the thesis).",
-        "m", 0.0, 1.0))
-    smoothing_sigma: float = field(default=0.05, metadata=_live(
-        "Standard deviation of the Gaussian smoothing of velocities and of the end-effector "
-        "path before the proximity test (not given in the thesis).", "s", 0.0, 10.0))
-    roll_axis: int = field(default=2, metadata=spec(
-        "End-effector axis whose rotation is the roll: 0 = x, 1 = y, 2 = z (the approach axis "
-        "of the usual tool frames)", "1", 0, 2, choices=(0, 1, 2), read_only=False))
-    put_back_reference: bool = field(default=True, metadata=_live(
-        "A release may also refer to the place the released object was grasped from (false: "
-        "the thesis's rule, the nearest other object)"))
+    min_segment_duration: float = field(
+        default=1.0,
+        metadata=_live(
+            "Minimum duration of one DMP segment; a proximity candidate nearer than this "
+            "to another "
+            "event (or the demonstration's start or end) is rejected (thesis 1.0 s).",
+            "s",
+            0.0,
+            60.0,
+        ),
+    )
+    gripper_change_threshold: float = field(
+        default=0.01,
+        metadata=_live(
+            "Half-width of the noise band of the smoothed gripper-width velocity; samples outside "
+            "it are gripper motion (thesis 5e-5 per 1 ms sample of the Katana finger).",
+            "m/s",
+            1e-6,
+            10.0,
+        ),
+    )
+    gripper_change_min_duration: float = field(
+        default=0.1,
+        metadata=_live(
+            "Minimum time the gripper velocity stays outside the band for a grasp or release "
+            "(thesis 1.0 s for the slow Katana gripper).",
+            "s",
+            0.0,
+            60.0,
+        ),
+    )
+    gripper_change_distance_duration: float = field(
+        default=1.5,
+        metadata=_live(
+            "Single-linkage cut distance: minimum time between two gripper events (thesis 1.5 s).",
+            "s",
+            0.0,
+            60.0,
+        ),
+    )
+    roll_angle_change_threshold: float = field(
+        default=0.2,
+        metadata=_live(
+            "Half-width of the noise band of the smoothed end-effector roll velocity "
+            "(thesis 2e-4 rad per 1 ms sample = 0.2 rad/s).",
+            "rad/s",
+            1e-6,
+            100.0,
+        ),
+    )
+    roll_angle_change_min_duration: float = field(
+        default=0.5,
+        metadata=_live(
+            "Minimum time the roll velocity stays outside the band for a rotation event "
+            "(thesis 1.0 s).",
+            "s",
+            0.0,
+            60.0,
+        ),
+    )
+    roll_angle_change_distance_duration: float = field(
+        default=1.0,
+        metadata=_live(
+            "Single-linkage cut distance: minimum time between two rotation events "
+            "(thesis 1.0 s).",
+            "s",
+            0.0,
+            60.0,
+        ),
+    )
+    object_distance_threshold: float = field(
+        default=0.13,
+        metadata=_live(
+            "Maximum end-effector to object distance of a proximity candidate (thesis 0.13 m).",
+            "m",
+            0.0,
+            10.0,
+        ),
+    )
+    put_back_radius: float = field(
+        default=0.05,
+        metadata=_live(
+            "A release that sets the held object down this close to where it was grasped puts it "
+            "back: its goal refers to that place (put_back_reference; not in the thesis).",
+            "m",
+            0.0,
+            1.0,
+        ),
+    )
+    smoothing_sigma: float = field(
+        default=0.05,
+        metadata=_live(
+            "Standard deviation of the Gaussian smoothing of velocities and of the end-effector "
+            "path before the proximity test (not given in the thesis).",
+            "s",
+            0.0,
+            10.0,
+        ),
+    )
+    roll_axis: int = field(
+        default=2,
+        metadata=spec(
+            "End-effector axis whose rotation is the roll: 0 = x, 1 = y, 2 = z (the approach axis "
+            "of the usual tool frames)",
+            "1",
+            0,
+            2,
+            choices=(0, 1, 2),
+            read_only=False,
+        ),
+    )
+    put_back_reference: bool = field(
+        default=True,
+        metadata=_live(
+            "A release may also refer to the place the released object was grasped from (false: "
+            "the thesis's rule, the nearest other object)"
+        ),
+    )
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first parameter outside its range."""
@@ -179,8 +309,14 @@ class SegmentationParameters:
 class DmpSettings:
     """How each segment's Cartesian DMP is learned (dmp_core ``CartesianDMP``)."""
 
-    n_basis: int = field(default=30, metadata=_live(
-        "Basis functions per DMP dimension", "1", 2, 1000))
-    formulation: str = field(default="modified", metadata=spec(
-        "DMP transformation system: 'modified' (thesis eq. 2.5) or 'original' (eq. 2.1)",
-        choices=("modified", "original"), read_only=False))
+    n_basis: int = field(
+        default=30, metadata=_live("Basis functions per DMP dimension", "1", 2, 1000)
+    )
+    formulation: str = field(
+        default="modified",
+        metadata=spec(
+            "DMP transformation system: 'modified' (thesis eq. 2.5) or 'original' (eq. 2.1)",
+            choices=("modified", "original"),
+            read_only=False,
+        ),
+    )

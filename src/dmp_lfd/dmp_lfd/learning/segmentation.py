@@ -2,20 +2,21 @@
 
 Steps, in the order of thesis section 3.3.4, each a function here:
 
-1. :func:`detect_gripper_events`: the gripper-width velocity :math:`\\dot\\Gamma`, Gaussian smoothing,
-   single-linkage clustering in time of the samples outside the noise band
+1. :func:`detect_gripper_events`: the gripper-width velocity :math:`\\dot\\Gamma`, Gaussian
+   smoothing, single-linkage clustering in time of the samples outside the noise band
    (``gripper_change_threshold``, ``gripper_change_distance_duration``,
-   ``gripper_change_min_duration``); each cluster is a grasp (closing) or a release (opening) at the
-   moment just before the gripper starts its dominant motion (a contact bump merged into the
+   ``gripper_change_min_duration``); each cluster is a grasp (closing) or a release (opening) at
+   the moment just before the gripper starts its dominant motion (a contact bump merged into the
    cluster does not count).
 2. :func:`track_objects`: which object is held from a grasp to its release (the nearest one at the
    grasp), its pose updated at the release (it moved rigidly with the end effector), and the
    manipulation intervals.
-3. :func:`detect_rotation_events`: the roll velocity :math:`\\dot\\Phi` of the end effector, the same
-   smoothing and clustering (``roll_angle_change_*``), only while an object is held.
+3. :func:`detect_rotation_events`: the roll velocity :math:`\\dot\\Phi` of the end effector, the
+   same smoothing and clustering (``roll_angle_change_*``), only while an object is held.
 4. :func:`detect_proximity_events`: the minimum of the distance to each object in every interval
-   where it is below ``object_distance_threshold``; rejected while that object is manipulated, or when
-   another event (or the demonstration's start or end) is nearer than ``min_segment_duration``.
+   where it is below ``object_distance_threshold``; rejected while that object is manipulated, or
+   when another event (or the demonstration's start or end) is nearer than
+   ``min_segment_duration``.
 5. :func:`assign_reference_objects`: for every event the nearest object, the held one excluded, and
    the end-effector pose in that object's frame (the goal offset; thesis section 3.3.3), using the
    object's pose at that moment. A release that sets the object down within ``put_back_radius``
@@ -39,8 +40,8 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 from scipy.signal import oaconvolve
 
-from dmp_lfd.learning.clustering import cluster_band_exceedances
 from dmp_lfd.errors import ErrorCode, LearningError
+from dmp_lfd.learning.clustering import cluster_band_exceedances
 from dmp_lfd.learning.parameters import SegmentationParameters
 from dmp_lfd.transforms import body_angular_velocity, pose_compose, pose_inverse
 
@@ -88,8 +89,8 @@ class CandidateStatus(str, Enum):
     """Outcome of a proximity candidate (thesis Fig. 3.7: green, blue, red)."""
 
     ACCEPTED = "accepted"
-    TOO_CLOSE = "too_close"        # another event nearer than min_segment_duration
-    MANIPULATED = "manipulated"    # the object is held at that moment
+    TOO_CLOSE = "too_close"  # another event nearer than min_segment_duration
+    MANIPULATED = "manipulated"  # the object is held at that moment
 
 
 @dataclass
@@ -139,7 +140,8 @@ class ProximityCandidate:
 
 @dataclass
 class ObjectTrack:
-    """Known poses of one object: ``positions[k]``/``quaternions[k]`` (wxyz) hold from ``indices[k]``."""
+    """Known poses of one object: ``positions[k]``/``quaternions[k]`` (wxyz) hold from
+    ``indices[k]``."""
 
     name: str
     indices: list
@@ -232,13 +234,13 @@ def smooth(x: np.ndarray, sigma: float, dt: float) -> np.ndarray:
     cols = x.reshape(x.shape[0], -1)
     out = np.empty(cols.shape)
     for j in range(cols.shape[1]):
-        out[:, j] = oaconvolve(np.pad(cols[:, j], radius, mode="symmetric"), kernel,
-                               mode="valid")
+        out[:, j] = oaconvolve(np.pad(cols[:, j], radius, mode="symmetric"), kernel, mode="valid")
     return out.reshape(x.shape)
 
 
 def _smooth_periodic(x: np.ndarray, sd: float) -> np.ndarray:
-    """Gaussian of ``sd`` samples applied to the 2n-periodic mirror image of ``x`` (n, ...) by FFT."""
+    """Gaussian of ``sd`` samples applied to the 2n-periodic mirror image of ``x`` (n, ...) by
+    FFT."""
     n = x.shape[0]
     omega = np.pi * np.arange(n + 1) / n  # the rfft frequencies of period 2n [rad/sample]
     with np.errstate(over="ignore", invalid="ignore"):
@@ -267,7 +269,7 @@ def _dominant_run_start(v: np.ndarray, first: int, last: int, threshold: float) 
     The run is the stretch around the peak where ``v`` keeps the peak's sign and stays outside
     ``threshold``; a cluster ``first..last`` (inclusive) may hold smaller runs before it.
     """
-    peak = first + int(np.argmax(np.abs(v[first:last + 1])))
+    peak = first + int(np.argmax(np.abs(v[first : last + 1])))
     sign = 1.0 if v[peak] >= 0.0 else -1.0
     i = peak
     while i > first and sign * v[i - 1] > threshold:
@@ -300,8 +302,8 @@ def detect_gripper_events(
     Notes
     -----
     The event is the moment just before the gripper starts its *dominant* motion (thesis section
-    3.3.2), not the cluster's first sample: the peak ``|smoothed velocity|`` of the cluster, back to
-    the start of the run outside the band that holds it, then back to where the motion begins
+    3.3.2), not the cluster's first sample: the peak ``|smoothed velocity|`` of the cluster, back
+    to the start of the run outside the band that holds it, then back to where the motion begins
     (``ONSET_FRACTION`` of the band, or where the velocity stops decreasing). A cluster can start
     with a small bump of its own: setting a held object down on the table pushes the fingers
     about a second before they open, and single linkage (``gripper_change_distance_duration``)
@@ -314,13 +316,17 @@ def detect_gripper_events(
     v = np.gradient(width - width[0], t)
     vs = smooth(v, params.smoothing_sigma, dt)
     kept, rejected = cluster_band_exceedances(
-        t, vs, params.gripper_change_threshold, params.gripper_change_distance_duration,
-        params.gripper_change_min_duration, dt=dt,
+        t,
+        vs,
+        params.gripper_change_threshold,
+        params.gripper_change_distance_duration,
+        params.gripper_change_min_duration,
+        dt=dt,
     )
     events = []
     lower = 0
     for c in kept:
-        segment = vs[c.first:c.last + 1]
+        segment = vs[c.first : c.last + 1]
         outside = segment[np.abs(segment) > params.gripper_change_threshold]
         action = GripperAction.GRASP if outside.sum() < 0.0 else GripperAction.RELEASE
         start = _dominant_run_start(vs, c.first, c.last, params.gripper_change_threshold)
@@ -342,7 +348,8 @@ def track_objects(
     """Object bookkeeping over the gripper events (thesis section 3.3.2, "update this data").
 
     At a grasp the nearest object (by its last known position) is taken; it moves rigidly with the
-    end effector until its release, where its pose becomes ``ee_release * inv(ee_grasp) * obj_grasp``.
+    end effector until its release, where its pose becomes
+    ``ee_release * inv(ee_grasp) * obj_grasp``.
 
     Returns
     -------
@@ -352,8 +359,12 @@ def track_objects(
     """
     n = t.shape[0]
     tracks = {
-        name: ObjectTrack(name, [0], [np.array(object_positions[k], dtype=float)],
-                          [np.array(object_quaternions[k], dtype=float)])
+        name: ObjectTrack(
+            name,
+            [0],
+            [np.array(object_positions[k], dtype=float)],
+            [np.array(object_quaternions[k], dtype=float)],
+        )
         for k, name in enumerate(object_names)
     }
     manipulations: list[Manipulation] = []
@@ -366,7 +377,9 @@ def track_objects(
         tracks[name].indices.append(index)
         tracks[name].positions.append(p)
         tracks[name].quaternions.append(q / np.linalg.norm(q))
-        manipulations.append(Manipulation(name, start, index, float(t[start]), float(t[index]), True))
+        manipulations.append(
+            Manipulation(name, start, index, float(t[start]), float(t[index]), True)
+        )
         grasped[index] = name
 
     for index, action in gripper_events:
@@ -387,7 +400,9 @@ def track_objects(
             held = None
     if held is not None:
         name, start, _ = held
-        manipulations.append(Manipulation(name, start, n - 1, float(t[start]), float(t[-1]), False))
+        manipulations.append(
+            Manipulation(name, start, n - 1, float(t[start]), float(t[-1]), False)
+        )
     return manipulations, tracks, grasped
 
 
@@ -395,7 +410,7 @@ def _held_mask(n: int, manipulations: list) -> np.ndarray:
     """True where some object is held: after its grasp sample up to and including its release."""
     mask = np.zeros(n, dtype=bool)
     for m in manipulations:
-        mask[m.start_index + 1:m.end_index + 1] = True
+        mask[m.start_index + 1 : m.end_index + 1] = True
     return mask
 
 
@@ -408,10 +423,7 @@ def held_object_at(index: int, manipulations: list) -> str:
 
 
 def detect_rotation_events(
-    t: np.ndarray,
-    quaternions: np.ndarray,
-    manipulations: list,
-    params: SegmentationParameters,
+    t: np.ndarray, quaternions: np.ndarray, manipulations: list, params: SegmentationParameters
 ) -> tuple[np.ndarray, np.ndarray, list, list, list]:
     """Rotation events: starts of roll rotations while an object is held (thesis Fig. 3.5).
 
@@ -428,14 +440,20 @@ def detect_rotation_events(
     vs = smooth(v, params.smoothing_sigma, dt)
     mask = _held_mask(t.shape[0], manipulations)
     kept, rejected = cluster_band_exceedances(
-        t, vs, params.roll_angle_change_threshold, params.roll_angle_change_distance_duration,
-        params.roll_angle_change_min_duration, mask=mask, dt=dt,
+        t,
+        vs,
+        params.roll_angle_change_threshold,
+        params.roll_angle_change_distance_duration,
+        params.roll_angle_change_min_duration,
+        mask=mask,
+        dt=dt,
     )
     events = []
     for c in kept:
         lower = max([m.start_index for m in manipulations if m.start_index <= c.first] + [0])
-        events.append(_onset_index(vs, c.first, lower,
-                                   ONSET_FRACTION * params.roll_angle_change_threshold))
+        events.append(
+            _onset_index(vs, c.first, lower, ONSET_FRACTION * params.roll_angle_change_threshold)
+        )
     return v, vs, kept, rejected, events
 
 
@@ -517,8 +535,8 @@ def assign_reference_objects(
     """Reference object and goal offset of every event, in place (thesis section 3.3.3).
 
     The reference is the object nearest to the end effector at the event, the held object excluded,
-    with every object at its pose at that moment (a moved object at its updated pose). The offset is
-    the end-effector pose in the object's frame, so ``goal = object_pose * offset``.
+    with every object at its pose at that moment (a moved object at its updated pose). The offset
+    is the end-effector pose in the object's frame, so ``goal = object_pose * offset``.
 
     With ``put_back_reference``, a release that sets the held object down within
     ``put_back_radius`` [m] of the place it was grasped from puts it back: the event's reference
@@ -534,28 +552,39 @@ def assign_reference_objects(
     for ev in events:
         ev.held_object = held_object_at(ev.index, manipulations)
         p, q = positions[ev.index], quaternions[ev.index]
-        candidates = {name: tracks[name].pose_at(ev.index) for name in object_names
-                      if name != ev.held_object}
+        candidates = {
+            name: tracks[name].pose_at(ev.index) for name in object_names if name != ev.held_object
+        }
         distances = {name: float(np.linalg.norm(op - p)) for name, (op, _) in candidates.items()}
         best = min(distances, key=distances.get, default="")
-        ev.reference_reason = ("nearest object: " + ", ".join(
-            f"{name} {d * 100:.1f} cm" for name, d in sorted(distances.items(),
-                                                               key=lambda kv: kv[1]))
-                               if best else "no other object")
+        ev.reference_reason = (
+            "nearest object: "
+            + ", ".join(
+                f"{name} {d * 100:.1f} cm"
+                for name, d in sorted(distances.items(), key=lambda kv: kv[1])
+            )
+            if best
+            else "no other object"
+        )
         if put_back_reference and ev.gripper_action == GripperAction.RELEASE and ev.held_object:
             place = _grasp_place(ev.index, ev.held_object, tracks, manipulations)
             if place is not None:
-                moved = float(np.linalg.norm(tracks[ev.held_object].pose_at(ev.index)[0]
-                                             - place[0]))
+                moved = float(
+                    np.linalg.norm(tracks[ev.held_object].pose_at(ev.index)[0] - place[0])
+                )
                 if moved <= put_back_radius:
                     best = ev.held_object
                     candidates[best] = place
-                    ev.reference_reason = (f"put back: {moved * 100:.1f} cm from where it was "
-                                           f"grasped (put_back_radius {put_back_radius * 100:g} cm)")
+                    ev.reference_reason = (
+                        f"put back: {moved * 100:.1f} cm from where it was "
+                        f"grasped (put_back_radius {put_back_radius * 100:g} cm)"
+                    )
                 else:
-                    ev.reference_reason += (f"; not put back: {moved * 100:.1f} cm from where it "
-                                            f"was grasped (put_back_radius "
-                                            f"{put_back_radius * 100:g} cm)")
+                    ev.reference_reason += (
+                        f"; not put back: {moved * 100:.1f} cm from where it "
+                        f"was grasped (put_back_radius "
+                        f"{put_back_radius * 100:g} cm)"
+                    )
         ev.reference_object = best
         if best:
             op, oq = candidates[best]
@@ -565,6 +594,53 @@ def assign_reference_objects(
             off_p, off_q = np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])
         ev.offset_position = np.asarray(off_p, dtype=float)
         ev.offset_quaternion = np.asarray(off_q, dtype=float) / np.linalg.norm(off_q)
+
+
+def _required_gripper_events(t, gripper_width, params):
+    """Run :func:`detect_gripper_events`; raise ``NO_GRIPPER_EVENT`` when it finds none."""
+    n = t.shape[0]
+    gv, gvs, gkept, grej, gevents = detect_gripper_events(t, gripper_width, params)
+    if not gevents:
+        peak = float(np.max(np.abs(gvs))) if n else 0.0
+        raise LearningError(
+            ErrorCode.NO_GRIPPER_EVENT,
+            "gripper_width: no grasp or release found (peak smoothed velocity "
+            f"{peak:.4g} m/s, gripper_change_threshold {params.gripper_change_threshold} m/s, "
+            f"gripper_change_min_duration {params.gripper_change_min_duration} s)",
+        )
+    return gv, gvs, gkept, grej, gevents
+
+
+def _add_proximity_events(
+    events, t, dt, positions, quaternions, tracks, object_names, manipulations, params
+):
+    """Append accepted proximity events to ``events``, sort it and assign reference objects.
+
+    Returns the object distances and the proximity candidates.
+    """
+    distances = object_distances(
+        smooth(positions, params.smoothing_sigma, dt), tracks, object_names
+    )
+    candidates = detect_proximity_events(
+        t, distances, object_names, manipulations, [e.index for e in events], params
+    )
+    events += [
+        Event(c.index, c.time, EventKind.PROXIMITY, object=c.object)
+        for c in candidates
+        if c.status == CandidateStatus.ACCEPTED
+    ]
+    events.sort(key=lambda e: (e.index, int(e.kind)))
+    assign_reference_objects(
+        events,
+        positions,
+        quaternions,
+        tracks,
+        object_names,
+        manipulations,
+        params.put_back_reference,
+        params.put_back_radius,
+    )
+    return distances, candidates
 
 
 def segment_demonstration(
@@ -607,17 +683,8 @@ def segment_demonstration(
     """
     params = params or SegmentationParameters()
     t = np.asarray(t, dtype=float)
-    n = t.shape[0]
     dt = _nominal_dt(t)
-    gv, gvs, gkept, grej, gevents = detect_gripper_events(t, gripper_width, params)
-    if not gevents:
-        peak = float(np.max(np.abs(gvs))) if n else 0.0
-        raise LearningError(
-            ErrorCode.NO_GRIPPER_EVENT,
-            "gripper_width: no grasp or release found (peak smoothed velocity "
-            f"{peak:.4g} m/s, gripper_change_threshold {params.gripper_change_threshold} m/s, "
-            f"gripper_change_min_duration {params.gripper_change_min_duration} s)",
-        )
+    gv, gvs, gkept, grej, gevents = _required_gripper_events(t, gripper_width, params)
     manipulations, tracks, grasped = track_objects(
         positions, quaternions, t, gevents, object_names, object_positions, object_quaternions
     )
@@ -627,23 +694,24 @@ def segment_demonstration(
     ]
     rv, rvs, rkept, rrej, revents = detect_rotation_events(t, quaternions, manipulations, params)
     events += [Event(i, float(t[i]), EventKind.ROTATION) for i in revents]
-    distances = object_distances(smooth(positions, params.smoothing_sigma, dt), tracks, object_names)
-    candidates = detect_proximity_events(
-        t, distances, object_names, manipulations, [e.index for e in events], params
+    distances, candidates = _add_proximity_events(
+        events, t, dt, positions, quaternions, tracks, object_names, manipulations, params
     )
-    events += [
-        Event(c.index, c.time, EventKind.PROXIMITY, object=c.object)
-        for c in candidates if c.status == CandidateStatus.ACCEPTED
-    ]
-    events.sort(key=lambda e: (e.index, int(e.kind)))
-    assign_reference_objects(events, positions, quaternions, tracks, object_names, manipulations,
-                             params.put_back_reference, params.put_back_radius)
     return Segmentation(
-        t=t, parameters=params, object_names=list(object_names),
-        gripper_velocity=gv, gripper_velocity_smooth=gvs,
-        gripper_clusters=gkept, gripper_clusters_rejected=grej,
-        roll_velocity=rv, roll_velocity_smooth=rvs,
-        rotation_clusters=rkept, rotation_clusters_rejected=rrej,
-        manipulations=manipulations, tracks=tracks, distances=distances,
-        proximity_candidates=candidates, events=events,
+        t=t,
+        parameters=params,
+        object_names=list(object_names),
+        gripper_velocity=gv,
+        gripper_velocity_smooth=gvs,
+        gripper_clusters=gkept,
+        gripper_clusters_rejected=grej,
+        roll_velocity=rv,
+        roll_velocity_smooth=rvs,
+        rotation_clusters=rkept,
+        rotation_clusters_rejected=rrej,
+        manipulations=manipulations,
+        tracks=tracks,
+        distances=distances,
+        proximity_candidates=candidates,
+        events=events,
     )

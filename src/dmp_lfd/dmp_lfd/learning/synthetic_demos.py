@@ -10,8 +10,8 @@ from the side with its tool z axis along +x, so a roll about tool z tilts the ca
 
 - :func:`coke_in_cup` (thesis 4.2.2): grasp the can, put it near the cup, release, grasp it again,
   release it over the cup, go home.
-- :func:`pouring` (thesis 4.2.3): grasp the can, move over the cup, roll to pour, roll back, put the
-  can back (1.5 cm off), release, go home.
+- :func:`pouring` (thesis 4.2.3): grasp the can, move over the cup, roll to pour, roll back, put
+  the can back (1.5 cm off), release, go home.
 - :func:`touch`: approach the cup and pause there without grasping it (an accepted proximity event,
   thesis Fig. 3.7), then pick and place the can.
 - :func:`joint_space_demo`: a coke-in-cup-like task in joint space for a robot model (forward
@@ -28,12 +28,29 @@ from dmp_lfd.learning.demonstration import Demonstration
 from dmp_lfd.learning.segmentation import EventKind, GripperAction
 from dmp_lfd.transforms import quaternion_multiply
 
-__all__ = ["TWO_JOINT_URDF", "two_samples", "TrueEvent", "SyntheticDemo", "coke_in_cup", "pouring", "touch", "joint_space_demo",
-           "minimum_jerk", "minimum_jerk_path", "CAN", "CUP", "GRASP_OFFSET", "OPEN", "CLOSED"]
+__all__ = [
+    "TWO_JOINT_URDF",
+    "two_samples",
+    "TrueEvent",
+    "SyntheticDemo",
+    "coke_in_cup",
+    "pouring",
+    "touch",
+    "joint_space_demo",
+    "minimum_jerk",
+    "minimum_jerk_path",
+    "CAN",
+    "CUP",
+    "GRASP_OFFSET",
+    "OPEN",
+    "CLOSED",
+]
 
 CAN = np.array([0.55, -0.10, 0.80])
 CUP = np.array([0.55, 0.15, 0.78])
-GRASP_OFFSET = np.array([-0.02, 0.0, 0.02])  # end effector relative to the can centre when grasping
+GRASP_OFFSET = np.array(
+    [-0.02, 0.0, 0.02]
+)  # end effector relative to the can centre when grasping
 HOME = np.array([0.30, 0.0, 1.05])
 OPEN, CLOSED = 0.085, 0.066
 #: Tool z along world +x: rotation of 90 degrees about y (wxyz).
@@ -60,14 +77,18 @@ class SyntheticDemo:
 
 #: A two-joint arm (base -> j1 about z at 0.3 m -> j2 about y, 0.4 m on), frames ``base`` and
 #: ``tool``: the smallest URDF that tests of robot descriptions and joint checks need.
-TWO_JOINT_URDF = """<?xml version="1.0"?>
+TWO_JOINT_URDF = (
+    """<?xml version="1.0"?>
 <robot name="arm"><link name="base"/><link name="l1"/><link name="tool"/>
   <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
-    <origin xyz="0 0 0.3"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+    <origin xyz="0 0 0.3"/><axis xyz="0 0 1"/>"""
+    """<limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
   <joint name="j2" type="revolute"><parent link="l1"/><child link="tool"/>
-    <origin xyz="0.4 0 0"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+    <origin xyz="0.4 0 0"/><axis xyz="0 1 0"/>"""
+    """<limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
 </robot>
 """
+)
 
 
 def two_samples(demo: Demonstration) -> Demonstration:
@@ -86,7 +107,7 @@ def two_samples(demo: Demonstration) -> Demonstration:
 def minimum_jerk(u: np.ndarray) -> np.ndarray:
     """Minimum-jerk profile 10u^3 - 15u^4 + 6u^5 on u in [0, 1] (clipped)."""
     u = np.clip(u, 0.0, 1.0)
-    return u ** 3 * (10.0 + u * (-15.0 + 6.0 * u))
+    return u**3 * (10.0 + u * (-15.0 + 6.0 * u))
 
 
 def minimum_jerk_path(start, pieces, rate: float = 100.0) -> tuple[np.ndarray, np.ndarray]:
@@ -133,8 +154,14 @@ class _Builder:
 
     def move(self, duration, pos=None, roll=None, width=None):
         t, p, r, w = self.keys[-1]
-        self.keys.append((t + duration, p if pos is None else np.asarray(pos, float),
-                          r if roll is None else float(roll), w if width is None else float(width)))
+        self.keys.append(
+            (
+                t + duration,
+                p if pos is None else np.asarray(pos, float),
+                r if roll is None else float(roll),
+                w if width is None else float(width),
+            )
+        )
         return self
 
     def hold(self, duration):
@@ -176,19 +203,25 @@ def _noisy_demo(builder: _Builder, rate: float, noise: bool, seed: int, objects)
     quat = _tool_quaternions(roll)
     if noise:
         rng = np.random.default_rng(seed)
-        pos = pos + rng.normal(0.0, 5e-4, pos.shape)           # 0.5 mm
-        small = rng.normal(0.0, 1e-3, (t.size, 3)) / 2.0         # 1 mrad
+        pos = pos + rng.normal(0.0, 5e-4, pos.shape)  # 0.5 mm
+        small = rng.normal(0.0, 1e-3, (t.size, 3)) / 2.0  # 1 mrad
         dq = np.concatenate([np.ones((t.size, 1)), small], axis=1)
         dq /= np.linalg.norm(dq, axis=1, keepdims=True)
         quat = quaternion_multiply(quat, dq)
-        width = width + rng.normal(0.0, 5e-5, width.shape)      # 0.05 mm
+        width = width + rng.normal(0.0, 5e-5, width.shape)  # 0.05 mm
     names = [name for name, _ in objects]
     return Demonstration(
-        t=t, joint_names=[], joint_positions=np.zeros((t.size, 0)), gripper_width=width,
+        t=t,
+        joint_names=[],
+        joint_positions=np.zeros((t.size, 0)),
+        gripper_width=width,
         object_names=names,
         object_positions=np.array([p for _, p in objects], dtype=float),
         object_quaternions=np.tile([1.0, 0.0, 0.0, 0.0], (len(names), 1)),
-        positions=pos, quaternions=quat, frame_id="world", end_effector_frame="tool",
+        positions=pos,
+        quaternions=quat,
+        frame_id="world",
+        end_effector_frame="tool",
         source="synthetic",
     )
 
@@ -197,7 +230,7 @@ def _approach_and_grasp(b: _Builder, obj: np.ndarray, reference: str) -> None:
     grasp = obj + GRASP_OFFSET
     b.move(2.5, pos=grasp + [-0.12, 0.0, 0.06])
     b.move(1.5, pos=grasp + [-0.03, 0.0, 0.0])
-    b.move(1.0, pos=grasp)                       # creep in: the distance minimum is at the grasp
+    b.move(1.0, pos=grasp)  # creep in: the distance minimum is at the grasp
     b.grip(0.7, CLOSED, reference)
     b.hold(0.2)
 
@@ -214,25 +247,26 @@ def _home_and_record(b: _Builder, rate: float, noise: bool, seed: int, extra_eve
     b.move(3.0, pos=HOME)
     b.hold(1.0)
     demo = _noisy_demo(b, rate, noise, seed, [("can", CAN), ("cup", CUP)])
-    events = sorted(b.events + list(extra_events)
-                    + [TrueEvent(b.now, EventKind.END, GripperAction.NONE, "")],
-                    key=lambda e: e.time)
+    events = sorted(
+        b.events + list(extra_events) + [TrueEvent(b.now, EventKind.END, GripperAction.NONE, "")],
+        key=lambda e: e.time,
+    )
     return demo, events
 
 
 def coke_in_cup(rate: float = 1000.0, noise: bool = True, seed: int = 0) -> SyntheticDemo:
     """Thesis experiment I (section 4.2.2, Figs. 4.3 and 4.4), about 33 s."""
-    place = CUP + [0.0, -0.11, 0.02]             # the can near the cup
+    place = CUP + [0.0, -0.11, 0.02]  # the can near the cup
     b = _Builder(HOME)
     b.hold(1.0)
     _approach_and_grasp(b, CAN, "can")
     b.move(2.0, pos=b.pos + [0.0, 0.0, 0.15])
     b.move(2.5, pos=place + GRASP_OFFSET + [0.0, 0.0, 0.12])
     b.move(1.5, pos=place + GRASP_OFFSET)
-    _release(b, "cup")                           # the held can is excluded: the cup
+    _release(b, "cup")  # the held can is excluded: the cup
     b.move(1.5, pos=place + GRASP_OFFSET + [-0.15, 0.0, 0.06])
     b.hold(0.5)
-    _approach_and_grasp(b, place, "can")         # the can at its updated position
+    _approach_and_grasp(b, place, "can")  # the can at its updated position
     b.move(2.0, pos=b.pos + [0.0, 0.0, 0.14])
     b.move(2.5, pos=CUP + GRASP_OFFSET + [0.0, 0.0, 0.10])
     _release(b, "cup")
@@ -251,20 +285,20 @@ def coke_in_cup(rate: float = 1000.0, noise: bool = True, seed: int = 0) -> Synt
 def pouring(rate: float = 1000.0, noise: bool = True, seed: int = 0) -> SyntheticDemo:
     """Thesis experiment II (section 4.2.3, Figs. 4.6 and 4.7), about 33 s."""
     pour = CUP + [-0.03, -0.07, 0.09]
-    back = CAN + [0.015, 0.0, 0.0]               # the can goes back 1.5 cm off its start
+    back = CAN + [0.015, 0.0, 0.0]  # the can goes back 1.5 cm off its start
     b = _Builder(HOME)
     b.hold(1.0)
     _approach_and_grasp(b, CAN, "can")
     b.move(2.0, pos=b.pos + [0.0, 0.0, 0.15])
     b.move(3.0, pos=pour)
     b.hold(0.4)
-    b.roll(1.8, -1.6, "cup", pos=pour + [0.0, 0.0, 0.015])   # pour, rising a little
+    b.roll(1.8, -1.6, "cup", pos=pour + [0.0, 0.0, 0.015])  # pour, rising a little
     b.hold(1.5)
-    b.roll(1.8, 0.0, "cup")                                   # roll back
+    b.roll(1.8, 0.0, "cup")  # roll back
     b.move(1.5, pos=b.pos + [0.0, -0.05, 0.08])
     b.move(2.5, pos=back + GRASP_OFFSET + [0.0, 0.0, 0.10])
     b.move(1.5, pos=back + GRASP_OFFSET)
-    _release(b, "cup")                           # the held can is excluded (thesis Fig. 4.6a: (2))
+    _release(b, "cup")  # the held can is excluded (thesis Fig. 4.6a: (2))
     demo, events = _home_and_record(b, rate, noise, seed)
     g = [e.time for e in b.events]
     candidates = [  # thesis Fig. 4.7c: one too close to an event (blue), one manipulated (red)
@@ -276,7 +310,8 @@ def pouring(rate: float = 1000.0, noise: bool = True, seed: int = 0) -> Syntheti
 
 
 def touch(rate: float = 1000.0, noise: bool = True, seed: int = 0) -> SyntheticDemo:
-    """Approach the cup, pause, leave (an accepted proximity event), then pick and place the can."""
+    """Approach the cup, pause, leave (an accepted proximity event), then pick and place the
+    can."""
     near_cup = CUP + [-0.06, 0.0, 0.05]
     b = _Builder(HOME)
     b.hold(1.0)
@@ -287,50 +322,28 @@ def touch(rate: float = 1000.0, noise: bool = True, seed: int = 0) -> SyntheticD
     _approach_and_grasp(b, CAN, "can")
     b.move(2.5, pos=CAN + GRASP_OFFSET + [0.0, -0.1, 0.1])
     b.move(1.5, pos=CAN + GRASP_OFFSET + [0.0, -0.1, 0.0])
-    _release(b, "cup")                           # the held can is excluded: the cup
+    _release(b, "cup")  # the held can is excluded: the cup
     demo, events = _home_and_record(
-        b, rate, noise, seed, [TrueEvent(t_touch, EventKind.PROXIMITY, GripperAction.NONE, "cup")])
+        b, rate, noise, seed, [TrueEvent(t_touch, EventKind.PROXIMITY, GripperAction.NONE, "cup")]
+    )
     return SyntheticDemo(demo, events, [("cup", t_touch, {"accepted"})])
 
 
-def joint_space_demo(
-    robot_model,
-    duration: float = 60.0,
-    rate: float = 1000.0,
-    seed: int = 0,
-    noise: bool = True,
-) -> SyntheticDemo:
-    """A pick-and-pour task in joint space for ``robot_model`` (a :class:`RobotModel`).
-
-    The arm moves between joint configurations (minimum jerk), the last joint rolls to pour, and
-    the objects are placed where forward kinematics puts the end effector at the grasp and over
-    the cup. ``duration`` stretches every piece. Joint noise 1e-4 rad. Only the revolute joints
-    move (a model with gripper fingers keeps them at their neutral position).
-    """
-    model = robot_model.model
-    names = [model.names[j] for j in range(1, model.njoints)
-             if model.joints[j].nq == 1 and model.joints[j].shortname().startswith(
-                 ("JointModelR", "JointModelRevolute"))]
-    nj = len(names)
-    qidx = [model.joints[model.getJointId(n)].idx_q for n in names]
-    rng = np.random.default_rng(seed)
-    lower = np.maximum(model.lowerPositionLimit[qidx], -2.5)
-    upper = np.minimum(model.upperPositionLimit[qidx], 2.5)
-    mid = 0.5 * (lower + upper)
-    span = 0.5 * (upper - lower)
-    home = mid + 0.1 * span
-    grasp = mid + 0.35 * span * np.sign(np.sin(np.arange(nj) + 1.0))
-    lifted = 0.5 * (grasp + home)
-    over = mid - 0.3 * span * np.sign(np.cos(np.arange(nj) + 1.0))
-    poured = over.copy()
-    poured[-1] += 1.5
-    plan = [  # (duration weight, configuration, width, event)
-        (1.0, home, OPEN, None), (3.0, grasp, OPEN, None), (0.7, grasp, CLOSED, "grasp"),
-        (0.5, grasp, CLOSED, None), (2.5, lifted, CLOSED, None), (3.0, over, CLOSED, None),
-        (1.8, poured, CLOSED, "roll"), (1.5, poured, CLOSED, None), (1.8, over, CLOSED, "roll"),
-        (3.0, grasp, CLOSED, None), (0.5, grasp, CLOSED, None), (0.7, grasp, OPEN, "release"),
-        (0.5, grasp, OPEN, None), (3.0, home, OPEN, None), (1.0, home, OPEN, None),
+def _revolute_joint_names(model) -> list:
+    """Names of the one-coordinate revolute joints of a Pinocchio ``model``, in model order."""
+    return [
+        model.names[j]
+        for j in range(1, model.njoints)
+        if model.joints[j].nq == 1
+        and model.joints[j].shortname().startswith(("JointModelR", "JointModelRevolute"))
     ]
+
+
+def _sample_joint_plan(plan, duration: float, rate: float, home):
+    """Sample a joint-space ``plan`` (minimum-jerk pieces) at ``rate`` over ``duration``.
+
+    Returns the times, joint positions, gripper widths and the true events.
+    """
     scale = duration / sum(p[0] for p in plan)
     keys_t = np.concatenate(([0.0], np.cumsum([p[0] * scale for p in plan])))
     t = np.arange(int(round(keys_t[-1] * rate)) + 1) / rate
@@ -346,9 +359,56 @@ def joint_space_demo(
         if ev is not None:
             kind = EventKind.ROTATION if ev == "roll" else EventKind.GRIPPER
             action = {"grasp": GripperAction.GRASP, "release": GripperAction.RELEASE}.get(
-                ev, GripperAction.NONE)
+                ev, GripperAction.NONE
+            )
             events.append(TrueEvent(float(t0), kind, action, "can" if ev == "grasp" else "cup"))
         prev_q, prev_w = cfg, wd
+    return t, q, width, events
+
+
+def joint_space_demo(
+    robot_model, duration: float = 60.0, rate: float = 1000.0, seed: int = 0, noise: bool = True
+) -> SyntheticDemo:
+    """A pick-and-pour task in joint space for ``robot_model`` (a :class:`RobotModel`).
+
+    The arm moves between joint configurations (minimum jerk), the last joint rolls to pour, and
+    the objects are placed where forward kinematics puts the end effector at the grasp and over
+    the cup. ``duration`` stretches every piece. Joint noise 1e-4 rad. Only the revolute joints
+    move (a model with gripper fingers keeps them at their neutral position).
+    """
+    model = robot_model.model
+    names = _revolute_joint_names(model)
+    nj = len(names)
+    qidx = [model.joints[model.getJointId(n)].idx_q for n in names]
+    rng = np.random.default_rng(seed)
+    lower = np.maximum(model.lowerPositionLimit[qidx], -2.5)
+    upper = np.minimum(model.upperPositionLimit[qidx], 2.5)
+    mid = 0.5 * (lower + upper)
+    span = 0.5 * (upper - lower)
+    home = mid + 0.1 * span
+    grasp = mid + 0.35 * span * np.sign(np.sin(np.arange(nj) + 1.0))
+    lifted = 0.5 * (grasp + home)
+    over = mid - 0.3 * span * np.sign(np.cos(np.arange(nj) + 1.0))
+    poured = over.copy()
+    poured[-1] += 1.5
+    plan = [  # (duration weight, configuration, width, event)
+        (1.0, home, OPEN, None),
+        (3.0, grasp, OPEN, None),
+        (0.7, grasp, CLOSED, "grasp"),
+        (0.5, grasp, CLOSED, None),
+        (2.5, lifted, CLOSED, None),
+        (3.0, over, CLOSED, None),
+        (1.8, poured, CLOSED, "roll"),
+        (1.5, poured, CLOSED, None),
+        (1.8, over, CLOSED, "roll"),
+        (3.0, grasp, CLOSED, None),
+        (0.5, grasp, CLOSED, None),
+        (0.7, grasp, OPEN, "release"),
+        (0.5, grasp, OPEN, None),
+        (3.0, home, OPEN, None),
+        (1.0, home, OPEN, None),
+    ]
+    t, q, width, events = _sample_joint_plan(plan, duration, rate, home)
     pos_grasp, quat_grasp = robot_model.forward_kinematics(names, grasp[None, :])
     pos_over, _ = robot_model.forward_kinematics(names, over[None, :])
     can = pos_grasp[0]
@@ -357,11 +417,17 @@ def joint_space_demo(
         q = q + rng.normal(0.0, 1e-4, q.shape)
         width = width + rng.normal(0.0, 5e-5, width.shape)
     demo = Demonstration(
-        t=t, joint_names=list(names), joint_positions=q, gripper_width=width,
-        object_names=["can", "cup"], object_positions=np.array([can, cup]),
+        t=t,
+        joint_names=list(names),
+        joint_positions=q,
+        gripper_width=width,
+        object_names=["can", "cup"],
+        object_positions=np.array([can, cup]),
         object_quaternions=np.array([[1.0, 0, 0, 0], [1.0, 0, 0, 0]]),
         robot_description=robot_model.description_path,
-        end_effector_frame=robot_model.end_effector_frame, frame_id="world", source="synthetic",
+        end_effector_frame=robot_model.end_effector_frame,
+        frame_id="world",
+        source="synthetic",
     )
     events.append(TrueEvent(float(t[-1]), EventKind.END, GripperAction.NONE, ""))
     return SyntheticDemo(demo, events)

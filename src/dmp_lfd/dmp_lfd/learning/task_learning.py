@@ -2,14 +2,14 @@
 
 :func:`learn_task` validates the demonstration (within the request limits), computes the
 end-effector path by forward kinematics when only joints are given, segments it at task-critical
-events
-(:func:`~dmp_lfd.learning.segmentation.segment_demonstration`) and learns one Cartesian DMP per segment
-(dmp_core ``CartesianDMP``). The result is a :class:`Task` (ROS-free); :mod:`dmp_lfd.io.conversions`
-turns it into ``lfd_msgs/msg/DMPLfDTask``.
+events (:func:`~dmp_lfd.learning.segmentation.segment_demonstration`) and learns one Cartesian DMP
+per segment (dmp_core ``CartesianDMP``). The result is a :class:`Task` (ROS-free);
+:mod:`dmp_lfd.io.conversions` turns it into ``lfd_msgs/msg/DMPLfDTask``.
 
 Segment ``k`` runs from event ``k - 1`` (or the first sample) to event ``k`` (the last one to the
-end of the demonstration), both samples included, so consecutive DMPs share their boundary pose. Its
-goal is stored relative to the event's reference object: ``goal_in_task = object_pose * offset``.
+end of the demonstration), both samples included, so consecutive DMPs share their boundary pose.
+Its goal is stored relative to the event's reference object:
+``goal_in_task = object_pose * offset``.
 """
 
 from __future__ import annotations
@@ -20,15 +20,33 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from dmp_lfd.learning.demonstration import MIN_SEGMENT_SAMPLES, Demonstration, validate_demonstration
 from dmp_lfd.errors import ErrorCode, LearningError, MissingJoint
-from dmp_lfd.learning.parameters import DmpSettings, LearningLimits, SegmentationParameters
 from dmp_lfd.kinematics.robot_model import RobotModel
-from dmp_lfd.learning.segmentation import EventKind, GripperAction, Segmentation, segment_demonstration
+from dmp_lfd.learning.demonstration import (
+    MIN_SEGMENT_SAMPLES,
+    Demonstration,
+    validate_demonstration,
+)
+from dmp_lfd.learning.parameters import DmpSettings, LearningLimits, SegmentationParameters
+from dmp_lfd.learning.segmentation import (
+    EventKind,
+    GripperAction,
+    Segmentation,
+    segment_demonstration,
+)
 from dmp_lfd.transforms import make_quaternions_continuous
 
-__all__ = ["TaskSegment", "Task", "LearningResult", "learn_task", "validate_task_name",
-           "check_task_bag_free", "chain_joint_names", "end_effector_path", "MIN_SEGMENT_SAMPLES"]
+__all__ = [
+    "TaskSegment",
+    "Task",
+    "LearningResult",
+    "learn_task",
+    "validate_task_name",
+    "check_task_bag_free",
+    "chain_joint_names",
+    "end_effector_path",
+    "MIN_SEGMENT_SAMPLES",
+]
 
 #: Task names become file names: letters, digits, ``_``, ``-`` and ``.``, not starting with ``.``.
 TASK_NAME_PATTERN = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.\-]{0,127}$")
@@ -47,7 +65,8 @@ class TaskSegment:
     offset_position : ndarray, shape (3,)
         Goal position in the reference object's frame [m]; zero when there is no reference.
     offset_quaternion : ndarray, shape (4,)
-        Goal orientation in the reference object's frame, wxyz; identity when there is no reference.
+        Goal orientation in the reference object's frame, wxyz; identity when there is no
+        reference.
     gripper_action : GripperAction
         What the gripper does when the segment ends.
     event_kind : EventKind
@@ -90,8 +109,8 @@ class LearningResult:
 
     task: Task
     segmentation: Segmentation
-    positions: np.ndarray      # (n, 3) end-effector path used [m]
-    quaternions: np.ndarray    # (n, 4) wxyz
+    positions: np.ndarray  # (n, 3) end-effector path used [m]
+    quaternions: np.ndarray  # (n, 4) wxyz
     demonstration: Demonstration
 
 
@@ -122,8 +141,9 @@ def check_task_bag_free(path: str | os.PathLike, overwrite: bool) -> None:
         ``TASK_EXISTS``.
     """
     if not overwrite and os.path.lexists(path):
-        raise LearningError(ErrorCode.TASK_EXISTS,
-                            f"{path} exists; it is replaced only with overwrite")
+        raise LearningError(
+            ErrorCode.TASK_EXISTS, f"{path} exists; it is replaced only with overwrite"
+        )
 
 
 def chain_joint_names(robot: RobotModel) -> list:
@@ -154,7 +174,7 @@ FK_CHUNK_VALUES = 1 << 22
 
 
 def end_effector_path(
-    demo: Demonstration, robot_models: dict | None = None, limits: LearningLimits | None = None,
+    demo: Demonstration, robot_models: dict | None = None, limits: LearningLimits | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """End-effector positions (n, 3) [m] and quaternions (n, 4) wxyz of a validated demonstration.
 
@@ -177,8 +197,12 @@ def end_effector_path(
     model = robot_models.get(key) if robot_models is not None else None
     if model is None:
         model = RobotModel.from_description(
-            demo.robot_description, demo.end_effector_frame, limits.model_directories,
-            limits.max_description_size, limits.max_description_joints)
+            demo.robot_description,
+            demo.end_effector_frame,
+            limits.model_directories,
+            limits.max_description_size,
+            limits.max_description_joints,
+        )
         if robot_models is not None:
             while len(robot_models) >= ROBOT_MODEL_CACHE_SIZE:
                 del robot_models[next(iter(robot_models))]
@@ -187,15 +211,35 @@ def end_effector_path(
     given = set(demo.joint_names)
     missing = [j for j in chain_joint_names(model) if j not in given]
     if missing:
-        raise MissingJoint(missing, demo.end_effector_frame, demo.joint_names,
-                           settable=model.joint_names)
+        raise MissingJoint(
+            missing, demo.end_effector_frame, demo.joint_names, settable=model.joint_names
+        )
     n = demo.n_samples
     step = max(1, FK_CHUNK_VALUES // max(model.model.nq, 1))
     if n <= step:
         return model.forward_kinematics(demo.joint_names, demo.joint_positions)
-    parts = [model.forward_kinematics(demo.joint_names, demo.joint_positions[i:i + step])
-             for i in range(0, n, step)]
+    parts = [
+        model.forward_kinematics(demo.joint_names, demo.joint_positions[i : i + step])
+        for i in range(0, n, step)
+    ]
     return (np.concatenate([p for p, _ in parts]), np.concatenate([q for _, q in parts]))
+
+
+def _build_task(demo: Demonstration, name: str, segments: list, parameters) -> Task:
+    """The :class:`Task` of ``demo`` with the learned ``segments``."""
+    return Task(
+        name=name,
+        source=demo.source,
+        robot_description=demo.robot_description,
+        end_effector_frame=demo.end_effector_frame,
+        frame_id=demo.frame_id,
+        stamp=demo.stamp,
+        object_names=list(demo.object_names),
+        object_positions=np.asarray(demo.object_positions, float).copy(),
+        object_quaternions=np.asarray(demo.object_quaternions, float).copy(),
+        segments=segments,
+        parameters=parameters,
+    )
 
 
 def learn_task(
@@ -250,22 +294,23 @@ def learn_task(
     positions, quaternions = end_effector_path(demo, robot_models, limits)
     quaternions = make_quaternions_continuous(quaternions)
     seg = segment_demonstration(
-        demo.t, positions, quaternions, demo.gripper_width, demo.object_names,
-        demo.object_positions, demo.object_quaternions, parameters,
+        demo.t,
+        positions,
+        quaternions,
+        demo.gripper_width,
+        demo.object_names,
+        demo.object_positions,
+        demo.object_quaternions,
+        parameters,
     )
     segments = _learn_segments(demo.t, positions, quaternions, seg, dmp_settings)
     if not segments:
-        raise LearningError(ErrorCode.NO_SEGMENTS,
-                            f"no segment of at least {MIN_SEGMENT_SAMPLES} samples between the "
-                            f"{len(seg.events)} event(s) in {demo.n_samples} samples")
-    task = Task(
-        name=name, source=demo.source, robot_description=demo.robot_description,
-        end_effector_frame=demo.end_effector_frame, frame_id=demo.frame_id, stamp=demo.stamp,
-        object_names=list(demo.object_names),
-        object_positions=np.asarray(demo.object_positions, float).copy(),
-        object_quaternions=np.asarray(demo.object_quaternions, float).copy(),
-        segments=segments, parameters=parameters,
-    )
+        raise LearningError(
+            ErrorCode.NO_SEGMENTS,
+            f"no segment of at least {MIN_SEGMENT_SAMPLES} samples between the "
+            f"{len(seg.events)} event(s) in {demo.n_samples} samples",
+        )
+    task = _build_task(demo, name, segments, parameters)
     return LearningResult(task, seg, positions, quaternions, demo)
 
 
@@ -289,20 +334,34 @@ def _learn_segments(t, positions, quaternions, seg: Segmentation, settings: DmpS
         dmp.fit(t[sl] - t[start], positions[sl], quaternions[sl])
         if ev is None:
             held = seg.manipulations and next(
-                (m.object for m in seg.manipulations if m.start_index < end <= m.end_index), "")
-            segments.append(TaskSegment(
-                dmp=dmp, reference_object="", offset_position=np.zeros(3),
-                offset_quaternion=np.array([1.0, 0.0, 0.0, 0.0]), gripper_action=GripperAction.NONE,
-                event_kind=EventKind.END, held_object=held or "",
-                start_time=float(t[start]), end_time=float(t[end]),
-            ))
+                (m.object for m in seg.manipulations if m.start_index < end <= m.end_index), ""
+            )
+            segments.append(
+                TaskSegment(
+                    dmp=dmp,
+                    reference_object="",
+                    offset_position=np.zeros(3),
+                    offset_quaternion=np.array([1.0, 0.0, 0.0, 0.0]),
+                    gripper_action=GripperAction.NONE,
+                    event_kind=EventKind.END,
+                    held_object=held or "",
+                    start_time=float(t[start]),
+                    end_time=float(t[end]),
+                )
+            )
         else:
-            segments.append(TaskSegment(
-                dmp=dmp, reference_object=ev.reference_object,
-                offset_position=ev.offset_position.copy(),
-                offset_quaternion=ev.offset_quaternion.copy(),
-                gripper_action=ev.gripper_action, event_kind=ev.kind,
-                held_object=ev.held_object, start_time=float(t[start]), end_time=float(t[end]),
-            ))
+            segments.append(
+                TaskSegment(
+                    dmp=dmp,
+                    reference_object=ev.reference_object,
+                    offset_position=ev.offset_position.copy(),
+                    offset_quaternion=ev.offset_quaternion.copy(),
+                    gripper_action=ev.gripper_action,
+                    event_kind=ev.kind,
+                    held_object=ev.held_object,
+                    start_time=float(t[start]),
+                    end_time=float(t[end]),
+                )
+            )
         start = end
     return segments

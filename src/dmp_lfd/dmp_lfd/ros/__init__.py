@@ -1,1 +1,2 @@
-"""The ROS 2 layer: nodes, the client facade, the pipeline, wait loops. Only this subpackage imports rclpy."""
+"""The ROS 2 layer: nodes, the client facade, the pipeline, wait loops. Only this subpackage
+imports rclpy."""

@@ -2,23 +2,25 @@
 
 Subscribes
     ``target_topic`` (geometry_msgs/PoseStamped, default ``/cartesian_controller/target``): the
-    end-effector pose to reach, in the robot's base frame; ``/joint_states`` (sensor_msgs/JointState).
+    end-effector pose to reach, in the robot's base frame; ``/joint_states``
+    (sensor_msgs/JointState).
 Publishes
     ``/<controller_name>/commands`` (std_msgs/Float64MultiArray): arm joint positions [rad] in
-    ``joint_names`` order; ``/cartesian_controller/status`` (std_msgs/String): a message each time a
-    target cannot be followed (unreachable, invalid), empty strings are never sent.
+    ``joint_names`` order; ``/cartesian_controller/status`` (std_msgs/String): a message each time
+    a target cannot be followed (unreachable, invalid), empty strings are never sent.
 
-One IK step (:class:`dmp_lfd.kinematics.ik.CartesianIK`) runs per target message, warm-started from the last
-solution; after a pause of ``reseed_after`` without targets, or when the targets' stamps go back,
-the solver restarts from the measured joint positions. Without targets the last command stays, so
-the arm holds still.
+One IK step (:class:`dmp_lfd.kinematics.ik.CartesianIK`) runs per target message, warm-started from
+the last solution; after a pause of ``reseed_after`` without targets, or when the targets' stamps
+go back, the solver restarts from the measured joint positions. Without targets the last command
+stays, so the arm holds still.
 
 A world that restarts under the controller (a simulator reset, a restarted driver) shows as joint
 states whose stamps go back. Then the controller commands the measured joints at once (overriding
 commands still in flight from before the reset) and reseeds; for ``reseed_after`` of wall time it
 ignores targets not stamped before the last one it had (computed in the old world, still in
-flight), so the first target it follows is one of the new world's (its clock restarted too). Every command is within the joint velocity limits times the time since the last
-target (:class:`~dmp_lfd.kinematics.ik.CartesianIK` scales the whole step down).
+flight), so the first target it follows is one of the new world's (its clock restarted too). Every
+command is within the joint velocity limits times the time since the last target
+(:class:`~dmp_lfd.kinematics.ik.CartesianIK` scales the whole step down).
 
 The step's time comes from the targets' header stamps (the execution node stamps each with its
 own, possibly simulated, clock), or from the node's clock for unstamped targets. So the node needs
@@ -47,8 +49,8 @@ from std_msgs.msg import Float64MultiArray, String
 
 from dmp_lfd.io.conversions import wxyz_from_xyzw
 from dmp_lfd.kinematics.ik import CartesianIK, IKSettings
-from dmp_lfd.kinematics.robots import builtin_robot
 from dmp_lfd.kinematics.ik_exceptions import IKError
+from dmp_lfd.kinematics.robots import builtin_robot
 from dmp_lfd.ros.lean_topics import lean_publisher, lean_subscription
 from dmp_lfd.ros.parameters import ArmSettings, declare_settings
 from dmp_lfd.ros.run import run_node
@@ -87,20 +89,38 @@ class ControllerSettings:
     """The node's own parameters (besides :class:`~dmp_lfd.ros.parameters.ArmSettings` and
     :class:`~dmp_lfd.kinematics.ik.IKSettings`)."""
 
-    joint_names: tuple = field(default=(), metadata=spec(
-        "Arm joints in command order (empty: the chain to the frame)", type=tuple[str, ...]))
-    controller_name: str = field(default="arm_controller", metadata=spec(
-        "Commands go to /<controller_name>/commands"))
-    target_topic: str = field(default="/cartesian_controller/target", metadata=spec(
-        "geometry_msgs/PoseStamped targets"))
-    reseed_after: float = field(default=0.5, metadata=spec(
-        "Pause between targets after which IK restarts from the measured joints",
-        "s", 0.001, 10.0))
-    velocity_scale: float = field(default=1.0, metadata=spec(
-        "Fraction of the joint velocity limits to use", "1", 0.01, 1.0))
-    posture: tuple = field(default=(0.0,), metadata=spec(
-        "Null-space posture of a redundant arm, in joint_names order (default: the built-in "
-        "robot's home; [0.0]: the middle of each joint's range)", "rad"))
+    joint_names: tuple = field(
+        default=(),
+        metadata=spec(
+            "Arm joints in command order (empty: the chain to the frame)", type=tuple[str, ...]
+        ),
+    )
+    controller_name: str = field(
+        default="arm_controller", metadata=spec("Commands go to /<controller_name>/commands")
+    )
+    target_topic: str = field(
+        default="/cartesian_controller/target", metadata=spec("geometry_msgs/PoseStamped targets")
+    )
+    reseed_after: float = field(
+        default=0.5,
+        metadata=spec(
+            "Pause between targets after which IK restarts from the measured joints",
+            "s",
+            0.001,
+            10.0,
+        ),
+    )
+    velocity_scale: float = field(
+        default=1.0, metadata=spec("Fraction of the joint velocity limits to use", "1", 0.01, 1.0)
+    )
+    posture: tuple = field(
+        default=(0.0,),
+        metadata=spec(
+            "Null-space posture of a redundant arm, in joint_names order (default: the built-in "
+            "robot's home; [0.0]: the middle of each joint's range)",
+            "rad",
+        ),
+    )
 
 
 def _robot_defaults(arm: ArmSettings) -> dict:
@@ -108,8 +128,10 @@ def _robot_defaults(arm: ArmSettings) -> dict:
     home posture."""
     joints = default_joint_names(arm.robot_description)
     posture = default_posture(arm.robot_description)
-    return {**({"joint_names": tuple(joints)} if joints else {}),
-            **({"posture": tuple(posture)} if posture else {})}
+    return {
+        **({"joint_names": tuple(joints)} if joints else {}),
+        **({"posture": tuple(posture)} if posture else {}),
+    }
 
 
 class CartesianControllerNode(Node):
@@ -118,14 +140,19 @@ class CartesianControllerNode(Node):
     def __init__(self, **kwargs):
         super().__init__("cartesian_controller", **kwargs)
         arm = declare_settings(self, ArmSettings)
-        own = self.node_settings = declare_settings(self, ControllerSettings,
-                                                    defaults=_robot_defaults(arm))
+        own = self.node_settings = declare_settings(
+            self, ControllerSettings, defaults=_robot_defaults(arm)
+        )
         settings = declare_settings(self, IKSettings)
         self.reseed_after = own.reseed_after
         posture = own.posture if len(own.posture) > 1 else None
-        self.ik = CartesianIK.from_description(arm.robot_description, arm.end_effector_frame,
-                                               list(own.joint_names) or None,
-                                               settings=settings, posture=posture)
+        self.ik = CartesianIK.from_description(
+            arm.robot_description,
+            arm.end_effector_frame,
+            list(own.joint_names) or None,
+            settings=settings,
+            posture=posture,
+        )
         self.ik.velocity_limits = self.ik.velocity_limits * own.velocity_scale
         limits = default_velocity_limits(arm.robot_description, self.ik.nq)
         if limits:
@@ -135,12 +162,13 @@ class CartesianControllerNode(Node):
         self._measured = None
         self._last_target_time = None
         self._failed = False
-        self._reseed = False         # the world restarted: the next target starts from measured
-        self._joint_stamp = None     # [ns] header stamp of the newest joint state
-        self._old_world = None       # (wall deadline [s], last target stamp [s]) after a restart
+        self._reseed = False  # the world restarted: the next target starts from measured
+        self._joint_stamp = None  # [ns] header stamp of the newest joint state
+        self._old_world = None  # (wall deadline [s], last target stamp [s]) after a restart
         self._unmeasured_since = None
-        self.pub_command = lean_publisher(self, Float64MultiArray,
-                                          f"/{own.controller_name}/commands", 10)
+        self.pub_command = lean_publisher(
+            self, Float64MultiArray, f"/{own.controller_name}/commands", 10
+        )
         self.pub_status = lean_publisher(self, String, "/cartesian_controller/status", 10)
         # Newest only (depth 1): a busy process skips stale messages instead of queueing them.
         self._loop_node = loop_node(self)
@@ -152,7 +180,8 @@ class CartesianControllerNode(Node):
         self.get_logger().info(
             f"cartesian controller for {arm.robot_description}:{arm.end_effector_frame}, joints "
             f"{self.joint_names}, targets on {own.target_topic}, commands on "
-            f"/{own.controller_name}/commands")
+            f"/{own.controller_name}/commands"
+        )
 
     def _on_joint_state(self, msg: JointState) -> None:
         if self._index is None or len(msg.name) != len(self._index_names):
@@ -170,8 +199,10 @@ class CartesianControllerNode(Node):
                 self._command.data = self._measured.tolist()
                 self.pub_command.publish(self._command)
                 self._old_world = (time.monotonic() + self.reseed_after, self._last_target_time)
-            self.get_logger().warn("joint state stamps went back (a reset or restarted driver): "
-                                   "holding the measured joints, reseeding the IK")
+            self.get_logger().warn(
+                "joint state stamps went back (a reset or restarted driver): "
+                "holding the measured joints, reseeding the IK"
+            )
         self._joint_stamp = stamp
 
     def _on_target(self, msg: PoseStamped) -> None:
@@ -200,9 +231,16 @@ class CartesianControllerNode(Node):
             # A new stream of targets, one after a failure, or time gone back (a reset world):
             # start from the measured joints. A short gap (a busy machine) keeps the time the
             # target has not been followed.
-            carried = self.ik.status.not_followed_time if (
-                gap is not None and 0.0 <= gap < SHORT_GAP and not self._failed
-                and not self._reseed) else 0.0
+            carried = (
+                self.ik.status.not_followed_time
+                if (
+                    gap is not None
+                    and 0.0 <= gap < SHORT_GAP
+                    and not self._failed
+                    and not self._reseed
+                )
+                else 0.0
+            )
             self.ik.reset(self._measured)
             self.ik.status.not_followed_time = carried
             self._failed = self._reseed = False
@@ -212,8 +250,9 @@ class CartesianControllerNode(Node):
         p = msg.pose.position
         o = msg.pose.orientation
         try:
-            q = self.ik.step(np.array((p.x, p.y, p.z)),
-                             wxyz_from_xyzw(np.array((o.x, o.y, o.z, o.w))), dt)
+            q = self.ik.step(
+                np.array((p.x, p.y, p.z)), wxyz_from_xyzw(np.array((o.x, o.y, o.z, o.w))), dt
+            )
         except IKError as exc:
             self._failed = True
             self._report(str(exc))

@@ -19,12 +19,12 @@ from enum import Enum
 
 import rclpy
 from action_msgs.msg import GoalStatus
-from lfd_msgs.action import ExecuteTask
-from lfd_msgs.srv import LearnDMPLfD
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 
 from dmp_lfd.execution import ExecuteErrorCode
+from lfd_msgs.action import ExecuteTask
+from lfd_msgs.srv import LearnDMPLfD
 
 __all__ = ["LfdClient", "TaskResult", "LearnFailed"]
 
@@ -59,8 +59,13 @@ class LfdClient:
         Executor spinning ``node``; default: a SingleThreadedExecutor of the client.
     """
 
-    def __init__(self, node=None, executor=None, learn_service: str = "/learn_dmp_lfd",
-                 execute_action: str = "/execute_task"):
+    def __init__(
+        self,
+        node=None,
+        executor=None,
+        learn_service: str = "/learn_dmp_lfd",
+        execute_action: str = "/execute_task",
+    ):
         self._own_node = node is None
         self.node = node or rclpy.create_node("lfd_client")
         if executor is None:
@@ -86,7 +91,9 @@ class LfdClient:
         self.executor.spin_until_future_complete(future, timeout_sec=timeout)
         return future.done()
 
-    def wait_for_servers(self, timeout: float = 10.0, learn: bool = True, execute: bool = True) -> bool:
+    def wait_for_servers(
+        self, timeout: float = 10.0, learn: bool = True, execute: bool = True
+    ) -> bool:
         """Wait until the service and the action server are there; False on timeout."""
         end = time.monotonic() + timeout
         ok = True
@@ -105,9 +112,17 @@ class LfdClient:
 
     # -- learning -------------------------------------------------------------------------------
 
-    def learn(self, demonstration, task_name: str, save: bool = True, robot_description: str = "",
-              end_effector_frame: str = "tcp", joint_names=None, timeout: float = 60.0,
-              overwrite: bool = False):
+    def learn(
+        self,
+        demonstration,
+        task_name: str,
+        save: bool = True,
+        robot_description: str = "",
+        end_effector_frame: str = "tcp",
+        joint_names=None,
+        timeout: float = 60.0,
+        overwrite: bool = False,
+    ):
         """Learn a task; returns ``(task message, saved bag path or "")``.
 
         Parameters
@@ -134,9 +149,11 @@ class LfdClient:
 
             if joint_names is None and robot_description:
                 from dmp_lfd.ros.cartesian_controller_node import default_joint_names
+
                 joint_names = default_joint_names(robot_description) or None
-            demo = read_demonstration(demonstration, robot_description, end_effector_frame,
-                                      joint_names=joint_names)
+            demo = read_demonstration(
+                demonstration, robot_description, end_effector_frame, joint_names=joint_names
+            )
             demonstration = demonstration_msg_from_demonstration(demo, RclpyTypes())
         request = LearnDMPLfD.Request()
         request.demonstration = demonstration
@@ -155,8 +172,9 @@ class LfdClient:
 
     # -- execution ------------------------------------------------------------------------------
 
-    def execute(self, task=None, task_bag_path: str = "", time_scale: float = 1.0,
-                timeout: float = 10.0) -> bool:
+    def execute(
+        self, task=None, task_bag_path: str = "", time_scale: float = 1.0, timeout: float = 10.0
+    ) -> bool:
         """Send an ExecuteTask goal; True when accepted (then poll :meth:`is_task_complete`)."""
         goal = ExecuteTask.Goal()
         if task is not None:

@@ -1,4 +1,5 @@
-"""ROS 2 node ``execute_dmp_lfd``: the ``/execute_task`` action (thesis section 3.2.2, reproduction).
+"""ROS 2 node ``execute_dmp_lfd``: the ``/execute_task`` action (thesis section 3.2.2,
+reproduction).
 
 Action
     ``/execute_task`` (lfd_msgs/action/ExecuteTask): a task message or a task bag path, a time
@@ -14,13 +15,13 @@ Publishes
     ``/execute_dmp_lfd/goal`` (geometry_msgs/PoseStamped): the running segment's goal each time it
     changes (segment start, moved reference object), stamped with the object observation.
 
-The node is a thin adapter around :class:`dmp_lfd.execution.task_execution.TaskExecution`. A timer on the node's
-clock (simulated time with ``use_sim_time``) steps it at ``control_rate`` while a goal runs, and a
-tracked-object message for the running segment's reference object steps it at once, so a moved
-object reaches the target without waiting for the next tick. The subscriptions and the control
-timer belong to a companion node ``<name>_loop`` (no parameter services) that a
-:class:`~dmp_lfd.ros.wait_loop.WaitLoop` serves in a thread of its own: rclpy's executors cost about
-five times as much CPU a message (``bench/bench_execution.py``). The action server and the
+The node is a thin adapter around :class:`dmp_lfd.execution.task_execution.TaskExecution`. A timer
+on the node's clock (simulated time with ``use_sim_time``) steps it at ``control_rate`` while a
+goal runs, and a tracked-object message for the running segment's reference object steps it at
+once, so a moved object reaches the target without waiting for the next tick. The subscriptions and
+the control timer belong to a companion node ``<name>_loop`` (no parameter services) that a
+:class:`~dmp_lfd.ros.wait_loop.WaitLoop` serves in a thread of its own: rclpy's executors cost
+about five times as much CPU a message (``bench/bench_execution.py``). The action server and the
 parameters stay on this node, spun by an rclpy executor; its execute callback is a coroutine that
 reads the task in a worker thread and waits for the control loop to end the goal.
 
@@ -57,10 +58,7 @@ import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-
 from geometry_msgs.msg import PoseStamped
-from lfd_msgs.action import ExecuteTask
-from lfd_msgs.msg import TrackedObjects
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.clock import Clock, ClockType
@@ -69,16 +67,29 @@ from rclpy.task import Future
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
-from dmp_lfd.io.conversions import (RclpyTypes, arrays_from_poses, pose_msg_from_pose,
-                                   seconds_from_time, task_from_msg)
+from dmp_lfd.execution import (
+    ExecuteErrorCode,
+    ExecutionError,
+    ExecutionSettings,
+    TaskExecution,
+    segments_from_task,
+)
 from dmp_lfd.execution.control_loop import ControlLoop, LoopSettings
-from dmp_lfd.execution import ExecuteErrorCode, ExecutionError, ExecutionSettings, TaskExecution, segments_from_task
+from dmp_lfd.io.conversions import (
+    RclpyTypes,
+    arrays_from_poses,
+    pose_msg_from_pose,
+    seconds_from_time,
+    task_from_msg,
+)
 from dmp_lfd.kinematics.robots import builtin_robot
 from dmp_lfd.ros.lean_topics import lean_publisher, lean_subscription
 from dmp_lfd.ros.parameters import ArmSettings, declare_settings
 from dmp_lfd.ros.run import run_node
 from dmp_lfd.ros.wait_loop import WaitLoop, loop_node
 from dmp_lfd.settings import spec
+from lfd_msgs.action import ExecuteTask
+from lfd_msgs.msg import TrackedObjects
 
 __all__ = ["ExecuteNode", "ExecuteNodeSettings", "main", "load_task"]
 
@@ -93,28 +104,55 @@ class ExecuteNodeSettings:
     """The node's own parameters (besides :class:`~dmp_lfd.ros.parameters.ArmSettings`,
     :class:`LoopSettings` and :class:`ExecutionSettings`); see the module docstring."""
 
-    joint_names: tuple = field(default=(), metadata=spec(
-        "Arm joints (empty: the chain to the frame)", type=tuple[str, ...]))
-    frame_id: str = field(default="world", metadata=spec(
-        "Frame of targets and tracked objects"))
-    target_topic: str = field(default="/cartesian_controller/target", metadata=spec(
-        "Where end-effector targets go (PoseStamped)"))
-    gripper_controller: str = field(default="gripper_controller", metadata=spec(
-        "Gripper commands go to /<gripper_controller>/commands"))
-    goal_policy: str = field(default="preempt", metadata=spec(
-        "A new goal while one runs: 'preempt' the old one or 'reject' the new",
-        choices=("preempt", "reject")))
-    task_directories: tuple = field(default=("~/.ros/dmp_lfd/tasks",), metadata=spec(
-        "Directories task_bag_path may point into (links and '..' resolved); the default is "
-        "where learn_node saves"))
-    gripper_open_width: float = field(default=0.08, metadata=spec(
-        "Opening commanded to release (default: the built-in robot's)", "m", 0.0, 0.5))
-    gripper_closed_width: float = field(default=0.0, metadata=spec(
-        "Opening commanded to grasp (default: the built-in robot's)", "m", 0.0, 0.5))
-    reach_radius: float | None = field(default=None, metadata=spec(
-        "Goals derived from objects farther than this from the arm's first joint are "
-        "implausible: OBJECT_IMPLAUSIBLE; -1 = the kinematic chain's bound, 0 = off",
-        "m", 0.0, 100.0, none=-1.0, type=float))
+    joint_names: tuple = field(
+        default=(),
+        metadata=spec("Arm joints (empty: the chain to the frame)", type=tuple[str, ...]),
+    )
+    frame_id: str = field(default="world", metadata=spec("Frame of targets and tracked objects"))
+    target_topic: str = field(
+        default="/cartesian_controller/target",
+        metadata=spec("Where end-effector targets go (PoseStamped)"),
+    )
+    gripper_controller: str = field(
+        default="gripper_controller",
+        metadata=spec("Gripper commands go to /<gripper_controller>/commands"),
+    )
+    goal_policy: str = field(
+        default="preempt",
+        metadata=spec(
+            "A new goal while one runs: 'preempt' the old one or 'reject' the new",
+            choices=("preempt", "reject"),
+        ),
+    )
+    task_directories: tuple = field(
+        default=("~/.ros/dmp_lfd/tasks",),
+        metadata=spec(
+            "Directories task_bag_path may point into (links and '..' resolved); the default is "
+            "where learn_node saves"
+        ),
+    )
+    gripper_open_width: float = field(
+        default=0.08,
+        metadata=spec(
+            "Opening commanded to release (default: the built-in robot's)", "m", 0.0, 0.5
+        ),
+    )
+    gripper_closed_width: float = field(
+        default=0.0,
+        metadata=spec("Opening commanded to grasp (default: the built-in robot's)", "m", 0.0, 0.5),
+    )
+    reach_radius: float | None = field(
+        default=None,
+        metadata=spec(
+            "Goals derived from objects farther than this from the arm's first joint are "
+            "implausible: OBJECT_IMPLAUSIBLE; -1 = the kinematic chain's bound, 0 = off",
+            "m",
+            0.0,
+            100.0,
+            none=-1.0,
+            type=float,
+        ),
+    )
 
 
 def load_task(goal, task_directories=None) -> object:
@@ -137,9 +175,11 @@ def load_task(goal, task_directories=None) -> object:
     has_task = len(goal.task.segments) > 0
     has_bag = bool(goal.task_bag_path)
     if has_task == has_bag:
-        raise ExecutionError(ExecuteErrorCode.INVALID_TASK,
-                             "give either task (with segments) or task_bag_path, not "
-                             + ("both" if has_task else "neither"))
+        raise ExecutionError(
+            ExecuteErrorCode.INVALID_TASK,
+            "give either task (with segments) or task_bag_path, not "
+            + ("both" if has_task else "neither"),
+        )
     if has_task:
         try:
             return task_from_msg(goal.task)
@@ -150,19 +190,23 @@ def load_task(goal, task_directories=None) -> object:
         roots = [os.path.realpath(os.path.expanduser(d)) for d in task_directories if d]
         real = os.path.realpath(os.path.expanduser(path))
         if not any(os.path.commonpath([real, root]) == root for root in roots):
-            raise ExecutionError(ExecuteErrorCode.TASK_BAG_NOT_FOUND,
-                                 f"task_bag_path {path!r} is not under the task_directories "
-                                 f"{roots}")
+            raise ExecutionError(
+                ExecuteErrorCode.TASK_BAG_NOT_FOUND,
+                f"task_bag_path {path!r} is not under the task_directories {roots}",
+            )
         path = real
     if not os.path.exists(path):
-        raise ExecutionError(ExecuteErrorCode.TASK_BAG_NOT_FOUND, f"task_bag_path {path!r} does not exist")
+        raise ExecutionError(
+            ExecuteErrorCode.TASK_BAG_NOT_FOUND, f"task_bag_path {path!r} does not exist"
+        )
     try:
         from dmp_lfd.io.bags import read_task
 
         return read_task(path)
     except Exception as exc:  # rosbags raises many types on a damaged bag
-        raise ExecutionError(ExecuteErrorCode.TASK_BAG_UNREADABLE,
-                             f"task_bag_path {path!r} cannot be read: {exc}") from exc
+        raise ExecutionError(
+            ExecuteErrorCode.TASK_BAG_UNREADABLE, f"task_bag_path {path!r} cannot be read: {exc}"
+        ) from exc
 
 
 class _Run:
@@ -183,9 +227,11 @@ def _robot_defaults(arm: ArmSettings) -> dict:
     info = builtin_robot(arm.robot_description)
     if info is None:
         return {}
-    return dict(joint_names=tuple(info.arm_joint_names),
-                gripper_open_width=info.gripper_open_width,
-                gripper_closed_width=info.gripper_closed_width)
+    return dict(
+        joint_names=tuple(info.arm_joint_names),
+        gripper_open_width=info.gripper_open_width,
+        gripper_closed_width=info.gripper_closed_width,
+    )
 
 
 class ExecuteNode(Node):
@@ -194,24 +240,29 @@ class ExecuteNode(Node):
     def __init__(self, **kwargs):
         super().__init__("execute_dmp_lfd", **kwargs)
         arm = declare_settings(self, ArmSettings)
-        own = self.node_settings = declare_settings(self, ExecuteNodeSettings,
-                                                    defaults=_robot_defaults(arm))
-        execution = declare_settings(self, ExecutionSettings,
-                                     exclude=UNDECLARED_EXECUTION_SETTINGS)
+        own = self.node_settings = declare_settings(
+            self, ExecuteNodeSettings, defaults=_robot_defaults(arm)
+        )
+        execution = declare_settings(
+            self, ExecutionSettings, exclude=UNDECLARED_EXECUTION_SETTINGS
+        )
         loop_settings = declare_settings(self, LoopSettings)
         self.frame_id, self.goal_policy = own.frame_id, own.goal_policy
         self.task_directories = list(own.task_directories)
         self.gripper_open, self.gripper_closed = own.gripper_open_width, own.gripper_closed_width
 
         from dmp_lfd.kinematics.ik import CartesianIK
-        self.kinematics = CartesianIK.from_description(arm.robot_description,
-                                                       arm.end_effector_frame,
-                                                       list(own.joint_names) or None)
+
+        self.kinematics = CartesianIK.from_description(
+            arm.robot_description, arm.end_effector_frame, list(own.joint_names) or None
+        )
         self.joint_names = self.kinematics.joint_names
         center, chain_radius = self.kinematics.reach()
         self.settings_template = replace(
-            execution, reach_center=tuple(float(c) for c in center),
-            reach_radius=chain_radius if own.reach_radius is None else own.reach_radius)
+            execution,
+            reach_center=tuple(float(c) for c in center),
+            reach_radius=chain_radius if own.reach_radius is None else own.reach_radius,
+        )
         self.loop = ControlLoop(self.kinematics.forward_kinematics, loop_settings)
         self._types = RclpyTypes()
         self._lock = threading.Lock()
@@ -228,15 +279,21 @@ class ExecuteNode(Node):
         self._clock = self._loop_node.get_clock()
         lean_subscription(self._loop_node, JointState, "/joint_states", self._on_joint_state, 1)
         lean_subscription(self._loop_node, JointState, "/gripper_width", self._on_width, 1)
-        lean_subscription(self._loop_node, TrackedObjects, "/tracked_objects", self._on_objects, 10)
-        lean_subscription(self._loop_node, String, "/cartesian_controller/status",
-                          self._on_controller_status, 10)
+        lean_subscription(
+            self._loop_node, TrackedObjects, "/tracked_objects", self._on_objects, 10
+        )
+        lean_subscription(
+            self._loop_node, String, "/cartesian_controller/status", self._on_controller_status, 10
+        )
         self.pub_target = lean_publisher(self, PoseStamped, own.target_topic, 10)
         self.pub_goal = lean_publisher(self, PoseStamped, "/execute_dmp_lfd/goal", 10)
-        self.pub_gripper = lean_publisher(self, Float64MultiArray,
-                                          f"/{own.gripper_controller}/commands", 10)
+        self.pub_gripper = lean_publisher(
+            self, Float64MultiArray, f"/{own.gripper_controller}/commands", 10
+        )
         self._action = ActionServer(
-            self, ExecuteTask, "/execute_task",
+            self,
+            ExecuteTask,
+            "/execute_task",
             execute_callback=self._execute,
             goal_callback=self._on_goal,
             handle_accepted_callback=self._on_accepted,
@@ -247,15 +304,17 @@ class ExecuteNode(Node):
         self._timer.cancel()  # runs only while a goal does
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         # On the wall clock, so that it runs when /clock stops (a dead simulator).
-        self._watchdog_timer = self._loop_node.create_timer(loop_settings.watchdog_period,
-                                                            self._watchdog, clock=self._steady)
+        self._watchdog_timer = self._loop_node.create_timer(
+            loop_settings.watchdog_period, self._watchdog, clock=self._steady
+        )
         self._target_msg = PoseStamped()
         self._target_msg.header.frame_id = self.frame_id
         self._wait_loop = WaitLoop(self._loop_node).start()
         self.get_logger().info(
             f"/execute_task ready: {arm.robot_description}:{arm.end_effector_frame} at "
             f"{loop_settings.control_rate:g} Hz, goal policy {self.goal_policy}, targets on "
-            f"{own.target_topic}")
+            f"{own.target_topic}"
+        )
 
     # -- clocks and sensors -----------------------------------------------------------------------
 
@@ -269,8 +328,9 @@ class ExecuteNode(Node):
                 return
             self._joint_names_seen = names
             self._joint_index = np.array([names.index(n) for n in self.joint_names])
-        self.loop.on_joint_state(np.asarray(msg.position, dtype=float)[self._joint_index],
-                                 self._now(), time.monotonic())
+        self.loop.on_joint_state(
+            np.asarray(msg.position, dtype=float)[self._joint_index], self._now(), time.monotonic()
+        )
         if not self._first_joint_state.done():
             self._resolve(self._first_joint_state, True)
 
@@ -282,8 +342,9 @@ class ExecuteNode(Node):
         if not msg.objects:
             return
         p, q = arrays_from_poses([o.pose for o in msg.objects])
-        faults, react = self.loop.on_objects([o.name for o in msg.objects], p, q,
-                                             seconds_from_time(msg.header.stamp), self._now())
+        faults, react = self.loop.on_objects(
+            [o.name for o in msg.objects], p, q, seconds_from_time(msg.header.stamp), self._now()
+        )
         for name, fault in faults:
             self.get_logger().warn(f"pose of {name!r} dropped: {fault}", throttle_duration_sec=1.0)
         if react:
@@ -326,20 +387,23 @@ class ExecuteNode(Node):
         return r
 
     async def _wait_for(self, future: Future, timeout: float) -> None:
-        """Wait (without blocking the executor) until ``future`` is done or ``timeout`` [s] passes."""
+        """Wait (without blocking the executor) until ``future`` is done or ``timeout`` [s]
+        passes."""
         if future.done():
             return
         waker = Future()
         future.add_done_callback(lambda _f: waker.done() or waker.set_result(True))
-        timer = self.create_timer(timeout, lambda: waker.done() or waker.set_result(False),
-                                  clock=self._steady)
+        timer = self.create_timer(
+            timeout, lambda: waker.done() or waker.set_result(False), clock=self._steady
+        )
         try:
             await waker
         finally:
             self.destroy_timer(timer)
 
     async def _in_thread(self, function, *args):
-        """Run ``function(*args)`` in a worker thread and wait for it without blocking the executor."""
+        """Run ``function(*args)`` in a worker thread and wait for it without blocking the
+        executor."""
         done = Future()
 
         def work():
@@ -361,7 +425,9 @@ class ExecuteNode(Node):
         scale = 1.0 if goal.time_scale == 0.0 else float(goal.time_scale)
         settings = ExecutionSettings(**{**self.settings_template.__dict__, "time_scale": scale})
         segments = segments_from_task(load_task(goal, self.task_directories))
-        return TaskExecution(segments, self.gripper_open, self.gripper_closed, settings), len(segments)
+        return TaskExecution(segments, self.gripper_open, self.gripper_closed, settings), len(
+            segments
+        )
 
     async def _execute(self, goal_handle):
         """Validate the goal, hand it to the control timer, and wait until the timer ends it."""
@@ -377,9 +443,10 @@ class ExecuteNode(Node):
             # taking /clock, joint states and object poses meanwhile.
             execution, segment_count = await self._in_thread(self._load_execution, goal)
             if not self.loop.joint_states_fresh(self._now()):
-                raise ExecutionError(ExecuteErrorCode.JOINT_STATES_STALE,
-                                     "no recent /joint_states with the arm joints "
-                                     f"{self.joint_names}")
+                raise ExecutionError(
+                    ExecuteErrorCode.JOINT_STATES_STALE,
+                    f"no recent /joint_states with the arm joints {self.joint_names}",
+                )
         except ExecutionError as exc:
             self.get_logger().warn(f"goal refused: {exc}")
             goal_handle.abort()
@@ -432,7 +499,9 @@ class ExecuteNode(Node):
         gh = run.goal_handle
         now = self._now()
         if not gh.is_active:
-            self._end(run, *self.loop.stop(ExecuteErrorCode.PREEMPTED, "preempted by a newer goal", now))
+            self._end(
+                run, *self.loop.stop(ExecuteErrorCode.PREEMPTED, "preempted by a newer goal", now)
+            )
             return
         if gh.is_cancel_requested:
             self._end(run, *self.loop.stop(ExecuteErrorCode.CANCELED, "canceled", now))
@@ -471,7 +540,10 @@ class ExecuteNode(Node):
         msg.header.frame_id = self.frame_id
         if math.isfinite(stamp):
             ns = int(round(stamp * 1e9))
-            msg.header.stamp.sec, msg.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+            msg.header.stamp.sec, msg.header.stamp.nanosec = (
+                ns // 1_000_000_000,
+                ns % 1_000_000_000,
+            )
         else:
             msg.header.stamp = self._clock.now().to_msg()
         msg.pose = pose_msg_from_pose(self._types, position, quaternion)

@@ -18,12 +18,22 @@ __all__ = ["lean_publisher", "lean_subscription"]
 
 def lean_publisher(node, msg_type, topic: str, qos, **kwargs):
     """``node.create_publisher`` without QoS event handlers."""
-    return node.create_publisher(msg_type, topic, qos, event_callbacks=PublisherEventCallbacks(
-        use_default_callbacks=False), **kwargs)
+    return node.create_publisher(
+        msg_type,
+        topic,
+        qos,
+        event_callbacks=PublisherEventCallbacks(use_default_callbacks=False),
+        **kwargs,
+    )
 
 
 def lean_subscription(node, msg_type, topic: str, callback, qos, **kwargs):
     """``node.create_subscription`` without QoS event handlers."""
-    return node.create_subscription(msg_type, topic, callback, qos,
-                                    event_callbacks=SubscriptionEventCallbacks(
-                                        use_default_callbacks=False), **kwargs)
+    return node.create_subscription(
+        msg_type,
+        topic,
+        callback,
+        qos,
+        event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False),
+        **kwargs,
+    )

@@ -1,8 +1,8 @@
 """The ``learn_dmp_lfd`` node: the ``/learn_dmp_lfd`` service (``lfd_msgs/srv/LearnDMPLfD``).
 
 A thin adapter (thesis section 4.1.2, ``learn_dmp_lfd_srv``): the request's demonstration becomes
-numpy (:mod:`dmp_lfd.io.conversions`), :func:`dmp_lfd.learning.task_learning.learn_task` learns the task, and
-the task goes back in the response and, when asked, into a rosbag2 bag (MCAP) in the
+numpy (:mod:`dmp_lfd.io.conversions`), :func:`dmp_lfd.learning.task_learning.learn_task` learns the
+task, and the task goes back in the response and, when asked, into a rosbag2 bag (MCAP) in the
 ``output_directory`` parameter (an existing bag only with ``overwrite``). Bad input gets
 ``success = false``, an error code and a message naming the problem; the node keeps serving.
 
@@ -27,17 +27,16 @@ from pathlib import Path
 
 from rclpy.node import Node
 
-from lfd_msgs.srv import LearnDMPLfD
-
+from dmp_lfd.errors import ErrorCode, LearningError
 from dmp_lfd.io import bags
 from dmp_lfd.io.conversions import RclpyTypes, demonstration_from_msg, task_msg_from_task
 from dmp_lfd.learning.demonstration import check_sizes
-from dmp_lfd.errors import ErrorCode, LearningError
 from dmp_lfd.learning.parameters import DmpSettings, LearningLimits, SegmentationParameters
 from dmp_lfd.learning.task_learning import check_task_bag_free, learn_task, validate_task_name
 from dmp_lfd.ros.parameters import declare_settings, read_settings
 from dmp_lfd.ros.run import run_node
 from dmp_lfd.settings import spec
+from lfd_msgs.srv import LearnDMPLfD
 
 NODE_NAME = "learn_dmp_lfd"
 SERVICE_NAME = "learn_dmp_lfd"
@@ -47,11 +46,20 @@ SERVICE_NAME = "learn_dmp_lfd"
 class LearnNodeSettings:
     """The node's own parameters (besides the segmentation, DMP and limit settings)."""
 
-    output_directory: str = field(default="~/.ros/dmp_lfd/tasks", metadata=spec(
-        "Directory the task bags are saved in (created when needed)", read_only=False))
-    model_directories: tuple | None = field(default=None, metadata=spec(
-        "Directories a robot_description file may be in (links and '..' resolved); empty: "
-        "only built-in robot names and URDF/MJCF text", type=tuple[str, ...]))
+    output_directory: str = field(
+        default="~/.ros/dmp_lfd/tasks",
+        metadata=spec(
+            "Directory the task bags are saved in (created when needed)", read_only=False
+        ),
+    )
+    model_directories: tuple | None = field(
+        default=None,
+        metadata=spec(
+            "Directories a robot_description file may be in (links and '..' resolved); empty: "
+            "only built-in robot names and URDF/MJCF text",
+            type=tuple[str, ...],
+        ),
+    )
 
 
 #: The settings read at each request (their parameters are not read-only).
@@ -90,22 +98,32 @@ class LearnNode(Node):
             n_joints = len(msg.joint_trajectory.joint_names)
             per_sample = max(len(msg.joint_trajectory.points), len(msg.end_effector_poses))
             check_sizes(  # before converting a huge message
-                max(per_sample, len(msg.sample_times), len(msg.gripper_width),
-                    -(-len(msg.joint_positions) // max(n_joints, 1))),
-                n_joints, len(msg.objects), limits, n_message_samples=per_sample)
+                max(
+                    per_sample,
+                    len(msg.sample_times),
+                    len(msg.gripper_width),
+                    -(-len(msg.joint_positions) // max(n_joints, 1)),
+                ),
+                n_joints,
+                len(msg.objects),
+                limits,
+                n_message_samples=per_sample,
+            )
             name = request.task_name or ("" if request.save else "task")
             if request.save:
                 bag_path = _bag_path(out_dir, name)
                 check_task_bag_free(bag_path, request.overwrite)  # before learning
             demo = demonstration_from_msg(msg, source="service request")
-            result = learn_task(demo, name, params, dmp, robot_models=self._robot_models,
-                                limits=limits)
+            result = learn_task(
+                demo, name, params, dmp, robot_models=self._robot_models, limits=limits
+            )
             response.task = task_msg_from_task(result.task, self._types)
             if request.save:
                 try:
                     out_dir.mkdir(parents=True, exist_ok=True)
-                    response.bag_path = bags.write_task(result.task, bag_path,
-                                                          overwrite=request.overwrite)
+                    response.bag_path = bags.write_task(
+                        result.task, bag_path, overwrite=request.overwrite
+                    )
                 except FileExistsError as exc:  # appeared while learning, or not a bag
                     code = ErrorCode.SAVE_FAILED if request.overwrite else ErrorCode.TASK_EXISTS
                     raise LearningError(code, f"saving to {bag_path}: {exc}")
@@ -116,7 +134,8 @@ class LearnNode(Node):
             response.error_msg = ""
             self.get_logger().info(
                 f"learned {name!r}: {len(result.task.segments)} segments from {demo.n_samples} "
-                f"samples{' -> ' + response.bag_path if response.bag_path else ''}")
+                f"samples{' -> ' + response.bag_path if response.bag_path else ''}"
+            )
         except LearningError as exc:
             response.success = False
             response.error_code = int(exc.code)
@@ -131,13 +150,15 @@ class LearnNode(Node):
 
 
 def _bag_path(out_dir: Path, name: str) -> Path:
-    """``out_dir / name``, refused when it would not be inside ``out_dir`` (``INVALID_TASK_NAME``)."""
+    """``out_dir / name``, refused when it would not be inside ``out_dir``
+    (``INVALID_TASK_NAME``)."""
     validate_task_name(name)
     root = out_dir.resolve()
     path = (root / name).resolve()
     if path.parent != root:
-        raise LearningError(ErrorCode.INVALID_TASK_NAME,
-                            f"task_name {name!r} would write outside {root}")
+        raise LearningError(
+            ErrorCode.INVALID_TASK_NAME, f"task_name {name!r} would write outside {root}"
+        )
     return path
 
 

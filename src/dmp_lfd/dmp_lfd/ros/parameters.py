@@ -22,9 +22,14 @@ from dmp_lfd.settings import Spec, spec, specs, validate
 
 __all__ = ["ArmSettings", "declare_settings", "read_settings", "descriptor", "parameter_type"]
 
-_TYPES = {bool: Parameter.Type.BOOL, int: Parameter.Type.INTEGER, float: Parameter.Type.DOUBLE,
-          str: Parameter.Type.STRING, tuple[str, ...]: Parameter.Type.STRING_ARRAY,
-          tuple[float, ...]: Parameter.Type.DOUBLE_ARRAY}
+_TYPES = {
+    bool: Parameter.Type.BOOL,
+    int: Parameter.Type.INTEGER,
+    float: Parameter.Type.DOUBLE,
+    str: Parameter.Type.STRING,
+    tuple[str, ...]: Parameter.Type.STRING_ARRAY,
+    tuple[float, ...]: Parameter.Type.DOUBLE_ARRAY,
+}
 
 
 @dataclass
@@ -32,10 +37,13 @@ class ArmSettings:
     """The arm a node works on (``execute_node``, ``cartesian_controller``); declared first, as
     the node's other defaults (joints, posture, gripper widths) depend on it."""
 
-    robot_description: str = field(default="panda", metadata=spec(
-        "URDF/MJCF path or built-in robot name ('panda', 'ur5e') of the arm"))
-    end_effector_frame: str = field(default="tcp", metadata=spec(
-        "End-effector frame (the controlled frame)"))
+    robot_description: str = field(
+        default="panda",
+        metadata=spec("URDF/MJCF path or built-in robot name ('panda', 'ur5e') of the arm"),
+    )
+    end_effector_frame: str = field(
+        default="tcp", metadata=spec("End-effector frame (the controlled frame)")
+    )
 
 
 def parameter_type(s: Spec) -> Parameter.Type:
@@ -48,18 +56,21 @@ def descriptor(s: Spec) -> ParameterDescriptor:
     d = ParameterDescriptor(description=s.text, read_only=s.read_only)
     limits = s.parameter_range
     if limits is not None and s.type is int:
-        d.integer_range = [IntegerRange(from_value=int(limits[0]), to_value=int(limits[1]),
-                                        step=1)]
+        d.integer_range = [
+            IntegerRange(from_value=int(limits[0]), to_value=int(limits[1]), step=1)
+        ]
     elif limits is not None and s.type in (float, tuple[float, ...]):
-        d.floating_point_range = [FloatingPointRange(from_value=float(limits[0]),
-                                                     to_value=float(limits[1]), step=0.0)]
+        d.floating_point_range = [
+            FloatingPointRange(from_value=float(limits[0]), to_value=float(limits[1]), step=0.0)
+        ]
     if s.choices is not None:
         d.additional_constraints = "one of: " + ", ".join(str(c) for c in s.choices)
     return d
 
 
-def declare_settings(node: Node, settings: type, defaults: Mapping | None = None,
-                     exclude=(), prefix: str = ""):
+def declare_settings(
+    node: Node, settings: type, defaults: Mapping | None = None, exclude=(), prefix: str = ""
+):
     """Declare every spec of ``settings`` as a parameter of ``node``; return the settings.
 
     Parameters
@@ -103,8 +114,7 @@ def declare_settings(node: Node, settings: type, defaults: Mapping | None = None
         if node.has_parameter(name):
             continue
         value = s.parameter_value(defaults.get(s.name, s.default))
-        node.declare_parameter(name, parameter_type(s) if value is None else value,
-                               descriptor(s))
+        node.declare_parameter(name, parameter_type(s) if value is None else value, descriptor(s))
     return read_settings(node, settings, exclude=exclude, prefix=prefix)
 
 

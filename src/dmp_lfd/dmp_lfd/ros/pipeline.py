@@ -5,7 +5,8 @@
 Parameters go the usual way, per node or for all::
 
     python -m dmp_lfd.ros.pipeline --ros-args -p use_sim_time:=true \\
-        -p execute_dmp_lfd:robot_description:=panda -p cartesian_controller:robot_description:=panda
+        -p execute_dmp_lfd:robot_description:=panda \\
+        -p cartesian_controller:robot_description:=panda
 
 :func:`start_pipeline` starts the same nodes as subprocesses, one a node, for scripts and tests,
 with the environment of the caller (keep it DDS-isolated:
@@ -50,7 +51,8 @@ def build_nodes(learn: bool = True, execute: bool = True, controller: bool = Tru
 
 
 def main(args=None) -> None:
-    """Console script ``lfd_pipeline``: flags ``--no-learn``, ``--no-execute``, ``--no-controller``."""
+    """Console script ``lfd_pipeline``: flags ``--no-learn``, ``--no-execute``,
+    ``--no-controller``."""
     from rclpy.executors import MultiThreadedExecutor
 
     from dmp_lfd.ros.run import run_node
@@ -59,11 +61,17 @@ def main(args=None) -> None:
     flags = {"--no-learn", "--no-execute", "--no-controller"}
     chosen = {a for a in argv if a in flags}
     rest = [a for a in argv if a not in flags]
-    nodes = functools.partial(build_nodes, learn="--no-learn" not in chosen,
-                              execute="--no-execute" not in chosen,
-                              controller="--no-controller" not in chosen)
-    run_node(nodes, [sys.argv[0], *rest],
-             executor=functools.partial(MultiThreadedExecutor, num_threads=4))
+    nodes = functools.partial(
+        build_nodes,
+        learn="--no-learn" not in chosen,
+        execute="--no-execute" not in chosen,
+        controller="--no-controller" not in chosen,
+    )
+    run_node(
+        nodes,
+        [sys.argv[0], *rest],
+        executor=functools.partial(MultiThreadedExecutor, num_threads=4),
+    )
 
 
 def ros_args(parameters: dict, node: str | None = None) -> list[str]:
@@ -80,13 +88,16 @@ def ros_args(parameters: dict, node: str | None = None) -> list[str]:
     return out
 
 
-_NODE_MODULES = (("--no-learn", "dmp_lfd.ros.learn_node", ".learn"),
-                 ("--no-controller", "dmp_lfd.ros.cartesian_controller_node", ".controller"),
-                 ("--no-execute", "dmp_lfd.ros.execute_node", ".execute"))
+_NODE_MODULES = (
+    ("--no-learn", "dmp_lfd.ros.learn_node", ".learn"),
+    ("--no-controller", "dmp_lfd.ros.cartesian_controller_node", ".controller"),
+    ("--no-execute", "dmp_lfd.ros.execute_node", ".execute"),
+)
 
 
-def start_pipeline(parameters: dict | None = None, flags=(), log_path: str | None = None,
-                   **popen_kwargs) -> list[subprocess.Popen]:
+def start_pipeline(
+    parameters: dict | None = None, flags=(), log_path: str | None = None, **popen_kwargs
+) -> list[subprocess.Popen]:
     """Start the pipeline's nodes as subprocesses, one process a node; returns them.
 
     ``parameters`` go to every node (``"node:name"`` keys to one), ``flags`` as for
@@ -104,9 +115,16 @@ def start_pipeline(parameters: dict | None = None, flags=(), log_path: str | Non
         if module == "dmp_lfd.ros.cartesian_controller_node":
             node_parameters.pop("use_sim_time", None)  # it steps by the targets' stamps
         out = open(log_path + suffix, "w") if log_path else subprocess.DEVNULL
-        procs.append(subprocess.Popen(
-            [sys.executable, "-m", module] + (ros_args(node_parameters) if node_parameters else []),
-            env=dict(os.environ), stdout=out, stderr=subprocess.STDOUT, **popen_kwargs))
+        procs.append(
+            subprocess.Popen(
+                [sys.executable, "-m", module]
+                + (ros_args(node_parameters) if node_parameters else []),
+                env=dict(os.environ),
+                stdout=out,
+                stderr=subprocess.STDOUT,
+                **popen_kwargs,
+            )
+        )
     return procs
 
 

@@ -24,8 +24,9 @@ from typing import Iterable, Sequence
 __all__ = ["start_process", "stop_processes"]
 
 
-def start_process(command: Sequence[str], log_path: str | os.PathLike | None = None,
-                  append: bool = False) -> subprocess.Popen:
+def start_process(
+    command: Sequence[str], log_path: str | os.PathLike | None = None, append: bool = False
+) -> subprocess.Popen:
     """Start ``command`` with a copy of this process's environment.
 
     Parameters
@@ -45,12 +46,14 @@ def start_process(command: Sequence[str], log_path: str | os.PathLike | None = N
     if log_path is None:
         return subprocess.Popen(list(command), env=dict(os.environ))
     with open(log_path, "a" if append else "w") as log:  # the child keeps its own descriptor
-        return subprocess.Popen(list(command), env=dict(os.environ), stdout=log,
-                                stderr=subprocess.STDOUT)
+        return subprocess.Popen(
+            list(command), env=dict(os.environ), stdout=log, stderr=subprocess.STDOUT
+        )
 
 
-def stop_processes(processes: Iterable[subprocess.Popen], sig: int = signal.SIGTERM,
-                   timeout: float = 10.0) -> None:
+def stop_processes(
+    processes: Iterable[subprocess.Popen], sig: int = signal.SIGTERM, timeout: float = 10.0
+) -> None:
     """Send ``sig`` to every process still running, then wait for each; kill the late ones.
 
     Parameters

@@ -1,10 +1,11 @@
 """Keep DDS on this machine and give each run a ROS domain of its own.
 
 Every ROS process the tests, the demo and the benchmarks start must use loopback discovery only, no
-static peers, DDS sockets bound to loopback (`FASTDDS_PROFILE`), and a domain no concurrent run uses.
-`isolate_ros_environment` sets all of it in an environment mapping (default: this process's), before
-rclpy is initialised.
+static peers, DDS sockets bound to loopback (`FASTDDS_PROFILE`), and a domain no concurrent run
+uses. `isolate_ros_environment` sets all of it in an environment mapping (default: this process's),
+before rclpy is initialised.
 """
+
 from __future__ import annotations
 
 import fcntl
@@ -13,12 +14,13 @@ import pathlib
 import tempfile
 from collections.abc import MutableMapping
 
-#: Fast DDS profile binding every DDS socket to 127.0.0.1 (shared memory kept); next to this module,
-#: so the symlink install finds it without a rebuild.
+#: Fast DDS profile binding every DDS socket to 127.0.0.1 (shared memory kept); next to this
+#: module, so the symlink install finds it without a rebuild.
 FASTDDS_PROFILE = pathlib.Path(__file__).with_name("fastdds_loopback.xml")
 
 #: Domains claimed by runs of this workspace; 0 (the ROS default) is left to other software,
-#: 61-101 to interactive shells (scripts/env.sh), and ids above 101 clash with Linux's ephemeral ports.
+#: 61-101 to interactive shells (scripts/env.sh), and ids above 101 clash with Linux's ephemeral
+#: ports.
 DOMAIN_RANGE = range(1, 61)
 _LOCK_DIR = os.path.join(tempfile.gettempdir(), "lfd_dmp_ros_domains")
 _held_locks: dict[int, int] = {}
@@ -62,8 +64,8 @@ def isolate_ros_environment(env: MutableMapping[str, str] | None = None) -> int:
     sockets listen: Fast DDS still binds 0.0.0.0 and eth0. `FASTDDS_PROFILE`, set as
     ``FASTRTPS_DEFAULT_PROFILES_FILE``, binds them to 127.0.0.1 (only rmw_fastrtps's own send-only
     sockets stay elsewhere; README, "DDS stays on this machine"). ``RMW_FASTRTPS_USE_QOS_FROM_XML``
-    is removed: set, it makes rmw_fastrtps take QoS from XML, and the profile holds transports only,
-    so the nodes keep the QoS they code.
+    is removed: set, it makes rmw_fastrtps take QoS from XML, and the profile holds transports
+    only, so the nodes keep the QoS they code.
 
     Parameters
     ----------

@@ -21,8 +21,11 @@ from rclpy.node import Node
 __all__ = ["run_node"]
 
 
-def run_node(node_factory: Callable[[], Node | list], args: list[str] | None = None,
-             executor: Callable[[], Executor] = SingleThreadedExecutor) -> None:
+def run_node(
+    node_factory: Callable[[], Node | list],
+    args: list[str] | None = None,
+    executor: Callable[[], Executor] = SingleThreadedExecutor,
+) -> None:
     """Initialise rclpy, build the node(s), spin them until shutdown, then clean up.
 
     Parameters

@@ -31,25 +31,34 @@ def loop_node(owner: Node, suffix: str = "loop") -> Node:
     """A node for ``owner``'s high-rate subscriptions and timers, served by a :class:`WaitLoop`.
 
     It is named ``<owner>_<suffix>`` in the owner's namespace and context, offers no services
-    (no executor serves it) and follows the owner's ``use_sim_time`` as it is at construction. On simulated time the owner's clock is
-    set from the loop node's /clock messages, and the owner's own /clock subscription is
-    removed: it would wake the owner's executor at the simulator's publish rate.
+    (no executor serves it) and follows the owner's ``use_sim_time`` as it is at construction. On
+    simulated time the owner's clock is set from the loop node's /clock messages, and the owner's
+    own /clock subscription is removed: it would wake the owner's executor at the simulator's
+    publish rate.
     """
     sim_time = owner.get_parameter("use_sim_time").value
-    node = Node(f"{owner.get_name()}_{suffix}", namespace=owner.get_namespace(),
-                context=owner.context, start_parameter_services=False,
-                parameter_overrides=[
-                    Parameter("use_sim_time", Parameter.Type.BOOL, sim_time),
-                    # No executor serves this node: a service on it would leave callers waiting.
-                    Parameter("start_type_description_service", Parameter.Type.BOOL, False)])
+    node = Node(
+        f"{owner.get_name()}_{suffix}",
+        namespace=owner.get_namespace(),
+        context=owner.context,
+        start_parameter_services=False,
+        parameter_overrides=[
+            Parameter("use_sim_time", Parameter.Type.BOOL, sim_time),
+            # No executor serves this node: a service on it would leave callers waiting.
+            Parameter("start_type_description_service", Parameter.Type.BOOL, False),
+        ],
+    )
     if sim_time:
         for sub in list(owner.subscriptions):
             if sub.topic_name == "/clock":
                 owner.destroy_subscription(sub)
         owner_clock = owner.get_clock()
         node.create_subscription(
-            ClockMsg, "/clock", lambda msg: owner_clock.set_ros_time_override(Time.from_msg(msg.clock)),
-            QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+            ClockMsg,
+            "/clock",
+            lambda msg: owner_clock.set_ros_time_override(Time.from_msg(msg.clock)),
+            QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT),
+        )
     return node
 
 
@@ -66,8 +75,9 @@ class WaitLoop:
         self._timeout_ns = int(timeout * 1e9)
         self._stopping = threading.Event()
         self._wake = node.create_guard_condition(lambda: None)
-        self._thread = threading.Thread(target=self._spin, name=f"{node.get_name()} wait loop",
-                                        daemon=True)
+        self._thread = threading.Thread(
+            target=self._spin, name=f"{node.get_name()} wait loop", daemon=True
+        )
 
     def start(self) -> "WaitLoop":
         self._thread.start()
@@ -90,8 +100,9 @@ class WaitLoop:
             subs, timers, guards = list(node.subscriptions), list(node.timers), list(node.guards)
             if entities != (subs, timers, guards):
                 entities = (subs, timers, guards)
-                wait_set = _rclpy.WaitSet(len(subs), len(guards), len(timers), 0, 0, 0,
-                                          context.handle)
+                wait_set = _rclpy.WaitSet(
+                    len(subs), len(guards), len(timers), 0, 0, 0, context.handle
+                )
                 by_pointer = {s.handle.pointer: s for s in subs}
                 timer_by_pointer = {t.handle.pointer: t for t in timers}
             try:
@@ -126,5 +137,7 @@ class WaitLoop:
         try:
             callback(*args)
         except Exception as exc:  # a control loop must outlive one bad message
-            self.node.get_logger().error(f"callback {getattr(callback, '__name__', callback)} "
-                                         f"raised {type(exc).__name__}: {exc}")
+            self.node.get_logger().error(
+                f"callback {getattr(callback, '__name__', callback)} "
+                f"raised {type(exc).__name__}: {exc}"
+            )
