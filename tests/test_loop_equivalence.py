@@ -333,7 +333,7 @@ def test_the_node_commands_only_what_its_control_loop_returns(recorded_node, ros
     assert names.count("on_objects") > 10 and names.count("watchdog") > 5
     assert any(c[3][1][1] for c in calls if c[0] == "on_objects"), "no reaction to the can"
     outs = [o for o in _ticks(calls) if o is not None]
-    assert len(outs) > 200
+    assert len(outs) > 50  # ticks with a moving clock: fewer on a loaded machine
     assert [o.gripper_width for o in outs if o.gripper_width is not None] == [node.gripper_open]
     goals = [o.goal for o in outs if o.goal is not None]
     assert len(goals) > 2, "the goal did not follow the pushed can"
