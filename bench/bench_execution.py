@@ -340,6 +340,9 @@ def _print_latency(sim_time: bool, samples: int, delays: list, names: list, cpu:
         f"through ROS at 500 Hz on {clock} ({node_ms.size}/{samples} answered; load "
         f"{os.getloadavg()[0]:.1f}):"
     )
+    if node_ms.size == 0:
+        print("  no pose was answered: see the node logs under output/ (nothing to measure)")
+        return
     print(f"  bench publishes pose -> node publishes target {stats(node_ms)}")
     print(f"  bench publishes pose -> relay peer publishes  {stats(echo_ms)}")
     print(
