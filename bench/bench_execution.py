@@ -341,7 +341,7 @@ def _print_latency(sim_time: bool, samples: int, delays: list, names: list, cpu:
         f"{os.getloadavg()[0]:.1f}):"
     )
     if node_ms.size == 0:
-        print("  no pose was answered: see the node logs under output/ (nothing to measure)")
+        print("  no pose was answered (the graph did not come up in time): nothing to measure")
         return
     print(f"  bench publishes pose -> node publishes target {stats(node_ms)}")
     print(f"  bench publishes pose -> relay peer publishes  {stats(echo_ms)}")
