@@ -10,15 +10,11 @@ compares to a peer measured in the same run. Quaternions are wxyz.
 import argparse
 import importlib.util
 import os
-import sys
 import time
 
 import numpy as np
 
-sys.path.insert(
-    0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "src", "dmp_core")
-)
-import dmp_core as dc  # noqa: E402
+import dmp_core as dc
 
 try:
     import movement_primitives.dmp as mp_dmp

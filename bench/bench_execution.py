@@ -23,8 +23,6 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-for sub in ("src/dmp_lfd", "src/dmp_core", "src/sim_bridge"):
-    sys.path.insert(0, os.path.join(ROOT, sub))
 
 import numpy as np  # noqa: E402
 import pinocchio as pin  # noqa: E402
@@ -137,10 +135,6 @@ def ros_latency(sim_time: bool, samples: int = 100):
     from dmp_lfd.ros.ros_isolation import isolate_ros_environment
 
     isolate_ros_environment()
-    os.environ["PYTHONPATH"] = os.pathsep.join(
-        [os.path.join(ROOT, s) for s in ("src/dmp_lfd", "src/dmp_core", "src/sim_bridge")]
-        + [os.environ.get("PYTHONPATH", "")]
-    )
     import rclpy
 
     procs = _start_latency_graph(sim_time)

@@ -24,10 +24,14 @@ import sys
 import time
 from types import SimpleNamespace
 
-import numpy as np
-
 from dmp_lfd.execution import ExecuteErrorCode
-from dmp_lfd.io.conversions import RclpyTypes, arrays_from_poses, pose_msg_from_pose
+from dmp_lfd.io.conversions import (
+    RclpyTypes,
+    arrays_from_poses,
+    pose_from_msg,
+    pose_msg_from_pose,
+    seconds_from_time,
+)
 from dmp_lfd.ros.pipeline import ros_args, start_pipeline
 from sim_bridge.trials import Scenario, trial_record
 
@@ -134,7 +138,7 @@ class GraphTrials:
 
     def _on_truth(self, msg) -> None:
         p, q = arrays_from_poses([o.pose for o in msg.objects])
-        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        stamp = seconds_from_time(msg.header.stamp)
         self._latest = {
             "time": stamp,
             "poses": {o.name: (p[i], q[i]) for i, o in enumerate(msg.objects)},
@@ -195,13 +199,7 @@ class GraphTrials:
             if sim_start is None and truth:
                 sim_start = truth["time"]
             if fb is not None and truth:
-                tool = np.array(
-                    [
-                        fb.target_pose.pose.position.x,
-                        fb.target_pose.pose.position.y,
-                        fb.target_pose.pose.position.z,
-                    ]
-                )
+                tool = pose_from_msg(fb.target_pose.pose)[0]
                 push = scenario.push.due(
                     fb.segment_index, fb.phase, tool, truth["poses"], truth["time"]
                 )
