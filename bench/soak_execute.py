@@ -40,7 +40,8 @@ def rss_mib(pid: int) -> float:
 
 def learn_task_bag(task_dir: str) -> str:
     """The teacher's demonstration learned into a task bag under ``task_dir``; its path."""
-    from dmp_lfd.io.bags import read_demonstration, write_task
+    from dmp_lfd.io.bags import write_task
+    from dmp_lfd.io.demonstration_reader import read_demonstration
     from dmp_lfd.kinematics.robots import ROBOTS
     from dmp_lfd.learning.parameters import SegmentationParameters
     from dmp_lfd.learning.task_learning import learn_task

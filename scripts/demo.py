@@ -299,7 +299,7 @@ def _figures(bag, task_name, output):
     except ImportError:
         say("dmp_lfd.learning.figures is not installed: no segmentation figure")
         return
-    from dmp_lfd.io.bags import read_demonstration
+    from dmp_lfd.io.demonstration_reader import read_demonstration
     from dmp_lfd.kinematics.robots import ROBOTS
     from dmp_lfd.learning.parameters import SegmentationParameters
     from dmp_lfd.learning.task_learning import learn_task

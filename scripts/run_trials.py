@@ -50,7 +50,7 @@ _worker = {}
 
 
 def learn(task: str, out_dir: str, seed: int = 0):
-    from dmp_lfd.io.bags import read_demonstration
+    from dmp_lfd.io.demonstration_reader import read_demonstration
     from dmp_lfd.kinematics.robots import ROBOTS
     from dmp_lfd.learning.parameters import SegmentationParameters
     from dmp_lfd.learning.task_learning import learn_task

@@ -12,7 +12,7 @@ pytest.importorskip("mujoco")
 teacher = pytest.importorskip("sim_bridge.teacher")
 
 from dmp_lfd.execution import segments_from_task  # noqa: E402
-from dmp_lfd.io.bags import read_demonstration  # noqa: E402
+from dmp_lfd.io.demonstration_reader import read_demonstration  # noqa: E402
 from dmp_lfd.kinematics.robots import ROBOTS  # noqa: E402
 from dmp_lfd.learning.parameters import SegmentationParameters  # noqa: E402
 from dmp_lfd.learning.task_learning import learn_task  # noqa: E402

@@ -11,6 +11,7 @@ find_package(trajectory_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SceneObject.msg"
   "msg/TrackedObjects.msg"
+  "msg/DemonstrationSources.msg"
   "msg/LfDDemonstration.msg"
   "msg/DMP.msg"
   "msg/SegmentationParameters.msg"

@@ -23,6 +23,7 @@ import time
 
 from dmp_lfd.errors import LearningError
 from dmp_lfd.io import bags
+from dmp_lfd.io.demonstration_reader import read_demonstration
 from dmp_lfd.kinematics.robot_model import RobotModel
 from dmp_lfd.learning.parameters import (
     DEMONSTRATION_LIMIT_NAMES,
@@ -118,7 +119,7 @@ def run(argv=None, figures_only: bool = False) -> int:
             known = set(model.joint_names)
             models[(args.robot, args.ee_frame)] = model
         joints = [j for j in args.joints.split(",") if j] or None
-        demo = bags.read_demonstration(
+        demo = read_demonstration(
             args.bag,
             args.robot,
             args.ee_frame,

@@ -7,6 +7,7 @@ import pytest
 import yaml
 
 from dmp_lfd.io import bags
+from dmp_lfd.io.demonstration_reader import read_demonstration
 from dmp_lfd.kinematics.robot_model import RobotModel
 from dmp_lfd.learn_cli import run as learn_cli
 from dmp_lfd.learning import synthetic_demos as sd
@@ -30,7 +31,7 @@ def test_demonstration_bag_round_trip(tmp_path, robot, joint_demo, storage):
     path = bags.write_demonstration(demo, tmp_path / "demo", storage=storage, gripper_rate=50.0)
     meta = yaml.safe_load(open(os.path.join(path, "metadata.yaml")))["rosbag2_bagfile_information"]
     assert meta["version"] == 9 and meta["storage_identifier"] == storage
-    read = bags.read_demonstration(
+    read = read_demonstration(
         path, robot.description_path, "right_hand", known_joints=set(robot.joint_names)
     )
     assert read.joint_names == demo.joint_names
@@ -93,7 +94,7 @@ def test_demonstration_bag_writer_records_message_by_message(tmp_path, robot):
                 assert list(msg.name) == ["gripper_width"] and len(msg.velocity) == 0
             if conn.topic == "/joint_states":
                 assert list(msg.name) == names and list(msg.velocity) == [1.0] * len(names)
-    read = bags.read_demonstration(writer.path)
+    read = read_demonstration(writer.path)
     np.testing.assert_allclose(read.t, 0.01 * np.arange(50), atol=1e-9)
     np.testing.assert_allclose(read.gripper_width, 0.08 - 0.001 * np.arange(50), atol=1e-12)
     assert read.object_names == ["can", "cup"] and read.frame_id == "world"

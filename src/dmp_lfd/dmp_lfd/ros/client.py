@@ -129,7 +129,7 @@ class LfdClient:
         ----------
         demonstration : lfd_msgs.msg.LfDDemonstration or str
             A message, or the path of a recorded demonstration bag (read with
-            :func:`dmp_lfd.io.bags.read_demonstration`).
+            :func:`dmp_lfd.io.demonstration_reader.read_demonstration`).
         robot_description, end_effector_frame, joint_names
             For a bag: the demonstrating robot, its frame and the arm joints to keep.
         overwrite : bool
@@ -144,8 +144,8 @@ class LfdClient:
             No answer within ``timeout`` [s].
         """
         if isinstance(demonstration, str):
-            from dmp_lfd.io.bags import read_demonstration
             from dmp_lfd.io.conversions import RclpyTypes, demonstration_msg_from_demonstration
+            from dmp_lfd.io.demonstration_reader import read_demonstration
 
             if joint_names is None and robot_description:
                 from dmp_lfd.ros.cartesian_controller_node import default_joint_names
