@@ -85,6 +85,17 @@ class RobotInfo:
     velocity_limits : tuple of float
         Arm joint speed limits [rad/s] from the makers' data sheets (Franka: 2.175 rad/s for
         joints 1-4, 2.61 for 5-7; UR5e: 180 deg/s each), the IK's default bounds.
+    gripper_model : str
+        Name of the gripper model (``"robotiq_2f140"``, ``"panda_hand"``), a ``gripper_mapping``
+        of :class:`dmp_lfd.io.sources.DemonstrationSources`.
+    gripper_driver_joint : str
+        The joint a real gripper driver publishes for the gripper coordinate (the first of
+        ``gripper_joint_names`` in this model): Robotiq's ``finger_joint`` [rad], the Franka
+        hand's ``panda_finger_joint1`` [m].
+    gripper_opening_table : tuple of (float, float)
+        ``((coordinate, opening [m]), ...)`` from the open to the closed end of
+        ``gripper_coordinate_range``: the pad opening for the first gripper joint's value, for
+        interpolation (:func:`dmp_lfd.io.signals.gripper_width_from_joint`).
     """
 
     name: str
@@ -109,6 +120,9 @@ class RobotInfo:
     gripper_kv: float
     gripper_force_limit: float
     velocity_limits: tuple = ()
+    gripper_model: str = ""
+    gripper_driver_joint: str = ""
+    gripper_opening_table: tuple = ()
     extra: dict = field(default_factory=dict)
 
     @property
@@ -120,6 +134,15 @@ class RobotInfo:
 #: Tool orientation (rotation matrix, columns = tool axes in the world) pointing straight down with
 #: the fingers closing along the world y axis; the teacher grasps from above with it.
 TOOL_DOWN = np.diag([1.0, -1.0, -1.0])
+
+# The opening tables were measured in the MuJoCo scene (sim_bridge.simulation.Simulation, arm at
+# home, nothing in the hand): for 21 coordinates evenly spaced from the open to the closed end,
+# the gripper servos were set to that coordinate and stepped until every gripper joint moved
+# slower than 1e-4 per second; a row is the settled first gripper joint and gripper_width(), the
+# opening between the finger pads along the closing axis. Rows are (coordinate, opening [m]),
+# rounded to 1e-5. Linear interpolation between rows is within 0.015 mm (2F-140) and 0.39 mm
+# (Panda hand, at the closed stop where the opening reaches 0) of the simulator at the midpoints.
+# src/sim_bridge/test/test_gripper_opening_table.py re-measures points between the rows.
 
 ROBOTS: dict[str, RobotInfo] = {
     "ur5e": RobotInfo(
@@ -159,6 +182,32 @@ ROBOTS: dict[str, RobotInfo] = {
         gripper_kv=0.5,
         gripper_force_limit=6.0,
         velocity_limits=(3.14,) * 6,
+        gripper_model="robotiq_2f140",
+        gripper_driver_joint="finger_joint",
+        # gripper_finger_joint [rad] -> opening [m]
+        gripper_opening_table=(
+            (0.0, 0.12648),
+            (0.0225, 0.11968),
+            (0.045, 0.11291),
+            (0.0675, 0.10618),
+            (0.09, 0.09948),
+            (0.1125, 0.09284),
+            (0.135, 0.08624),
+            (0.1575, 0.07971),
+            (0.18, 0.07324),
+            (0.2025, 0.06684),
+            (0.225, 0.06051),
+            (0.2475, 0.05427),
+            (0.27, 0.04811),
+            (0.2925, 0.04205),
+            (0.315, 0.03608),
+            (0.3375, 0.03021),
+            (0.36, 0.02444),
+            (0.3825, 0.01879),
+            (0.405, 0.01324),
+            (0.4275, 0.00782),
+            (0.45, 0.00252),
+        ),
     ),
     "panda": RobotInfo(
         name="panda",
@@ -183,6 +232,32 @@ ROBOTS: dict[str, RobotInfo] = {
         gripper_kv=0.0,
         gripper_force_limit=40.0,
         velocity_limits=(2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61),
+        gripper_model="panda_hand",
+        gripper_driver_joint="panda_finger_joint1",
+        # gripper_finger_joint1 [m] -> opening [m]; the servo settles 0.11 mm short of a target
+        gripper_opening_table=(
+            (0.04, 0.079),
+            (0.03811, 0.07523),
+            (0.03611, 0.07122),
+            (0.03411, 0.06722),
+            (0.03211, 0.06322),
+            (0.03011, 0.05922),
+            (0.02811, 0.05522),
+            (0.02611, 0.05122),
+            (0.02411, 0.04722),
+            (0.02211, 0.04322),
+            (0.02011, 0.03922),
+            (0.01811, 0.03522),
+            (0.01611, 0.03122),
+            (0.01411, 0.02722),
+            (0.01211, 0.02322),
+            (0.01011, 0.01922),
+            (0.00811, 0.01522),
+            (0.00611, 0.01122),
+            (0.00411, 0.00722),
+            (0.00211, 0.00322),
+            (0.00011, 0.0),
+        ),
     ),
 }
 
