@@ -4,7 +4,9 @@ There is no person to move the arm, so this module plays one: minimum-jerk motio
 Cartesian via-points (IK on Pinocchio), pauses at grasp and release, a small hand tremor, a
 speed that varies from run to run and object placements varied by the seed. What it records is
 what ``ros2 bag record`` of ``/joint_states``, ``/gripper_width`` and ``/tracked_objects`` would
-store (rosbag2, MCAP), plus the true event times in ``ground_truth.json`` beside the bag.
+store (rosbag2, MCAP) -- or, with ``TeacherConfig(recording="cell")``, what a real cell's
+recorder stores (:mod:`sim_bridge.cell_recording`) -- plus the true event times in
+``ground_truth.json`` beside the bag.
 
 Tasks (thesis section 4.2):
 
@@ -37,14 +39,25 @@ from dmp_lfd.kinematics.robots import TOOL_DOWN
 from dmp_lfd.transforms import quaternion_from_matrix
 
 from . import judge
+from .cell_recording import write_cell_recording
 from .motion import CartesianDriver
 from .scene import SceneConfig
 from .simulation import Simulation
 from .tracking import ObjectTracker, TrackerConfig
 
-__all__ = ["TASKS", "ROLL_AXIS", "TeacherConfig", "record_demonstration", "perform", "main"]
+__all__ = [
+    "TASKS",
+    "RECORDINGS",
+    "ROLL_AXIS",
+    "TeacherConfig",
+    "record_demonstration",
+    "perform",
+    "main",
+]
 
 TASKS = ("coke_in_cup", "pouring")
+#: Bag layouts of :attr:`TeacherConfig.recording`.
+RECORDINGS = ("lfd", "cell")
 
 #: End-effector axis of the teacher's roll (0 = x, for ``SegmentationParameters.roll_axis``): the
 #: teacher grasps from above, tool z pointing down, so a pour tilts the tool about its x axis.
@@ -72,6 +85,11 @@ class TeacherConfig:
         Position noise [m] of the tracked objects.
     grasp_height : float
         Height [m] of the tool frame above the can's base when grasping.
+    recording : {"lfd", "cell"}
+        What the bag holds: ``"lfd"`` the project's topics (``/joint_states`` with every joint,
+        ``/gripper_width``, ``/tracked_objects``), ``"cell"`` what a real cell records
+        (:mod:`sim_bridge.cell_recording`: two ``/joint_states`` publishers, camera tags on
+        ``/tf``, ``/tf_static``, ``/rosout``, an image and a service-event topic).
     """
 
     def __init__(self, **kwargs):
@@ -83,6 +101,7 @@ class TeacherConfig:
         self.tracking_rate = 30.0
         self.tracking_noise = 0.001
         self.grasp_height = 0.09
+        self.recording = "lfd"
         for key, value in kwargs.items():
             if not hasattr(self, key):
                 raise ValueError(f"unknown teacher setting {key!r}")
@@ -282,6 +301,9 @@ def perform(
 def record_demonstration(task: str, seed: int, out_dir: str, config: TeacherConfig | None = None):
     """Perform a demonstration and write it as a rosbag2 MCAP bag plus ground truth.
 
+    The bag holds the project's topics, or a real cell's with ``config.recording = "cell"``
+    (:attr:`TeacherConfig.recording`); the ground truth is the same either way.
+
     Parameters
     ----------
     task : str
@@ -303,6 +325,8 @@ def record_demonstration(task: str, seed: int, out_dir: str, config: TeacherConf
         ``final_objects``, ``duration``.
     """
     config = config or TeacherConfig()
+    if config.recording not in RECORDINGS:
+        raise ValueError(f"recording must be one of {RECORDINGS}, got {config.recording!r}")
     sim, rec, events, speed = perform(task, seed, config)
     name = f"{task}_seed{seed}"
     os.makedirs(out_dir, exist_ok=True)
@@ -310,14 +334,10 @@ def record_demonstration(task: str, seed: int, out_dir: str, config: TeacherConf
     if os.path.exists(bag_path):
         shutil.rmtree(bag_path)
     t0 = rec.joints[0][0]
-    with DemonstrationBagWriter(bag_path) as bag:
-        names = sim.joint_names
-        for t, q, dq, eff in rec.joints:
-            bag.joint_state(t, names, q, dq, eff)
-        for t, w in rec.widths:
-            bag.gripper_width(t, w)
-        for t, stamp, poses in rec.objects:
-            bag.tracked_objects(t, poses, stamp)
+    if config.recording == "cell":
+        write_cell_recording(bag_path, sim, rec)
+    else:
+        _write_lfd_bag(bag_path, sim, rec)
 
     def rel(t):
         return round(float(t) - t0, 6)
@@ -351,6 +371,18 @@ def record_demonstration(task: str, seed: int, out_dir: str, config: TeacherConf
     with open(bag_path + ".json", "w") as handle:
         json.dump(ground_truth, handle, indent=2)
     return bag_path, ground_truth
+
+
+def _write_lfd_bag(bag_path: str, sim: Simulation, rec) -> None:
+    """The project's three topics: every joint, the gripper width, the tracked objects."""
+    with DemonstrationBagWriter(bag_path) as bag:
+        names = sim.joint_names
+        for t, q, dq, eff in rec.joints:
+            bag.joint_state(t, names, q, dq, eff)
+        for t, w in rec.widths:
+            bag.gripper_width(t, w)
+        for t, stamp, poses in rec.objects:
+            bag.tracked_objects(t, poses, stamp)
 
 
 def _poses_json(poses: dict) -> dict:
@@ -396,12 +428,22 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--noise", type=float, default=0.001, help="tracked position noise std [m] (default 0.001)"
     )
+    parser.add_argument(
+        "--recording",
+        choices=RECORDINGS,
+        default="lfd",
+        help=(
+            "lfd: the project's /joint_states, /gripper_width, /tracked_objects (default); "
+            "cell: what a real cell records (finger_joint on a second /joint_states publisher, "
+            "camera tags on /tf, /tf_static, /rosout, an image and a service-event topic)"
+        ),
+    )
     args = parser.parse_args(argv)
     bag_path, truth = record_demonstration(
         args.task,
         args.seed,
         args.out,
-        TeacherConfig(tremor=args.tremor, tracking_noise=args.noise),
+        TeacherConfig(tremor=args.tremor, tracking_noise=args.noise, recording=args.recording),
     )
     print(f"bag: {bag_path}")
     print(

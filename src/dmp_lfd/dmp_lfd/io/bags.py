@@ -1,18 +1,16 @@
-"""rosbag2 bags without ROS: demonstrations in, tasks out (rosbags library, CDR, MCAP or sqlite3).
+"""rosbag2 bags without ROS: demonstration bags and task bags (CDR, MCAP or sqlite3).
 
-- :func:`read_demonstration` reads a bag as a user records it with ``ros2 bag record`` (MCAP or
-  sqlite3): ``/joint_states`` (``sensor_msgs/JointState``), ``/gripper_width``
-  (``sensor_msgs/JointState`` with the name ``gripper_width``, position [m]) and
-  ``/tracked_objects`` (``lfd_msgs/TrackedObjects``); topic names are arguments. The gripper width
-  and the object poses are interpolated onto the joint-state stamps; the initial object poses are
-  the first ones seen.
-- :func:`write_task` writes a ``lfd_msgs/DMPLfDTask`` bag (MCAP storage, metadata version 9, like
-  Jazzy's ``ros2 bag record -s mcap``) that rosbag2 and :func:`read_task` read back.
-- :class:`DemonstrationBagWriter` writes those three topics message by message, the way
-  ``ros2 bag record`` would (the scripted teacher records its simulated runs with it);
-  :func:`write_demonstration` writes a whole :class:`Demonstration` through it (tests, tools).
+- :func:`write_task` writes a ``lfd_msgs/DMPLfDTask`` bag (MCAP storage, metadata version 9,
+  like Jazzy's ``ros2 bag record -s mcap``) that rosbag2 and :func:`read_task` read back.
+- :class:`DemonstrationBagWriter` writes ``/joint_states``, ``/gripper_width`` and
+  ``/tracked_objects`` message by message, the way ``ros2 bag record`` would (the scripted
+  teacher records its simulated runs with it); :func:`write_demonstration` writes a whole
+  :class:`Demonstration` through it (tests, tools). They are read by
+  :func:`dmp_lfd.io.demonstration_reader.read_demonstration`.
 
-The lfd_msgs types are registered in a rosbags typestore from their ``.msg`` files, found through
+Both write through :class:`dmp_lfd.io.bag_writer.Rosbag2Writer`, so the bags carry what Jazzy's
+recorder writes (QoS profiles, type hashes, message definitions, ``ros_distro``). The lfd_msgs
+types are registered in a rosbags typestore from their ``.msg`` files, found through
 ament_index (an installed workspace) or the source tree next to this package.
 """
 
@@ -25,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dmp_lfd.io.bag_writer import Rosbag2Writer
 from dmp_lfd.io.conversions import (
     RclpyTypes,
     RosbagsTypes,
@@ -123,8 +122,6 @@ def write_task(task: Task, path: str | os.PathLike, overwrite: bool = True) -> s
     str
         The absolute bag path.
     """
-    from rosbags.rosbag2 import StoragePlugin, Writer
-
     store = lfd_typestore()
     path = Path(path).absolute()
     if path.exists():
@@ -132,10 +129,9 @@ def write_task(task: Task, path: str | os.PathLike, overwrite: bool = True) -> s
             raise FileExistsError(f"{path} exists and is not a bag to replace")
         shutil.rmtree(path)
     msg = task_msg_from_task(task, RosbagsTypes(store))
-    data = store.serialize_cdr(msg, TASK_TYPE)
-    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-        conn = writer.add_connection(TASK_TOPIC, TASK_TYPE, typestore=store)
-        writer.write(conn, max(_stamp_ns(task.stamp), 1), data)
+    with Rosbag2Writer(path, "mcap", typestore=store) as writer:
+        writer.add_topic(TASK_TOPIC, TASK_TYPE)
+        writer.write(TASK_TOPIC, max(_stamp_ns(task.stamp), 1), msg)
     return str(path)
 
 
@@ -194,24 +190,20 @@ class DemonstrationBagWriter:
         topics: DemonstrationTopics | None = None,
         frame_id: str = "world",
     ):
-        from rosbags.rosbag2 import StoragePlugin, Writer
-
-        plugin = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}[storage]
         topics = topics or DemonstrationTopics()
-        self.path = Path(path).absolute()
         self.frame_id = frame_id
         self._store = lfd_typestore()
         self._types = RosbagsTypes(self._store)
-        self._writer = Writer(self.path, version=9, storage_plugin=plugin)
-        self._writer.open()
-        self._connections = {
-            kind: (self._writer.add_connection(topic, msgtype, typestore=self._store), msgtype)
-            for kind, topic, msgtype in (
-                ("joints", topics.joint_states, "sensor_msgs/msg/JointState"),
-                ("gripper", topics.gripper, "sensor_msgs/msg/JointState"),
-                ("objects", topics.objects, "lfd_msgs/msg/TrackedObjects"),
-            )
+        self._writer = Rosbag2Writer(path, storage, typestore=self._store)
+        self.path = self._writer.path
+        self._topics = {
+            "joints": topics.joint_states,
+            "gripper": topics.gripper,
+            "objects": topics.objects,
         }
+        self._writer.add_topic(topics.joint_states, "sensor_msgs/msg/JointState")
+        self._writer.add_topic(topics.gripper, "sensor_msgs/msg/JointState")
+        self._writer.add_topic(topics.objects, "lfd_msgs/msg/TrackedObjects")
 
     def __enter__(self) -> "DemonstrationBagWriter":
         return self
@@ -225,10 +217,7 @@ class DemonstrationBagWriter:
         )
 
     def _write(self, kind: str, t: float, msg) -> None:
-        connection, msgtype = self._connections[kind]
-        self._writer.write(
-            connection, int(round(t * 1e9)), self._store.serialize_cdr(msg, msgtype)
-        )
+        self._writer.write(self._topics[kind], int(round(t * 1e9)), msg)
 
     def joint_state(self, t: float, names, position, velocity=(), effort=()) -> None:
         """Write one joint state, stamped and logged at ``t``.
