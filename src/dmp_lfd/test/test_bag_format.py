@@ -12,7 +12,9 @@ from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 
 from dmp_lfd.io import bags
-from dmp_lfd.io.bag_writer import QOS_PRESETS, Rosbag2Writer, message_definition, qos_profile
+from dmp_lfd.io.bag_writer import Rosbag2Writer
+from dmp_lfd.io.message_definitions import message_definition
+from dmp_lfd.io.qos import QOS_PRESETS, qos_profile
 from dmp_lfd.learning import synthetic_demos as sd
 from dmp_lfd.learning.task_learning import learn_task
 

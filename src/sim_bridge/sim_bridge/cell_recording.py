@@ -36,8 +36,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dmp_lfd.io.bag_writer import Rosbag2Writer, qos_profile
+from dmp_lfd.io.bag_writer import Rosbag2Writer
 from dmp_lfd.io.conversions import stamp_fields_from_seconds
+from dmp_lfd.io.qos import qos_profile
 from dmp_lfd.transforms import pose_compose, pose_inverse, quaternion_from_matrix
 
 __all__ = [

@@ -3,7 +3,9 @@
 :class:`Rosbag2Writer` writes a bag directory: ``metadata.yaml`` and ``<bag>_<n>.mcap`` (the
 ``mcap`` library) or ``<bag>_<n>.db3`` (the standard ``sqlite3`` module) storage files, split at
 ``max_bag_size``. Everything ``ros2 bag record`` on Jazzy (rosbag2 0.26) puts in a bag is there,
-each taken from rosbag2's own sources (ros2/rosbag2, jazzy branch):
+each taken from rosbag2's own sources (ros2/rosbag2, jazzy branch); the topics' QoS profiles come
+from :mod:`dmp_lfd.io.qos`, their message definitions and type hashes from
+:mod:`dmp_lfd.io.message_definitions`.
 
 - ``metadata.yaml``, version 9, keys in the order of
   ``rosbag2_storage/include/rosbag2_storage/yaml.hpp`` (``convert<BagMetadata>::encode``):
@@ -16,12 +18,6 @@ each taken from rosbag2's own sources (ros2/rosbag2, jazzy branch):
   the latest minus the earliest, per bag and per file (``SequentialWriter``); an empty bag keeps
   rosbag2's initial start, the largest int64. The text is styled like yaml-cpp's output
   (indented sequences, ``""``, ``~``, no final newline).
-- QoS profiles as ``rosbag2_storage/src/rosbag2_storage/qos.cpp`` encodes them for version 9:
-  history, depth, reliability, durability, deadline {sec, nsec}, lifespan, liveliness,
-  liveliness_lease_duration, avoid_ros_namespace_conventions, the policies by their
-  ``rmw_qos_*_policy_to_str`` names. The values are what the ROS graph reports for a remote
-  publisher, as in real Jazzy bags: ``history: unknown`` (discovery does not carry it), unset
-  durations as infinite (9223372036 s 854775807 ns), ``liveliness: automatic``.
 - MCAP as ``rosbag2_storage_mcap/src/mcap_storage.cpp`` writes it: profile ``ros2``, one schema
   per type (name = type, encoding ``ros2msg`` and the concatenated definition), one channel per
   topic (encoding ``cdr``) whose metadata holds ``offered_qos_profiles`` (the YAML of
@@ -33,312 +29,27 @@ each taken from rosbag2's own sources (ros2/rosbag2, jazzy branch):
   (``initialize``, schema version 4): tables ``schema``, ``metadata``, ``topics`` (with
   ``offered_qos_profiles`` and ``type_description_hash``), ``message_definitions`` and
   ``messages`` with its ``timestamp_idx``; the metadata YAML is stored at every file close.
-- Message definitions as ``rosbag2_cpp/src/rosbag2_cpp/message_definitions/
-  local_message_definition_source.cpp`` builds them: the ``.msg`` file text as installed (found
-  through the ament index, resource ``rosidl_interfaces``), then for every dependency, depth
-  first, in sorted order and once, a newline, 80 ``=``, ``MSG: <name as written>`` and its text.
-  A service event type ``pkg/srv/Name_Event`` gets the delimiter ``SRV: pkg/srv/Name`` and the
-  ``.srv`` text first, its dependencies after. Types without installed files fall back to the
-  typestore's generated definition.
-- Type hashes from the ``.json`` type descriptions rosidl installs next to the ``.msg`` files
-  (what a publisher advertises); the typestore's ``hash_rihs01`` where there is none (rosbags
-  0.11.9 hashes ``char`` fields differently, e.g. ``service_msgs/msg/ServiceEventInfo``).
 
 The ``mcap`` writer is used as is; the library field of the header names it, not libmcap.
 """
 
 from __future__ import annotations
 
-import json
 import os
-import re
 import sqlite3
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
+from dmp_lfd.io.message_definitions import message_definition, type_description_hash
+from dmp_lfd.io.qos import qos_yaml, resolve_qos, yaml_cpp_text
 
-__all__ = [
-    "ROS_DISTRO",
-    "METADATA_VERSION",
-    "INFINITE_DURATION",
-    "QOS_PRESETS",
-    "qos_profile",
-    "default_qos",
-    "qos_yaml",
-    "message_definition",
-    "type_description_hash",
-    "Rosbag2Writer",
-]
+__all__ = ["ROS_DISTRO", "METADATA_VERSION", "Rosbag2Writer"]
 
 ROS_DISTRO = "jazzy"
 METADATA_VERSION = 9
-#: RMW_DURATION_INFINITE as the graph reports an unset deadline, lifespan or lease duration.
-INFINITE_DURATION = {"sec": 9223372036, "nsec": 854775807}
 #: rosbag2's initial starting time (``nanoseconds::max()``), kept by a bag without messages.
 _NO_START = 2**63 - 1
 _SQLITE_SCHEMA_VERSION = 4
-
-
-# -- QoS ------------------------------------------------------------------------------------------
-
-
-def qos_profile(
-    reliability: str = "reliable",
-    durability: str = "volatile",
-    depth: int = 10,
-    lifespan: dict | None = None,
-    history: str = "unknown",
-) -> dict:
-    """One offered QoS profile in rosbag2's version-9 form.
-
-    Parameters
-    ----------
-    reliability : {"reliable", "best_effort"}
-    durability : {"volatile", "transient_local"}
-    depth : int
-        History depth of the publisher.
-    lifespan : dict, optional
-        ``{"sec", "nsec"}``; infinite by default.
-    history : str
-        ``"unknown"`` as the graph reports remote publishers, or ``"keep_last"``/``"keep_all"``.
-
-    Returns
-    -------
-    dict
-        The nine policies in ``qos.cpp``'s order.
-    """
-    return {
-        "history": history,
-        "depth": int(depth),
-        "reliability": reliability,
-        "durability": durability,
-        "deadline": dict(INFINITE_DURATION),
-        "lifespan": dict(lifespan or INFINITE_DURATION),
-        "liveliness": "automatic",
-        "liveliness_lease_duration": dict(INFINITE_DURATION),
-        "avoid_ros_namespace_conventions": False,
-    }
-
-
-#: Named profiles for :meth:`Rosbag2Writer.add_topic`: ``reliable`` (rclcpp's default, depth 10),
-#: ``sensor_data`` (best effort, depth 5, as ``rmw_qos_profile_sensor_data``), ``transient_local``
-#: (latched, depth 1, as tf2_ros's static broadcaster), ``tf`` (tf2_ros's dynamic broadcaster,
-#: depth 100) and ``rosout`` (rcl's ``/rosout`` publisher: latched, depth 1000, lifespan 10 s).
-QOS_PRESETS = {
-    "reliable": qos_profile(),
-    "sensor_data": qos_profile("best_effort", depth=5),
-    "transient_local": qos_profile(durability="transient_local", depth=1),
-    "tf": qos_profile(depth=100),
-    "rosout": qos_profile(
-        durability="transient_local", depth=1000, lifespan={"sec": 10, "nsec": 0}
-    ),
-}
-_QOS_KEYS = tuple(QOS_PRESETS["reliable"])
-_SENSOR_TYPES = {
-    "sensor_msgs/msg/Image",
-    "sensor_msgs/msg/CompressedImage",
-    "sensor_msgs/msg/CameraInfo",
-    "sensor_msgs/msg/PointCloud2",
-    "sensor_msgs/msg/LaserScan",
-    "sensor_msgs/msg/Imu",
-}
-
-
-def default_qos(topic: str, msgtype: str) -> str:
-    """The preset a real publisher of ``topic`` offers, as :meth:`Rosbag2Writer.add_topic` uses.
-
-    ``/tf_static`` -> ``transient_local``; ``/tf`` -> ``tf``; ``/rosout`` -> ``rosout``; camera,
-    point-cloud, scan and IMU types -> ``sensor_data`` (best effort); everything else (joint
-    states, service events, the project's topics) -> ``reliable``.
-    """
-    by_topic = {"/tf_static": "transient_local", "/tf": "tf", "/rosout": "rosout"}
-    if topic in by_topic:
-        return by_topic[topic]
-    return "sensor_data" if msgtype in _SENSOR_TYPES else "reliable"
-
-
-def _resolve_qos(qos, topic: str, msgtype: str) -> list:
-    """``qos`` (None, a preset name, a profile dict or a list of them, one per publisher) as a
-    list of profile dicts."""
-    if qos is None:
-        qos = default_qos(topic, msgtype)
-    items = qos if isinstance(qos, (list, tuple)) else [qos]
-    profiles = []
-    for item in items:
-        if isinstance(item, str):
-            if item not in QOS_PRESETS:
-                raise ValueError(
-                    f"{topic}: unknown QoS preset {item!r}, not {sorted(QOS_PRESETS)}"
-                )
-            item = QOS_PRESETS[item]
-        if not isinstance(item, dict) or tuple(item) != _QOS_KEYS:
-            raise ValueError(f"{topic}: a QoS profile needs exactly the keys {_QOS_KEYS}")
-        profiles.append({k: dict(v) if isinstance(v, dict) else v for k, v in item.items()})
-    return profiles
-
-
-# -- YAML as yaml-cpp emits it --------------------------------------------------------------------
-
-
-class _YamlCppDumper(yaml.SafeDumper):
-    """yaml-cpp's block style: sequences indented under their key, ``""`` and ``~``."""
-
-    def increase_indent(self, flow=False, indentless=False):
-        return super().increase_indent(flow, False)
-
-
-def _represent_str(dumper, value):
-    if value == "":
-        return dumper.represent_scalar("tag:yaml.org,2002:str", "", style='"')
-    return dumper.represent_str(value)
-
-
-_YamlCppDumper.add_representer(str, _represent_str)
-_YamlCppDumper.add_representer(
-    type(None), lambda dumper, _: dumper.represent_scalar("tag:yaml.org,2002:null", "~")
-)
-
-
-def _dump_yaml(data) -> str:
-    text = yaml.dump(
-        data, Dumper=_YamlCppDumper, sort_keys=False, default_flow_style=False, width=1 << 16
-    )
-    return text.rstrip("\n")
-
-
-def qos_yaml(profiles: list) -> str:
-    """The QoS profiles as text, as ``serialize_rclcpp_qos_vector`` (version 9) writes them into
-    MCAP channel metadata and the sqlite3 ``topics`` table: a YAML list of profiles."""
-    return _dump_yaml(list(profiles))
-
-
-# -- message definitions and hashes ---------------------------------------------------------------
-
-# A field type at the start of a line ("pkg/Type[] name"), local_message_definition_source.cpp.
-_FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
-_PRIMITIVES = {
-    "bool", "byte", "char", "float32", "float64", "int8", "uint8",
-    "int16", "uint16", "int32", "uint32", "int64", "uint64", "string",
-}  # fmt: skip
-_DELIMITER = "=" * 80 + "\n"
-_EVENT_SUFFIX = "_Event"
-
-
-def _interface_path(package: str, filename: str) -> Path | None:
-    """Installed interface file ``filename`` of ``package`` (ament index ``rosidl_interfaces``)."""
-    try:
-        from ament_index_python.packages import get_resource
-
-        listing, prefix = get_resource("rosidl_interfaces", package)
-    except Exception:  # no ament index, or the package is not installed
-        return None
-    for line in listing.splitlines():
-        if line and Path(line).name == filename:
-            path = Path(prefix) / "share" / package / line
-            return path if path.is_file() else None
-    return None
-
-
-def _split_type(name: str) -> tuple[str, str]:
-    """(package, type) of ``pkg/Type`` or ``pkg/msg/Type``."""
-    parts = name.split("/")
-    if len(parts) < 2 or not all(re.fullmatch(r"[A-Za-z0-9_]+", p) for p in parts):
-        raise ValueError(f"message type {name!r} is not 'package/[msg/]Type'")
-    return parts[0], parts[-1]
-
-
-def _dependencies(text: str, package: str) -> list:
-    found = set()
-    for match in _FIELD_TYPE.finditer(text):
-        name = match.group(1)
-        if name not in _PRIMITIVES:
-            found.add(name if "/" in name else f"{package}/{name}")
-    return sorted(found)
-
-
-def _append_dependencies(text: str, package: str, seen: set) -> str:
-    """``text`` followed by its unseen dependencies, depth first (rosbag2's append_recursive)."""
-    out = text
-    for dep in _dependencies(text, package):
-        if dep in seen:
-            continue
-        seen.add(dep)
-        dep_package, dep_type = _split_type(dep)
-        path = _interface_path(dep_package, dep_type + ".msg")
-        if path is None:
-            raise FileNotFoundError(dep)
-        out += "\n" + _DELIMITER + f"MSG: {dep}\n"
-        out += _append_dependencies(path.read_text(), dep_package, seen)
-    return out
-
-
-def _installed_definition(msgtype: str) -> str | None:
-    package, name = _split_type(msgtype)
-    try:
-        if "/srv/" in msgtype and name.endswith(_EVENT_SUFFIX):
-            service = msgtype[: -len(_EVENT_SUFFIX)]
-            path = _interface_path(package, name[: -len(_EVENT_SUFFIX)] + ".srv")
-            if path is None:
-                return None
-            head = _DELIMITER + f"SRV: {service}\n"
-            return head + _append_dependencies(path.read_text(), package, {service})
-        path = _interface_path(package, name + ".msg")
-        return None if path is None else _append_dependencies(path.read_text(), package, set())
-    except FileNotFoundError:  # a dependency is not installed
-        return None
-
-
-def message_definition(msgtype: str, typestore=None) -> tuple[str, str]:
-    """The definition rosbag2 stores for ``msgtype``.
-
-    Parameters
-    ----------
-    msgtype : str
-        ``pkg/msg/Type``, or ``pkg/srv/Name_Event`` for a service-event topic.
-    typestore : rosbags Typestore, optional
-        Generates the definition of a type without installed ``.msg`` files.
-
-    Returns
-    -------
-    encoding : str
-        ``"ros2msg"``.
-    text : str
-        The concatenated definition (see the module docstring).
-
-    Raises
-    ------
-    ValueError
-        Neither installed files nor the typestore know the type.
-    """
-    text = _installed_definition(msgtype)
-    if text is None:
-        if typestore is None or msgtype not in typestore.fielddefs:
-            raise ValueError(f"no message definition for {msgtype!r} (not installed, not typed)")
-        text = typestore.generate_msgdef(msgtype, ros_version=2)[0]
-    return "ros2msg", text
-
-
-def type_description_hash(msgtype: str, typestore=None) -> str:
-    """RIHS01 hash of ``msgtype``: rosidl's installed ``.json`` type description, else the
-    typestore's ``hash_rihs01``.
-
-    Raises
-    ------
-    ValueError
-        Neither source knows the type.
-    """
-    package, name = _split_type(msgtype)
-    is_event = "/srv/" in msgtype and name.endswith(_EVENT_SUFFIX)
-    source = name[: -len(_EVENT_SUFFIX)] + ".srv" if is_event else name + ".msg"
-    path = _interface_path(package, source)
-    if path is not None and path.with_suffix(".json").is_file():
-        for entry in json.loads(path.with_suffix(".json").read_text()).get("type_hashes", []):
-            if entry.get("type_name") == msgtype:
-                return entry["hash_string"]
-    if typestore is not None and msgtype in typestore.fielddefs:
-        return typestore.hash_rihs01(msgtype)
-    raise ValueError(f"no type hash for {msgtype!r} (not installed, not typed)")
 
 
 # -- storage files --------------------------------------------------------------------------------
@@ -600,7 +311,7 @@ class Rosbag2Writer:
             self._file.add_topic(topic)
 
     def _close_file(self) -> None:
-        self._file.close(_dump_yaml(self.metadata))
+        self._file.close(yaml_cpp_text(self.metadata))
         self._file = None
 
     def add_topic(self, topic: str, msgtype: str, qos=None) -> None:
@@ -611,9 +322,9 @@ class Rosbag2Writer:
         topic : str
         msgtype : str
         qos : str or dict or list, optional
-            What its publishers offered: a :data:`QOS_PRESETS` name, a profile dict
-            (:func:`qos_profile`) or a list of them, one per publisher as rosbag2 records them.
-            Default: :func:`default_qos` of the topic.
+            What its publishers offered: a :data:`~dmp_lfd.io.qos.QOS_PRESETS` name, a profile
+            dict (:func:`~dmp_lfd.io.qos.qos_profile`) or a list of them, one per publisher as
+            rosbag2 records them. Default: :func:`~dmp_lfd.io.qos.default_qos` of the topic.
 
         Raises
         ------
@@ -627,7 +338,7 @@ class Rosbag2Writer:
         self._topics[topic] = _Topic(
             topic,
             msgtype,
-            _resolve_qos(qos, topic, msgtype),
+            resolve_qos(qos, topic, msgtype),
             type_description_hash(msgtype, self.typestore),
             encoding,
             definition,
@@ -689,7 +400,7 @@ class Rosbag2Writer:
         if self._closed:
             return
         self._close_file()
-        text = _dump_yaml({"rosbag2_bagfile_information": self.metadata})
+        text = yaml_cpp_text({"rosbag2_bagfile_information": self.metadata})
         (self.path / "metadata.yaml").write_text(text)
         self._closed = True
 
