@@ -20,6 +20,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 
 from dmp_lfd.execution import ExecutionSettings  # noqa: E402
 from dmp_lfd.execution.control_loop import LoopSettings  # noqa: E402
+from dmp_lfd.io.sources import DemonstrationSources  # noqa: E402
 from dmp_lfd.kinematics.ik import IKSettings  # noqa: E402
 from dmp_lfd.learning.parameters import (
     DmpSettings,
@@ -125,6 +126,24 @@ PARAMETERS = {
         "velocity_scale": (D, 1.0, True, (0.01, 1.0)),
     },
     "learn_dmp_lfd": {
+        "joint_states_topic": (4, "/joint_states", False, None),
+        "arm_joints": (9, [""], False, None),
+        "gripper_topic": (4, "/gripper_width", False, None),
+        "gripper_joint": (4, "", False, None),
+        "gripper_mapping": (4, "auto", False, None),
+        "gripper_scale": (3, 1.0, False, (-100.0, 100.0)),
+        "gripper_offset": (3, 0.0, False, (-10.0, 10.0)),
+        "objects_source": (4, "tracked_objects", False, None),
+        "objects_topic": (4, "/tracked_objects", False, None),
+        "object_frames": (9, [""], False, None),
+        "object_topics": (9, [""], False, None),
+        "base_frame": (4, "", False, None),
+        "tf_topic": (4, "/tf", False, None),
+        "tf_static_topic": (4, "/tf_static", False, None),
+        "robot_description": (4, "", False, None),
+        "end_effector_frame": (4, "tcp", False, None),
+        "demonstration_directories": (9, ["~"], True, None),
+        "max_bag_size": (2, 4000000000, True, (1, 1000000000000)),
         "formulation": (S, "modified", False, None),
         "gripper_change_distance_duration": (D, 1.5, False, (0.0, 60.0)),
         "gripper_change_min_duration": (D, 0.1, False, (0.0, 60.0)),
@@ -197,6 +216,7 @@ NODES = {
         [
             (SegmentationParameters, ()),
             (DmpSettings, ()),
+            (DemonstrationSources, ()),
             (LearnNodeSettings, ()),
             (LearningLimits, ()),
         ],

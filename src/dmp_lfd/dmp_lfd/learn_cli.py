@@ -1,17 +1,24 @@
 """``learn_cli``: demonstration bag -> task bag (and figures), without a running ROS graph.
 
-    learn_cli DEMO_BAG --robot ur5e --ee-frame right_hand --out DIR --name NAME [--figures DIR]
-    plot_segmentation DEMO_BAG --robot ur5e --ee-frame right_hand --figures DIR
+    learn_cli DEMO_BAG --robot ur5e --ee-frame tcp --out DIR --name NAME [--figures DIR]
+    plot_segmentation DEMO_BAG --robot ur5e --ee-frame tcp --figures DIR
 
-The demonstration bag is what ``ros2 bag record /joint_states /gripper_width /tracked_objects``
-writes (MCAP or sqlite3); the task bag is an MCAP rosbag2 bag with one ``lfd_msgs/DMPLfDTask``.
+The demonstration bag is what ``ros2 bag record`` writes (MCAP or sqlite3, any compression);
+where each signal is in it is said by the demonstration source options (``--joint-states-topic``,
+``--arm-joints``, ``--gripper-topic`` or ``--gripper-joint`` with ``--gripper-mapping``,
+``--objects-source`` with ``--objects-topic``, ``--object-frames`` or ``--object-topics``,
+``--base-frame``; :class:`~dmp_lfd.io.sources.DemonstrationSources`), whose default is the
+project's three topics ``/joint_states``, ``/gripper_width`` and ``/tracked_objects``. List
+options take comma-separated values (``--object-frames can=can_tag,cup=cup_tag``). The task bag
+is an MCAP rosbag2 bag with one ``lfd_msgs/DMPLfDTask``.
 Segmentation parameters (thesis Table 4.1, ``--roll-axis``, ``--no-put-back-reference``), the
 DMP settings (``--n-basis``, ``--formulation``) and the demonstration limits (``--max-samples``,
 ``--min-sample-spacing``, ``--max-duration``, ``--max-joints``, ``--max-objects``,
 ``--max-gripper-width``) are options named like the node's parameters, made from the same
 schema (:mod:`dmp_lfd.settings`); ``--robot`` may be any readable file. An existing task bag
 is replaced only with ``--overwrite``.
-Exit status: 0 on success, 2 on a learning error (the message names the problem), 1 otherwise.
+Exit status: 0 on success, 2 on bad input (a bag that cannot be read, missing topics, a learning
+error; one line naming the problem), 1 otherwise.
 """
 
 from __future__ import annotations
@@ -24,7 +31,9 @@ import time
 from dmp_lfd.errors import LearningError
 from dmp_lfd.io import bags
 from dmp_lfd.io.demonstration_reader import read_demonstration
+from dmp_lfd.io.sources import DemonstrationSources
 from dmp_lfd.kinematics.robot_model import RobotModel
+from dmp_lfd.kinematics.robots import builtin_robot
 from dmp_lfd.learning.parameters import (
     DEMONSTRATION_LIMIT_NAMES,
     DmpSettings,
@@ -32,17 +41,27 @@ from dmp_lfd.learning.parameters import (
     SegmentationParameters,
 )
 from dmp_lfd.learning.segmentation import EventKind, GripperAction
-from dmp_lfd.learning.task_learning import check_task_bag_free, learn_task
+from dmp_lfd.learning.task_learning import chain_joint_names, check_task_bag_free, learn_task
 from dmp_lfd.settings import Spec, specs
 
 _SEGMENTATION = specs(SegmentationParameters)
 _DMP = specs(DmpSettings)
+_SOURCES = specs(DemonstrationSources)
 _DEMONSTRATION_LIMITS = [s for s in specs(LearningLimits) if s.name in DEMONSTRATION_LIMIT_NAMES]
 
 
 def _add_option(p: argparse.ArgumentParser, s: Spec) -> None:
     """The option of one spec: ``--name-with-dashes`` (``--no-...`` for a true boolean)."""
     flag = "--" + s.name.replace("_", "-")
+    if s.type in (tuple[str, ...], tuple[float, ...]):
+        item = str if s.type == tuple[str, ...] else float
+        p.add_argument(
+            flag,
+            type=lambda text: tuple(item(v) for v in text.split(",") if v.strip()),
+            default=s.default,
+            help=f"{s.description} (comma-separated).",
+        )
+        return
     if s.type is bool:
         p.add_argument(
             ("--no-" + flag[2:]) if s.default else flag,
@@ -73,12 +92,6 @@ def _parser(figures_only: bool) -> argparse.ArgumentParser:
     p.add_argument("bag", help="demonstration bag directory (MCAP or sqlite3)")
     p.add_argument("--robot", default="", help="URDF/MJCF path or robot name (e.g. ur5e, panda)")
     p.add_argument("--ee-frame", default="", help="end-effector frame of the robot description")
-    p.add_argument(
-        "--joints",
-        default="",
-        help="comma-separated joints to use (default: the "
-        "robot's joints found in the joint states)",
-    )
     if not figures_only:
         p.add_argument("--out", required=True, help="directory for the task bag")
         p.add_argument("--name", default="", help="task name (default: the bag's name)")
@@ -93,10 +106,7 @@ def _parser(figures_only: bool) -> argparse.ArgumentParser:
         required=figures_only,
         help="directory for the segmentation figures (PNG)",
     )
-    p.add_argument("--joint-states-topic", default="/joint_states")
-    p.add_argument("--gripper-topic", default="/gripper_width")
-    p.add_argument("--objects-topic", default="/tracked_objects")
-    for s in (*_SEGMENTATION, *_DMP, *_DEMONSTRATION_LIMITS):
+    for s in (*_SOURCES, *_SEGMENTATION, *_DMP, *_DEMONSTRATION_LIMITS):
         _add_option(p, s)
     return p
 
@@ -107,27 +117,25 @@ def run(argv=None, figures_only: bool = False) -> int:
     params = SegmentationParameters(**{s.name: getattr(args, s.name) for s in _SEGMENTATION})
     dmp = DmpSettings(**{s.name: getattr(args, s.name) for s in _DMP})
     limits = LearningLimits(**{s.name: getattr(args, s.name) for s in _DEMONSTRATION_LIMITS})
+    sources = DemonstrationSources(**{s.name: getattr(args, s.name) for s in _SOURCES})
     out_path = "" if figures_only else os.path.join(args.out, name)
     try:
         if out_path:
             check_task_bag_free(out_path, args.overwrite)  # before the work
         t0 = time.perf_counter()
-        known = None
-        models = {}
+        models, chain = {}, None
         if args.robot:
             model = RobotModel.from_description(args.robot, args.ee_frame)
-            known = set(model.joint_names)
             models[(args.robot, args.ee_frame)] = model
-        joints = [j for j in args.joints.split(",") if j] or None
+            chain = chain_joint_names(model)
         demo = read_demonstration(
             args.bag,
             args.robot,
             args.ee_frame,
-            bags.DemonstrationTopics(
-                args.joint_states_topic, args.gripper_topic, args.objects_topic
-            ),
-            joint_names=joints,
-            known_joints=known,
+            sources,
+            joint_names=chain,
+            robot=builtin_robot(args.robot),
+            log=lambda line: print(f"warning: {line}", file=sys.stderr),
         )
         t1 = time.perf_counter()
         result = learn_task(

@@ -12,7 +12,7 @@ from dmp_lfd.kinematics.robot_model import RobotModel
 from dmp_lfd.learn_cli import run as learn_cli
 from dmp_lfd.learning import synthetic_demos as sd
 from dmp_lfd.learning.parameters import SegmentationParameters
-from dmp_lfd.learning.task_learning import learn_task
+from dmp_lfd.learning.task_learning import chain_joint_names, learn_task
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +32,7 @@ def test_demonstration_bag_round_trip(tmp_path, robot, joint_demo, storage):
     meta = yaml.safe_load(open(os.path.join(path, "metadata.yaml")))["rosbag2_bagfile_information"]
     assert meta["version"] == 9 and meta["storage_identifier"] == storage
     read = read_demonstration(
-        path, robot.description_path, "right_hand", known_joints=set(robot.joint_names)
+        path, robot.description_path, "right_hand", joint_names=chain_joint_names(robot)
     )
     assert read.joint_names == demo.joint_names
     np.testing.assert_allclose(read.t, demo.t, atol=1e-6)

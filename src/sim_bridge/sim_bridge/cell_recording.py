@@ -381,14 +381,22 @@ def _camera_frame(writer: CellBagWriter, poses: dict, width=32, height=24) -> np
     return frame
 
 
-def _gripper_samples(joints, n_arm: int, rate: float, phase: float):
+def _gripper_samples(recorder, info, rate: float, phase: float):
     """The gripper driver's samples: (t, position, velocity) at ``rate`` [Hz] from ``phase`` [s]
-    after the first joint sample, interpolated from the simulator's gripper coordinate."""
-    t = np.array([j[0] for j in joints])
-    q = np.array([j[1][n_arm] for j in joints])
-    dq = np.array([j[2][n_arm] for j in joints])
+    after the first joint sample.
+
+    A real driver reports the motor position, which stops where the fingers meet the object.
+    The simulated 2F-140's driving joint keeps closing into its compliant linkage (0.035 m of
+    opening by its coordinate while the pads hold a 0.064 m can), so the reported joint is the
+    coordinate of the measured pad opening: the catalog's opening table inverted.
+    """
+    t = np.array([w[0] for w in recorder.widths])
+    table = np.asarray(info.gripper_opening_table, dtype=float)
+    order = np.argsort(table[:, 1])
+    q = np.interp([w[1] for w in recorder.widths], table[order, 1], table[order, 0])
     times = np.arange(t[0] + phase, t[-1], 1.0 / rate)
-    return zip(times, np.interp(times, t, q), np.interp(times, t, dq))
+    q_at = np.interp(times, t, q)
+    return zip(times, q_at, np.gradient(q_at, times) if len(times) > 1 else np.zeros(len(times)))
 
 
 def _latest_before(samples, times):
@@ -416,7 +424,8 @@ def write_cell_recording(
         The simulation of the run (robot, joint names).
     recorder : object
         The run's samples, as :func:`sim_bridge.teacher.perform` returns them: ``joints``
-        (t, q, dq, effort) with q over ``sim.joint_names`` and ``objects`` (t, stamp, poses).
+        (t, q, dq, effort) with q over ``sim.joint_names``, ``widths`` (t, pad opening [m]) and
+        ``objects`` (t, stamp, poses).
     storage : {"mcap", "sqlite3"}
     gripper_rate, image_rate : float
         Rates [Hz] of the gripper driver and the camera.
@@ -443,7 +452,7 @@ def write_cell_recording(
         ]
         calls += [
             (t, "/joint_states", bag.gripper_joint_state, (t, q, dq))
-            for t, q, dq in _gripper_samples(recorder.joints, n_arm, gripper_rate, phase=0.007)
+            for t, q, dq in _gripper_samples(recorder, sim.info, gripper_rate, phase=0.007)
         ]
         calls += [(t, "/tf", bag.object_tags, (t, p, s)) for t, s, p in recorder.objects]
         image_times = np.arange(t0 + 0.013, t_end, 1.0 / image_rate)

@@ -57,7 +57,7 @@ __all__ = [
 
 TASKS = ("coke_in_cup", "pouring")
 #: Bag layouts of :attr:`TeacherConfig.recording`.
-RECORDINGS = ("lfd", "cell")
+RECORDINGS = ("lfd", "cell", "both")
 
 #: End-effector axis of the teacher's roll (0 = x, for ``SegmentationParameters.roll_axis``): the
 #: teacher grasps from above, tool z pointing down, so a pour tilts the tool about its x axis.
@@ -85,11 +85,12 @@ class TeacherConfig:
         Position noise [m] of the tracked objects.
     grasp_height : float
         Height [m] of the tool frame above the can's base when grasping.
-    recording : {"lfd", "cell"}
+    recording : {"lfd", "cell", "both"}
         What the bag holds: ``"lfd"`` the project's topics (``/joint_states`` with every joint,
         ``/gripper_width``, ``/tracked_objects``), ``"cell"`` what a real cell records
         (:mod:`sim_bridge.cell_recording`: two ``/joint_states`` publishers, camera tags on
-        ``/tf``, ``/tf_static``, ``/rosout``, an image and a service-event topic).
+        ``/tf``, ``/tf_static``, ``/rosout``, an image and a service-event topic); ``"both"``
+        records one run into both, the cell bag beside the other with the suffix ``_cell``.
     """
 
     def __init__(self, **kwargs):
@@ -322,7 +323,7 @@ def record_demonstration(task: str, seed: int, out_dir: str, config: TeacherConf
     ground_truth : dict
         ``events``: list of {kind, object, t, t_end} with times [s] from the first joint-state
         sample; ``success``, ``task``, ``seed``, ``robot``, ``speed``, ``initial_objects``,
-        ``final_objects``, ``duration``.
+        ``final_objects``, ``duration``; ``cell_bag`` (its directory name) with ``"both"``.
     """
     config = config or TeacherConfig()
     if config.recording not in RECORDINGS:
@@ -334,9 +335,12 @@ def record_demonstration(task: str, seed: int, out_dir: str, config: TeacherConf
     if os.path.exists(bag_path):
         shutil.rmtree(bag_path)
     t0 = rec.joints[0][0]
-    if config.recording == "cell":
-        write_cell_recording(bag_path, sim, rec)
-    else:
+    cell_path = bag_path + "_cell" if config.recording == "both" else bag_path
+    if config.recording in ("cell", "both"):
+        if os.path.exists(cell_path):
+            shutil.rmtree(cell_path)
+        write_cell_recording(cell_path, sim, rec)
+    if config.recording in ("lfd", "both"):
         _write_lfd_bag(bag_path, sim, rec)
 
     def rel(t):
@@ -368,6 +372,8 @@ def record_demonstration(task: str, seed: int, out_dir: str, config: TeacherConf
         final_objects=_poses_json(sim.object_poses()),
         quaternion_order="wxyz",
     )
+    if config.recording == "both":
+        ground_truth["cell_bag"] = os.path.basename(cell_path)
     with open(bag_path + ".json", "w") as handle:
         json.dump(ground_truth, handle, indent=2)
     return bag_path, ground_truth
@@ -435,7 +441,8 @@ def main(argv=None) -> int:
         help=(
             "lfd: the project's /joint_states, /gripper_width, /tracked_objects (default); "
             "cell: what a real cell records (finger_joint on a second /joint_states publisher, "
-            "camera tags on /tf, /tf_static, /rosout, an image and a service-event topic)"
+            "camera tags on /tf, /tf_static, /rosout, an image and a service-event topic); "
+            "both: one run into both bags (the cell bag with the suffix _cell)"
         ),
     )
     args = parser.parse_args(argv)

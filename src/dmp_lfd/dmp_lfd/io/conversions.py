@@ -14,12 +14,14 @@ the whole ROS-free core, is **wxyz**. The conversion happens in :func:`wxyz_from
 from __future__ import annotations
 
 import array
+import dataclasses
 import importlib
 
 import numpy as np
 
 from dmp_core import quaternion_wxyz_from_xyzw, quaternion_xyzw_from_wxyz
 from dmp_lfd.errors import ErrorCode, LearningError
+from dmp_lfd.io.sources import DemonstrationSources
 from dmp_lfd.learning.demonstration import Demonstration
 from dmp_lfd.learning.parameters import SegmentationParameters
 from dmp_lfd.learning.segmentation import EventKind, GripperAction
@@ -42,6 +44,7 @@ __all__ = [
     "arrays_from_poses",
     "parameters_msg_from_parameters",
     "parameters_from_msg",
+    "sources_from_msg",
     "time_from_seconds",
     "seconds_from_time",
     "stamp_fields_from_seconds",
@@ -359,6 +362,24 @@ def parameters_from_msg(msg) -> SegmentationParameters:
         put_back_reference=bool(getattr(msg, "put_back_reference", d.put_back_reference)),
         put_back_radius=float(getattr(msg, "put_back_radius", d.put_back_radius)),
     )
+
+
+def sources_from_msg(msg, defaults: DemonstrationSources) -> DemonstrationSources:
+    """``lfd_msgs/msg/DemonstrationSources`` over ``defaults``: every empty string or list of the
+    message keeps the default; ``gripper_scale`` and ``gripper_offset`` are the message's when it
+    names a ``gripper_mapping``."""
+    given = {}
+    for name in (f.name for f in dataclasses.fields(DemonstrationSources)):
+        value = getattr(msg, name)
+        if isinstance(value, str) and value:
+            given[name] = value
+        elif not isinstance(value, (str, float, int)) and len(value):
+            given[name] = tuple(str(v) for v in value)
+    if msg.gripper_mapping:
+        given.update(
+            gripper_scale=float(msg.gripper_scale), gripper_offset=float(msg.gripper_offset)
+        )
+    return dataclasses.replace(defaults, **given)
 
 
 # -- DMP ------------------------------------------------------------------------------------------

@@ -41,17 +41,22 @@ OBJECT_SOURCES = ("tracked_objects", "tf", "pose_stamped")
 GRIPPER_MAPPINGS = ("auto", "robotiq_2f140", "panda_hand", "linear")
 
 
+def _spec(*args, **kwargs) -> dict:
+    """A source setting's spec: a node reads it at each request (not read-only)."""
+    return spec(*args, read_only=False, **kwargs)
+
+
 @dataclass
 class DemonstrationSources:
     """The topics of a demonstration bag and how they become a demonstration."""
 
     joint_states_topic: str = field(
         default="/joint_states",
-        metadata=spec("sensor_msgs/JointState topic of the arm (any number of publishers)"),
+        metadata=_spec("sensor_msgs/JointState topic of the arm (any number of publishers)"),
     )
     arm_joints: tuple = field(
         default=(),
-        metadata=spec(
+        metadata=_spec(
             "Arm joints to learn, in order; empty: the robot description's chain to the "
             "end-effector frame",
             type=tuple[str, ...],
@@ -59,21 +64,21 @@ class DemonstrationSources:
     )
     gripper_topic: str = field(
         default="/gripper_width",
-        metadata=spec(
+        metadata=_spec(
             "Gripper opening topic (a one-joint sensor_msgs/JointState, position in m); "
             "unused when gripper_joint is set"
         ),
     )
     gripper_joint: str = field(
         default="",
-        metadata=spec(
+        metadata=_spec(
             "A joint in the joint states that measures the gripper (e.g. finger_joint); "
             "empty: use gripper_topic"
         ),
     )
     gripper_mapping: str = field(
         default="auto",
-        metadata=spec(
+        metadata=_spec(
             "How gripper_joint becomes an opening: a built-in gripper, auto (the built-in "
             "gripper of that joint), or linear (gripper_scale * q + gripper_offset)",
             choices=GRIPPER_MAPPINGS,
@@ -81,29 +86,29 @@ class DemonstrationSources:
     )
     gripper_scale: float = field(
         default=1.0,
-        metadata=spec("a of the linear gripper mapping (opening per joint unit)", "1", -100, 100),
+        metadata=_spec("a of the linear gripper mapping (opening per joint unit)", "1", -100, 100),
     )
     gripper_offset: float = field(
-        default=0.0, metadata=spec("b of the linear gripper mapping", "m", -10.0, 10.0)
+        default=0.0, metadata=_spec("b of the linear gripper mapping", "m", -10.0, 10.0)
     )
     objects_source: str = field(
         default="tracked_objects",
-        metadata=spec("How the objects were recorded", choices=OBJECT_SOURCES),
+        metadata=_spec("How the objects were recorded", choices=OBJECT_SOURCES),
     )
     objects_topic: str = field(
         default="/tracked_objects",
-        metadata=spec("lfd_msgs/TrackedObjects topic (objects_source tracked_objects)"),
+        metadata=_spec("lfd_msgs/TrackedObjects topic (objects_source tracked_objects)"),
     )
     object_frames: tuple = field(
         default=(),
-        metadata=spec(
+        metadata=_spec(
             "objects_source tf: the objects as name=frame (or a frame, named by itself)",
             type=tuple[str, ...],
         ),
     )
     object_topics: tuple = field(
         default=(),
-        metadata=spec(
+        metadata=_spec(
             "objects_source pose_stamped: the objects as name=topic (or a topic, named by its "
             "last part)",
             type=tuple[str, ...],
@@ -111,14 +116,14 @@ class DemonstrationSources:
     )
     base_frame: str = field(
         default="",
-        metadata=spec(
+        metadata=_spec(
             "Frame the object poses are expressed in; empty: the frame of the recorded poses "
             "(tracked_objects, pose_stamped) or the root of the tf tree (tf)"
         ),
     )
-    tf_topic: str = field(default="/tf", metadata=spec("tf2_msgs/TFMessage topic"))
+    tf_topic: str = field(default="/tf", metadata=_spec("tf2_msgs/TFMessage topic"))
     tf_static_topic: str = field(
-        default="/tf_static", metadata=spec("tf2_msgs/TFMessage topic of the static transforms")
+        default="/tf_static", metadata=_spec("tf2_msgs/TFMessage topic of the static transforms")
     )
 
 

@@ -44,6 +44,7 @@ __all__ = [
     "validate_task_name",
     "check_task_bag_free",
     "chain_joint_names",
+    "robot_model",
     "end_effector_path",
     "MIN_SEGMENT_SAMPLES",
 ]
@@ -173,6 +174,39 @@ ROBOT_MODEL_CACHE_SIZE = 8
 FK_CHUNK_VALUES = 1 << 22
 
 
+def robot_model(
+    description: str,
+    end_effector_frame: str,
+    robot_models: dict | None = None,
+    limits: LearningLimits | None = None,
+) -> RobotModel:
+    """The robot model of ``description``, loaded within ``limits`` (``model_directories``,
+    ``max_description_size``, ``max_description_joints``) and cached in ``robot_models`` by
+    ``(description, frame)``, at most :data:`ROBOT_MODEL_CACHE_SIZE`.
+
+    Raises
+    ------
+    RobotModelError
+        The description cannot be loaded, is not allowed, or is too large.
+    """
+    limits = limits or LearningLimits()
+    key = (description, end_effector_frame)
+    model = robot_models.get(key) if robot_models is not None else None
+    if model is None:
+        model = RobotModel.from_description(
+            description,
+            end_effector_frame,
+            limits.model_directories,
+            limits.max_description_size,
+            limits.max_description_joints,
+        )
+        if robot_models is not None:
+            while len(robot_models) >= ROBOT_MODEL_CACHE_SIZE:
+                del robot_models[next(iter(robot_models))]
+            robot_models[key] = model
+    return model
+
+
 def end_effector_path(
     demo: Demonstration, robot_models: dict | None = None, limits: LearningLimits | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -192,21 +226,7 @@ def end_effector_path(
     """
     if demo.has_poses:
         return np.asarray(demo.positions, float), np.asarray(demo.quaternions, float)
-    limits = limits or LearningLimits()
-    key = (demo.robot_description, demo.end_effector_frame)
-    model = robot_models.get(key) if robot_models is not None else None
-    if model is None:
-        model = RobotModel.from_description(
-            demo.robot_description,
-            demo.end_effector_frame,
-            limits.model_directories,
-            limits.max_description_size,
-            limits.max_description_joints,
-        )
-        if robot_models is not None:
-            while len(robot_models) >= ROBOT_MODEL_CACHE_SIZE:
-                del robot_models[next(iter(robot_models))]
-            robot_models[key] = model
+    model = robot_model(demo.robot_description, demo.end_effector_frame, robot_models, limits)
     model.configuration_indices(demo.joint_names)  # UNKNOWN_JOINT before MISSING_JOINT
     given = set(demo.joint_names)
     missing = [j for j in chain_joint_names(model) if j not in given]

@@ -128,10 +128,11 @@ class LfdClient:
         Parameters
         ----------
         demonstration : lfd_msgs.msg.LfDDemonstration or str
-            A message, or the path of a recorded demonstration bag (read with
-            :func:`dmp_lfd.io.demonstration_reader.read_demonstration`).
+            A message, or the path of a recorded demonstration bag on the node's machine (sent
+            as ``demonstration_bag_path``; the node reads it with its source parameters).
         robot_description, end_effector_frame, joint_names
-            For a bag: the demonstrating robot, its frame and the arm joints to keep.
+            For a bag: the demonstrating robot (empty: the node's ``robot_description``), its
+            frame and the arm joints to keep (default: the chain to the frame).
         overwrite : bool
             With ``save``: replace a task bag of the same name (otherwise the service answers
             ``TASK_EXISTS``).
@@ -143,20 +144,14 @@ class LfdClient:
         TimeoutError
             No answer within ``timeout`` [s].
         """
-        if isinstance(demonstration, str):
-            from dmp_lfd.io.conversions import RclpyTypes, demonstration_msg_from_demonstration
-            from dmp_lfd.io.demonstration_reader import read_demonstration
-
-            if joint_names is None and robot_description:
-                from dmp_lfd.ros.cartesian_controller_node import default_joint_names
-
-                joint_names = default_joint_names(robot_description) or None
-            demo = read_demonstration(
-                demonstration, robot_description, end_effector_frame, joint_names=joint_names
-            )
-            demonstration = demonstration_msg_from_demonstration(demo, RclpyTypes())
         request = LearnDMPLfD.Request()
-        request.demonstration = demonstration
+        if isinstance(demonstration, str):
+            request.demonstration_bag_path = demonstration
+            request.robot_description = robot_description
+            request.end_effector_frame = end_effector_frame if robot_description else ""
+            request.sources.arm_joints = list(joint_names or [])
+        else:
+            request.demonstration = demonstration
         request.task_name = task_name
         request.save = bool(save)
         request.overwrite = bool(overwrite)

@@ -1,22 +1,31 @@
 """The ``learn_dmp_lfd`` node: the ``/learn_dmp_lfd`` service (``lfd_msgs/srv/LearnDMPLfD``).
 
-A thin adapter (thesis section 4.1.2, ``learn_dmp_lfd_srv``): the request's demonstration becomes
-numpy (:mod:`dmp_lfd.io.conversions`), :func:`dmp_lfd.learning.task_learning.learn_task` learns the
-task, and the task goes back in the response and, when asked, into a rosbag2 bag (MCAP) in the
-``output_directory`` parameter (an existing bag only with ``overwrite``). Bad input gets
-``success = false``, an error code and a message naming the problem; the node keeps serving.
+A thin adapter (thesis section 4.1.2, ``learn_dmp_lfd_srv``): the request's demonstration, given
+inline (``demonstration``, made numpy by :mod:`dmp_lfd.io.conversions`) or as a recorded bag on
+the node's machine (``demonstration_bag_path``, read by
+:func:`dmp_lfd.io.demonstration_reader.read_demonstration` with the request's ``sources`` over the
+node's source parameters), is learned by :func:`dmp_lfd.learning.task_learning.learn_task`; the
+task goes back in the response (unless ``omit_task`` with ``save``) and, when asked, into a
+rosbag2 bag (MCAP) in the ``output_directory`` parameter (an existing bag only with
+``overwrite``). Bad input gets ``success = false``, an error code and a message naming the
+problem; the node keeps serving.
 
 Parameters (:func:`dmp_lfd.ros.parameters.declare_settings` of the settings dataclasses): every
 entry of thesis Table 4.1 (:class:`~dmp_lfd.learning.parameters.SegmentationParameters`, read at
 each request, so ``ros2 param set`` applies to the next one), ``roll_axis``,
 ``put_back_reference``, ``n_basis``, ``formulation``
-(:class:`~dmp_lfd.learning.parameters.DmpSettings`), ``output_directory``; and, read-only (a
+(:class:`~dmp_lfd.learning.parameters.DmpSettings`), the demonstration sources of
+:class:`~dmp_lfd.io.sources.DemonstrationSources` (``joint_states_topic``, ``gripper_joint``,
+``objects_source``, ...), ``output_directory``, and ``robot_description`` and
+``end_effector_frame`` for bag requests that name none; and, read-only (a
 client able to change them could lift them), the request limits of
 :class:`~dmp_lfd.learning.parameters.LearningLimits` (``max_samples``, ``max_message_samples``,
 ``min_sample_spacing``, ``max_duration``, ``max_joints``, ``max_objects``,
 ``max_gripper_width``, ``max_description_size``, ``max_description_joints``) and
 ``model_directories``, the only directories a ``robot_description`` file may be read from
-(default none: built-in robot names and URDF/MJCF text only).
+(default none: built-in robot names and URDF/MJCF text only), ``demonstration_directories``, the
+only directories a ``demonstration_bag_path`` may be in (default the home directory), and
+``max_bag_size``.
 """
 
 from __future__ import annotations
@@ -29,10 +38,24 @@ from rclpy.node import Node
 
 from dmp_lfd.errors import ErrorCode, LearningError
 from dmp_lfd.io import bags
-from dmp_lfd.io.conversions import RclpyTypes, demonstration_from_msg, task_msg_from_task
+from dmp_lfd.io.conversions import (
+    RclpyTypes,
+    demonstration_from_msg,
+    sources_from_msg,
+    task_msg_from_task,
+)
+from dmp_lfd.io.demonstration_reader import read_demonstration
+from dmp_lfd.io.sources import DemonstrationSources
+from dmp_lfd.kinematics.robots import builtin_robot
 from dmp_lfd.learning.demonstration import check_sizes
 from dmp_lfd.learning.parameters import DmpSettings, LearningLimits, SegmentationParameters
-from dmp_lfd.learning.task_learning import check_task_bag_free, learn_task, validate_task_name
+from dmp_lfd.learning.task_learning import (
+    chain_joint_names,
+    check_task_bag_free,
+    learn_task,
+    robot_model,
+    validate_task_name,
+)
 from dmp_lfd.ros.parameters import declare_settings, read_settings
 from dmp_lfd.ros.run import run_node
 from dmp_lfd.settings import spec
@@ -52,6 +75,29 @@ class LearnNodeSettings:
             "Directory the task bags are saved in (created when needed)", read_only=False
         ),
     )
+    robot_description: str = field(
+        default="",
+        metadata=spec(
+            "Robot of bag requests that name none: a built-in name, URDF/MJCF text or a file "
+            "under model_directories",
+            read_only=False,
+        ),
+    )
+    end_effector_frame: str = field(
+        default="tcp",
+        metadata=spec("End-effector frame of bag requests that name no robot", read_only=False),
+    )
+    demonstration_directories: tuple = field(
+        default=("~",),
+        metadata=spec(
+            "Directories a demonstration_bag_path may be in (links and '..' resolved)",
+            type=tuple[str, ...],
+        ),
+    )
+    max_bag_size: int = field(
+        default=4_000_000_000,
+        metadata=spec("Largest demonstration bag read (all its files)", "bytes", 1, 10**12),
+    )
     model_directories: tuple | None = field(
         default=None,
         metadata=spec(
@@ -63,7 +109,7 @@ class LearnNodeSettings:
 
 
 #: The settings read at each request (their parameters are not read-only).
-PER_REQUEST_SETTINGS = (SegmentationParameters, DmpSettings)
+PER_REQUEST_SETTINGS = (SegmentationParameters, DmpSettings, DemonstrationSources)
 
 
 class LearnNode(Node):
@@ -82,53 +128,34 @@ class LearnNode(Node):
         self._service = self.create_service(LearnDMPLfD, SERVICE_NAME, self._on_learn)
         self.get_logger().info(f"serving /{SERVICE_NAME}")
 
-    def _settings(self) -> tuple[SegmentationParameters, DmpSettings, LearningLimits, Path]:
-        """The parameters now: segmentation, DMP settings, limits, output directory."""
+    def _settings(self):
+        """The parameters now: segmentation, DMP settings, sources, and the node's own."""
         try:
-            params, dmp = (read_settings(self, settings) for settings in PER_REQUEST_SETTINGS)
+            per_request = [read_settings(self, settings) for settings in PER_REQUEST_SETTINGS]
+            own = read_settings(self, LearnNodeSettings)
         except ValueError as exc:
             raise LearningError(ErrorCode.INVALID_PARAMETERS, f"parameter {exc}") from exc
-        own = read_settings(self, LearnNodeSettings)
-        return params, dmp, self._limits, Path(os.path.expanduser(own.output_directory))
+        return (*per_request, own)
 
     def _on_learn(self, request, response):
         try:
-            params, dmp, limits, out_dir = self._settings()
-            msg = request.demonstration
-            n_joints = len(msg.joint_trajectory.joint_names)
-            per_sample = max(len(msg.joint_trajectory.points), len(msg.end_effector_poses))
-            check_sizes(  # before converting a huge message
-                max(
-                    per_sample,
-                    len(msg.sample_times),
-                    len(msg.gripper_width),
-                    -(-len(msg.joint_positions) // max(n_joints, 1)),
-                ),
-                n_joints,
-                len(msg.objects),
-                limits,
-                n_message_samples=per_sample,
-            )
+            params, dmp, sources, own = self._settings()
+            out_dir = Path(os.path.expanduser(own.output_directory))
             name = request.task_name or ("" if request.save else "task")
             if request.save:
                 bag_path = _bag_path(out_dir, name)
                 check_task_bag_free(bag_path, request.overwrite)  # before learning
-            demo = demonstration_from_msg(msg, source="service request")
+            if request.demonstration_bag_path:
+                demo = self._demonstration_from_bag(request, sources, own)
+            else:
+                demo = self._demonstration_from_msg(request.demonstration)
             result = learn_task(
-                demo, name, params, dmp, robot_models=self._robot_models, limits=limits
+                demo, name, params, dmp, robot_models=self._robot_models, limits=self._limits
             )
-            response.task = task_msg_from_task(result.task, self._types)
+            if not (request.save and request.omit_task):
+                response.task = task_msg_from_task(result.task, self._types)
             if request.save:
-                try:
-                    out_dir.mkdir(parents=True, exist_ok=True)
-                    response.bag_path = bags.write_task(
-                        result.task, bag_path, overwrite=request.overwrite
-                    )
-                except FileExistsError as exc:  # appeared while learning, or not a bag
-                    code = ErrorCode.SAVE_FAILED if request.overwrite else ErrorCode.TASK_EXISTS
-                    raise LearningError(code, f"saving to {bag_path}: {exc}")
-                except OSError as exc:
-                    raise LearningError(ErrorCode.SAVE_FAILED, f"saving to {bag_path}: {exc}")
+                response.bag_path = _save(result.task, bag_path, out_dir, request.overwrite)
             response.success = True
             response.error_code = int(ErrorCode.SUCCESS)
             response.error_msg = ""
@@ -147,6 +174,115 @@ class LearnNode(Node):
             response.error_msg = f"{type(exc).__name__}: {exc}"
             self.get_logger().error(f"learn request failed: {response.error_msg}")
         return response
+
+    def _demonstration_from_msg(self, msg):
+        """The inline demonstration, its sizes checked before converting a huge message."""
+        n_joints = len(msg.joint_trajectory.joint_names)
+        per_sample = max(len(msg.joint_trajectory.points), len(msg.end_effector_poses))
+        check_sizes(
+            max(
+                per_sample,
+                len(msg.sample_times),
+                len(msg.gripper_width),
+                -(-len(msg.joint_positions) // max(n_joints, 1)),
+            ),
+            n_joints,
+            len(msg.objects),
+            self._limits,
+            n_message_samples=per_sample,
+        )
+        return demonstration_from_msg(msg, source="service request")
+
+    def _demonstration_from_bag(self, request, sources, own):
+        """The demonstration of ``request.demonstration_bag_path``, read with the request's
+        sources over the node's."""
+        if _has_inline_demonstration(request.demonstration):
+            raise LearningError(
+                ErrorCode.INVALID_SOURCES,
+                "give either demonstration or demonstration_bag_path, not both",
+            )
+        path = _allowed_bag(
+            request.demonstration_bag_path, own.demonstration_directories, own.max_bag_size
+        )
+        sources = sources_from_msg(request.sources, sources)
+        robot = request.robot_description or own.robot_description
+        frame = request.end_effector_frame or (own.end_effector_frame if robot else "")
+        if not robot:
+            raise LearningError(
+                ErrorCode.INVALID_ROBOT_DESCRIPTION,
+                "a bag request needs a robot: set robot_description in the request or the "
+                "node's robot_description parameter",
+            )
+        model = robot_model(robot, frame, self._robot_models, self._limits)
+        logger = self.get_logger()
+        return read_demonstration(
+            path,
+            robot,
+            frame,
+            sources,
+            joint_names=chain_joint_names(model),
+            robot=builtin_robot(robot),
+            log=logger.warning,
+        )
+
+
+def _has_inline_demonstration(msg) -> bool:
+    """Whether the request's ``demonstration`` message carries any sample or object."""
+    return bool(
+        msg.joint_trajectory.points
+        or len(msg.sample_times)
+        or len(msg.joint_positions)
+        or msg.end_effector_poses
+        or len(msg.gripper_width)
+        or msg.objects
+    )
+
+
+def _allowed_bag(path: str, directories, max_size: int) -> str:
+    """The real path of ``path`` if it is under one of ``directories`` and small enough.
+
+    Outside every directory the message is the same whether the path exists or not, so the
+    service cannot probe for files; inside, a missing path is ``BAG_NOT_FOUND``.
+    """
+    roots = [os.path.realpath(os.path.expanduser(d)) for d in directories if d]
+    real = os.path.realpath(os.path.expanduser(path))
+    if not any(os.path.commonpath([real, root]) == root for root in roots):
+        raise LearningError(
+            ErrorCode.BAG_NOT_FOUND,
+            f"demonstration_bag_path is not under demonstration_directories {roots}",
+        )
+    if not os.path.exists(real):
+        raise LearningError(ErrorCode.BAG_NOT_FOUND, f"{path}: no such file or directory")
+    if not (os.path.isdir(real) or os.path.isfile(real)):  # no FIFO or device to block on
+        raise LearningError(ErrorCode.BAG_UNREADABLE, f"{path}: not a bag directory or file")
+    files = (
+        [real]
+        if os.path.isfile(real)
+        else [
+            os.path.join(real, f)
+            for f in os.listdir(real)
+            if os.path.isfile(os.path.join(real, f))
+        ]
+    )
+    size = sum(os.path.getsize(f) for f in files)
+    if size > max_size:
+        raise LearningError(
+            ErrorCode.DEMONSTRATION_TOO_LARGE,
+            f"{path}: {size} bytes, more than the node's max_bag_size {max_size}",
+        )
+    return real
+
+
+def _save(task, bag_path: Path, out_dir: Path, overwrite: bool) -> str:
+    """Write the task bag; ``TASK_EXISTS`` / ``SAVE_FAILED`` when that fails."""
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        return bags.write_task(task, bag_path, overwrite=overwrite)
+    except FileExistsError as exc:  # appeared while learning, or not a bag
+        code = ErrorCode.SAVE_FAILED if overwrite else ErrorCode.TASK_EXISTS
+        raise LearningError(code, f"saving to {bag_path}: {exc}")
+    except OSError as exc:
+        raise LearningError(ErrorCode.SAVE_FAILED, f"saving to {bag_path}: {exc}")
 
 
 def _bag_path(out_dir: Path, name: str) -> Path:
