@@ -49,6 +49,44 @@ def _same_task(a, b, tolerance=0.020):
         assert abs(x.end_time - y.end_time) <= tolerance, (x.end_time, y.end_time)
 
 
+def _refusals(bag, tmp_path):
+    """(request YAML, code, words of the message) of bad bag requests."""
+    refusals = [
+        (
+            f"{{demonstration_bag_path: {tmp_path}/nowhere, task_name: a}}",
+            R.BAG_NOT_FOUND,
+            "no such",
+        ),
+        (
+            "{demonstration_bag_path: /etc, task_name: a}",
+            R.BAG_NOT_FOUND,
+            "demonstration_directories",
+        ),
+        (
+            f"{{demonstration_bag_path: {bag}, task_name: a, "
+            "sources: {objects_topic: /apriltag/detections}}",
+            R.MISSING_TOPICS,
+            "/apriltag/detections",
+        ),
+        (
+            f"{{demonstration_bag_path: {bag}, task_name: a, sources: {{objects_source: tf}}}}",
+            R.INVALID_SOURCES,
+            "object_frames",
+        ),
+        (
+            f"{{demonstration_bag_path: {bag}, task_name: a, "
+            "demonstration: {gripper_width: [0.1, 0.1]}}",
+            R.INVALID_SOURCES,
+            "not both",
+        ),
+    ]
+    (tmp_path / "empty").mkdir()
+    refusals.append(
+        (f"{{demonstration_bag_path: {tmp_path}/empty, task_name: a}}", R.BAG_NOT_FOUND, "empty")
+    )
+    return refusals
+
+
 def test_the_readme_one_line_call_learns_a_recorded_bag(
     ros_node, start_process, tmp_path, recorded
 ):
@@ -85,40 +123,7 @@ def test_the_readme_one_line_call_learns_a_recorded_bag(
     grasp = next(e["t"] for e in truth["events"] if e["kind"] == "grasp")
     assert min(abs(s.end_time - grasp) for s in saved.segments) < 0.1
 
-    refusals = [
-        (
-            f"{{demonstration_bag_path: {tmp_path}/nowhere, task_name: a}}",
-            R.BAG_NOT_FOUND,
-            "no such",
-        ),
-        (
-            "{demonstration_bag_path: /etc, task_name: a}",
-            R.BAG_NOT_FOUND,
-            "demonstration_directories",
-        ),
-        (
-            f"{{demonstration_bag_path: {bag}, task_name: a, "
-            "sources: {objects_topic: /apriltag/detections}}",
-            R.MISSING_TOPICS,
-            "/apriltag/detections",
-        ),
-        (
-            f"{{demonstration_bag_path: {bag}, task_name: a, sources: {{objects_source: tf}}}}",
-            R.INVALID_SOURCES,
-            "object_frames",
-        ),
-        (
-            f"{{demonstration_bag_path: {bag}, task_name: a, "
-            "demonstration: {gripper_width: [0.1, 0.1]}}",
-            R.INVALID_SOURCES,
-            "not both",
-        ),
-    ]
-    (tmp_path / "empty").mkdir()
-    refusals.append(
-        (f"{{demonstration_bag_path: {tmp_path}/empty, task_name: a}}", R.BAG_NOT_FOUND, "empty")
-    )
-    for text, code, words in refusals:
+    for text, code, words in _refusals(bag, tmp_path):
         response = _call(ros_node, client, text)
         assert not response.success and response.error_code == code, (text, response.error_msg)
         assert words in response.error_msg, (text, response.error_msg)
