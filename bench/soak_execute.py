@@ -156,8 +156,8 @@ def start_graph(args, task_dir: str) -> dict:
     controller, execute = start_pipeline(
         {
             "use_sim_time": True,
-            "symmetric_objects": ["can", "cup"],
-            "task_directories": [task_dir],
+            "execute_dmp_lfd:symmetric_objects": ["can", "cup"],
+            "execute_dmp_lfd:task_directories": [task_dir],
             **{f"execute_dmp_lfd:{name}": float(value) for name, value in args.execute_parameter},
         },
         flags=["--no-learn"],

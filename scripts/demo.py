@@ -25,6 +25,8 @@ from dmp_lfd.ros.ros_isolation import isolate_ros_environment
 isolate_ros_environment()
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+#: The name of dmp_lfd.ros.execute_node's node, for its parameters in the pipeline's.
+EXECUTE_NODE = "execute_dmp_lfd"
 
 
 def parse_args(argv=None):
@@ -77,7 +79,7 @@ def main(argv=None) -> int:
         if args.task == "coke_in_cup"
         else SceneConfig(can_position=(0.45, -0.12), cup_position=(0.42, 0.14))
     )
-    procs = _start_graph(scene, args.real_time_factor, logs)
+    procs = _start_graph(scene, args.real_time_factor, logs, os.path.dirname(bag))
     rclpy.init()
     client = None
     states = []
@@ -113,8 +115,9 @@ def main(argv=None) -> int:
         stop_processes(procs)
 
 
-def _start_graph(scene, real_time_factor: float, logs: str) -> list:
-    """sim_node (Panda), track_object and the pipeline as processes, logging under ``logs``."""
+def _start_graph(scene, real_time_factor: float, logs: str, demos: str) -> list:
+    """sim_node (Panda), track_object and the pipeline as processes, logging under ``logs``; the
+    learning node reads demonstration bags from ``demos``."""
     from dmp_lfd.ros.learn_node import NODE_NAME as LEARN_NODE
     from dmp_lfd.ros.pipeline import ros_args, start_pipeline
     from dmp_lfd.ros.processes import start_process
@@ -142,15 +145,16 @@ def _start_graph(scene, real_time_factor: float, logs: str) -> list:
                 sys.executable,
                 "-m",
                 "sim_bridge.track_object_node",
-                *ros_args({"use_sim_time": True, "noise": 0.001}),
+                *ros_args({"use_sim_time": True, "noise_std": 0.001}),
             ],
             os.path.join(logs, "track_object.log"),
         ),
         *start_pipeline(
-            {
+            {  # every node process gets these: a parameter of one node is named with its node
                 "use_sim_time": True,
-                "symmetric_objects": ["can", "cup"],
+                f"{EXECUTE_NODE}:symmetric_objects": ["can", "cup"],
                 f"{LEARN_NODE}:roll_axis": ROLL_AXIS,
+                f"{LEARN_NODE}:demonstration_directories": [demos],
             },
             log_path=os.path.join(logs, "pipeline.log"),
         ),

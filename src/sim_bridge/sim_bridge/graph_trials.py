@@ -103,8 +103,8 @@ class GraphTrials:
                 {
                     "use_sim_time": True,
                     "robot_description": robot,
-                    "symmetric_objects": ["can", "cup"],
-                    "task_directories": [task_directory],
+                    "execute_dmp_lfd:symmetric_objects": ["can", "cup"],
+                    "execute_dmp_lfd:task_directories": [task_directory],
                 },
                 flags=["--no-learn"],
                 log_path=log,

@@ -100,7 +100,8 @@ def start_pipeline(
 ) -> list[subprocess.Popen]:
     """Start the pipeline's nodes as subprocesses, one process a node; returns them.
 
-    ``parameters`` go to every node (``"node:name"`` keys to one), ``flags`` as for
+    ``parameters`` go to every node (``"node:name"`` keys to one; a node refuses a parameter
+    it does not declare, so name the node of any that not all declare), ``flags`` as for
     :func:`main` leave nodes out, and each node logs to ``log_path`` + ``.learn``,
     ``.controller`` or ``.execute``. One process a node, because in one Python process the
     500 Hz control timer, the controller's IK and a learning request share one interpreter lock:
