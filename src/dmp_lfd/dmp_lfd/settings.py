@@ -1,12 +1,15 @@
 """The parameter schema: each settings field says what it is, in one place.
 
 A field of a settings dataclass carries its :class:`Spec` (description, unit, range, choices,
-read-only-ness) in its metadata, made by :func:`spec`::
+read-only-ness) in its metadata, made by :func:`spec`; :func:`setting` declares such a field in
+one call (default first, then the arguments of :func:`spec`)::
 
     @dataclass
-    class LoopSettings:
-        control_rate: float = field(default=500.0, metadata=spec(
-            "DMP steps per second on the node's clock", "Hz", 10.0, 2000.0))
+    class ExecutionSettings:
+        goal_update_position: float = setting(0.001, "Goal change passed to the DMP", "m", 0, 0.1)
+        symmetric_objects: tuple = setting((), "Objects symmetric about z", type=tuple[str, ...])
+
+where the first is ``field(default=0.001, metadata=spec("Goal change ...", "m", 0, 0.1))``.
 
 :func:`specs` lists a dataclass's specs in field order, :func:`validate` checks an instance
 against them. The same specs are the nodes' ROS parameters (:mod:`dmp_lfd.ros.parameters`
@@ -42,7 +45,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["Spec", "spec", "same_as", "specs", "spec_of", "validate", "SPEC_TYPES"]
+__all__ = ["Spec", "spec", "setting", "same_as", "specs", "spec_of", "validate", "SPEC_TYPES"]
 
 _KEY = "dmp_lfd.settings.spec"
 
@@ -171,7 +174,8 @@ def spec(
     none: float | None = None,
     type=None,
 ) -> dict:
-    """The metadata of a settings field: ``field(default=..., metadata=spec(...))``.
+    """The metadata of a settings field: ``field(default=..., metadata=spec(...))``, which
+    :func:`setting` writes in one call.
 
     Parameters
     ----------
@@ -214,6 +218,46 @@ def spec(
             none,
         )
     }
+
+
+def setting(
+    default: Any,
+    description: str,
+    unit: str = "",
+    low: float | None = None,
+    high: float | None = None,
+    **spec_options,
+):
+    """A dataclass field with a default and a spec: the one way a settings field is declared.
+
+    ``setting(default, description, ...)`` is ``field(default=default,
+    metadata=spec(description, unit, low, high, **spec_options))``.
+
+    Parameters
+    ----------
+    default : object
+        The field's default: an immutable value (a number, string, tuple or None).
+    description, unit, low, high
+        As in :func:`spec`.
+    **spec_options
+        ``choices``, ``read_only``, ``none``, ``type`` of :func:`spec`.
+
+    Returns
+    -------
+    dataclasses.Field
+        The field, to assign to an annotated class attribute of a dataclass.
+
+    Examples
+    --------
+    >>> @dataclass
+    ... class Gains:
+    ...     stiffness: float = setting(100.0, "Goal spring constant", "1/s^2", 0.0, 1e4)
+    >>> spec_of(Gains, "stiffness").text
+    'Goal spring constant [1/s^2]'
+    """
+    return dataclasses.field(
+        default=default, metadata=spec(description, unit, low, high, **spec_options)
+    )
 
 
 def same_as(settings, name: str) -> dict:

@@ -27,7 +27,7 @@ from __future__ import annotations
 import functools
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
@@ -42,7 +42,7 @@ from dmp_lfd.kinematics.robots import ROBOTS
 from dmp_lfd.ros.parameters import declare_settings
 from dmp_lfd.ros.run import run_node
 from dmp_lfd.ros.wait_loop import WaitLoop, loop_node
-from dmp_lfd.settings import spec
+from dmp_lfd.settings import setting
 from lfd_msgs.msg import SceneObject, TrackedObjects
 from lfd_msgs.srv import MoveObject, ResetScene
 
@@ -62,54 +62,41 @@ MAX_LAG = 0.25  # [s] of wall time behind which the backlog is dropped (times th
 class SimNodeSettings:
     """The parameters of ``sim_node`` (see the module docstring)."""
 
-    robot: str = field(
-        default="panda",
-        metadata=spec(
-            "Arm + gripper: 'ur5e' (2F-140) or 'panda' (Franka hand)", choices=tuple(ROBOTS)
-        ),
+    robot: str = setting(
+        "panda", "Arm + gripper: 'ur5e' (2F-140) or 'panda' (Franka hand)", choices=tuple(ROBOTS)
     )
-    arm_controller: str = field(
-        default="arm_controller",
-        metadata=spec("Arm commands arrive on /<arm_controller>/commands"),
+    arm_controller: str = setting(
+        "arm_controller", "Arm commands arrive on /<arm_controller>/commands"
     )
-    can_position: tuple = field(
-        default=(0.45, -0.15),
-        metadata=spec("Can base centre (x, y) on the table, world frame", "m"),
+    can_position: tuple = setting(
+        (0.45, -0.15), "Can base centre (x, y) on the table, world frame", "m"
     )
-    cup_position: tuple = field(
-        default=(0.40, 0.15),
-        metadata=spec("Cup base centre (x, y) on the table, world frame", "m"),
+    cup_position: tuple = setting(
+        (0.40, 0.15), "Cup base centre (x, y) on the table, world frame", "m"
     )
-    joint_state_rate: float = field(
-        default=500.0,
-        metadata=spec(
-            "Rate of /joint_states, /gripper_width and /clock in simulated time", "Hz", 1.0, 1000.0
-        ),
+    joint_state_rate: float = setting(
+        500.0,
+        "Rate of /joint_states, /gripper_width and /clock in simulated time",
+        "Hz",
+        1.0,
+        1000.0,
     )
-    object_pose_rate: float = field(
-        default=100.0,
-        metadata=spec("Rate of /sim/object_poses in simulated time", "Hz", 1.0, 1000.0),
+    object_pose_rate: float = setting(
+        100.0, "Rate of /sim/object_poses in simulated time", "Hz", 1.0, 1000.0
     )
-    real_time_factor: float = field(
-        default=1.0,
-        metadata=spec(
-            "Simulated seconds per wall-clock second; 0 = as fast as possible", "1", 0.0, 100.0
-        ),
+    real_time_factor: float = setting(
+        1.0, "Simulated seconds per wall-clock second; 0 = as fast as possible", "1", 0.0, 100.0
     )
-    timestep: float = field(default=0.001, metadata=spec("Physics timestep", "s", 0.0002, 0.005))
-    pacing_period: float = field(
-        default=0.0,
-        metadata=spec(
-            "Wall-clock period of the pacing timer; 0 = one /joint_states period at the real-time "
-            "factor (at least 1 ms), so /clock arrives sample by sample, not in bursts",
-            "s",
-            0.0,
-            0.05,
-        ),
+    timestep: float = setting(0.001, "Physics timestep", "s", 0.0002, 0.005)
+    pacing_period: float = setting(
+        0.0,
+        "Wall-clock period of the pacing timer; 0 = one /joint_states period at the real-time "
+        "factor (at least 1 ms), so /clock arrives sample by sample, not in bursts",
+        "s",
+        0.0,
+        0.05,
     )
-    seed: int = field(
-        default=0, metadata=spec("Seed of the simulation's random generator", "1", 0, 2**31 - 1)
-    )
+    seed: int = setting(0, "Seed of the simulation's random generator", "1", 0, 2**31 - 1)
 
 
 def _pacing_period(settings: SimNodeSettings) -> float:

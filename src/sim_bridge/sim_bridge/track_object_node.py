@@ -14,7 +14,7 @@ clock, so with ``use_sim_time`` the rate is in simulated time.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 from rclpy.node import Node
 
@@ -27,7 +27,7 @@ from dmp_lfd.io.conversions import (
 )
 from dmp_lfd.ros.parameters import declare_settings
 from dmp_lfd.ros.run import run_node
-from dmp_lfd.settings import spec
+from dmp_lfd.settings import setting
 from lfd_msgs.msg import SceneObject, TrackedObjects
 
 from .tracking import ObjectTracker, TrackerConfig, parse_hidden_windows
@@ -40,17 +40,13 @@ class TrackObjectSettings:
     """The node's own parameters (besides the numbers of
     :class:`~sim_bridge.tracking.TrackerConfig`)."""
 
-    objects: tuple = field(
-        default=("can", "cup"), metadata=spec("Names of the objects to track (empty = all)")
-    )
-    rate: float = field(default=30.0, metadata=spec("Publishing rate", "Hz", 0.1, 1000.0))
-    hidden_windows: tuple = field(
-        default=(),
-        metadata=spec(
-            "Objects hidden for a time window, 'name:start:end' in observation time",
-            "s",
-            type=tuple[str, ...],
-        ),
+    objects: tuple = setting(("can", "cup"), "Names of the objects to track (empty = all)")
+    rate: float = setting(30.0, "Publishing rate", "Hz", 0.1, 1000.0)
+    hidden_windows: tuple = setting(
+        (),
+        "Objects hidden for a time window, 'name:start:end' in observation time",
+        "s",
+        type=tuple[str, ...],
     )
 
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from dmp_lfd.settings import spec, validate
+from dmp_lfd.settings import setting, validate
 
 __all__ = ["TrackerConfig", "HiddenWindow", "ObjectTracker", "parse_hidden_windows"]
 
@@ -70,18 +70,13 @@ class TrackerConfig:
     """
 
     objects: list | None = None
-    noise_std: float = field(
-        default=0.0, metadata=spec("Position noise standard deviation", "m", 0.0, 1.0)
-    )
-    latency: float = field(
-        default=0.0, metadata=spec("Delay from observation to publication", "s", 0.0, 10.0)
-    )
-    dropout_probability: float = field(
-        default=0.0,
-        metadata=spec("Probability that an object is missing from one message", "1", 0.0, 1.0),
+    noise_std: float = setting(0.0, "Position noise standard deviation", "m", 0.0, 1.0)
+    latency: float = setting(0.0, "Delay from observation to publication", "s", 0.0, 10.0)
+    dropout_probability: float = setting(
+        0.0, "Probability that an object is missing from one message", "1", 0.0, 1.0
     )
     hidden: list = field(default_factory=list)
-    seed: int = field(default=0, metadata=spec("Seed of noise and drop-outs", "1", 0, 2**31 - 1))
+    seed: int = setting(0, "Seed of noise and drop-outs", "1", 0, 2**31 - 1)
 
     def __post_init__(self):
         """Raise ``ValueError`` naming a field outside its spec

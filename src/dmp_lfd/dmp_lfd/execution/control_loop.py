@@ -35,7 +35,7 @@ from dmp_lfd.execution.guards import observation_fault
 from dmp_lfd.execution.segments import ExecutionCommand, ExecutionResult
 from dmp_lfd.execution.settings import ExecutionSettings
 from dmp_lfd.execution.task_execution import TaskExecution
-from dmp_lfd.settings import same_as, spec
+from dmp_lfd.settings import same_as, setting
 
 __all__ = ["LoopSettings", "LoopOutput", "ControlLoop"]
 
@@ -67,38 +67,30 @@ class LoopSettings:
         execution's :attr:`ExecutionSettings.future_stamp_tolerance`.
     """
 
-    control_rate: float = field(
-        default=500.0,
-        metadata=spec("DMP steps per second on the node's clock", "Hz", 10.0, 2000.0),
+    control_rate: float = setting(
+        500.0, "DMP steps per second on the node's clock", "Hz", 10.0, 2000.0
     )
-    feedback_rate: float = field(
-        default=20.0, metadata=spec("Feedback messages a second", "Hz", 0.1, 500.0)
+    feedback_rate: float = setting(20.0, "Feedback messages a second", "Hz", 0.1, 500.0)
+    joint_state_timeout: float = setting(
+        0.25, "Joint states older than this abort", "s", 0.005, 10.0
     )
-    joint_state_timeout: float = field(
-        default=0.25, metadata=spec("Joint states older than this abort", "s", 0.005, 10.0)
+    joint_state_wall_timeout: float = setting(
+        0.5,
+        "Joint states not received for this long in wall time abort, whatever /clock does",
+        "s",
+        0.1,
+        10.0,
     )
-    joint_state_wall_timeout: float = field(
-        default=0.5,
-        metadata=spec(
-            "Joint states not received for this long in wall time abort, whatever /clock does",
-            "s",
-            0.1,
-            10.0,
-        ),
+    max_tick_gap: float = setting(
+        0.1,
+        "Longest step the DMP integrates at once: a late tick integrates its real duration up "
+        "to this, a stall does not make the target leap (keep it above one control period)",
+        "s",
+        0.001,
+        1.0,
     )
-    max_tick_gap: float = field(
-        default=0.1,
-        metadata=spec(
-            "Longest step the DMP integrates at once: a late tick integrates its real duration up "
-            "to this, a stall does not make the target leap (keep it above one control period)",
-            "s",
-            0.001,
-            1.0,
-        ),
-    )
-    watchdog_period: float = field(
-        default=0.05,
-        metadata=spec("Wall time between two checks of joint_state_wall_timeout", "s", 0.001, 1.0),
+    watchdog_period: float = setting(
+        0.05, "Wall time between two checks of joint_state_wall_timeout", "s", 0.001, 1.0
     )
     future_stamp_tolerance: float = field(
         default=ExecutionSettings.future_stamp_tolerance,

@@ -4,10 +4,10 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from dmp_lfd.execution.codes import ExecuteErrorCode, ExecutionError
-from dmp_lfd.settings import spec, validate
+from dmp_lfd.settings import setting, validate
 
 __all__ = ["CARRY_RADIUS", "TIME_SCALE_RANGE", "ExecutionSettings"]
 
@@ -123,217 +123,162 @@ class ExecutionSettings:
         Tool axis (0, 1, 2: x, y, z) along which the gripper's fingers close.
     """
 
-    time_scale: float = field(
-        default=1.0,
-        metadata=spec(
-            "Multiplier of every segment's demonstrated duration (2 = half speed); per goal",
-            "1",
-            *TIME_SCALE_RANGE,
-        ),
+    time_scale: float = setting(
+        1.0,
+        "Multiplier of every segment's demonstrated duration (2 = half speed); per goal",
+        "1",
+        *TIME_SCALE_RANGE,
     )
-    object_timeout: float = field(
-        default=1.0,
-        metadata=spec(
-            "A reference object unseen this long aborts (the goal is held meanwhile)",
-            "s",
-            0.01,
-            60.0,
-        ),
+    object_timeout: float = setting(
+        1.0,
+        "A reference object unseen this long aborts (the goal is held meanwhile)",
+        "s",
+        0.01,
+        60.0,
     )
-    goal_update_position: float = field(
-        default=0.001, metadata=spec("Goal change passed to the DMP", "m", 0.0, 0.1)
+    goal_update_position: float = setting(0.001, "Goal change passed to the DMP", "m", 0.0, 0.1)
+    goal_update_angle: float = setting(0.01, "Goal change passed to the DMP", "rad", 0.0, 1.0)
+    goal_filter_gain: float = setting(
+        8.0, "Goal filter gain for DMPs learned without one", "1", 0.0, 100.0
     )
-    goal_update_angle: float = field(
-        default=0.01, metadata=spec("Goal change passed to the DMP", "rad", 0.0, 1.0)
+    goal_position_tolerance: float = setting(
+        0.004, "The DMP must be this close to its goal to end a segment", "m", 0.0001, 0.1
     )
-    goal_filter_gain: float = field(
-        default=8.0,
-        metadata=spec("Goal filter gain for DMPs learned without one", "1", 0.0, 100.0),
+    goal_angle_tolerance: float = setting(
+        0.03, "The DMP must be this close to its goal to end a segment", "rad", 0.001, 1.0
     )
-    goal_position_tolerance: float = field(
-        default=0.004,
-        metadata=spec("The DMP must be this close to its goal to end a segment", "m", 0.0001, 0.1),
+    arrival_position_tolerance: float = setting(
+        0.006, "The arm must be this close to the target before the gripper acts", "m", 0.0001, 0.1
     )
-    goal_angle_tolerance: float = field(
-        default=0.03,
-        metadata=spec(
-            "The DMP must be this close to its goal to end a segment", "rad", 0.001, 1.0
-        ),
+    arrival_angle_tolerance: float = setting(
+        0.05, "The arm must be this close to the target before the gripper acts", "rad", 0.001, 1.0
     )
-    arrival_position_tolerance: float = field(
-        default=0.006,
-        metadata=spec(
-            "The arm must be this close to the target before the gripper acts", "m", 0.0001, 0.1
-        ),
+    settle_timeout: float = setting(
+        2.0, "Longest wait for arrival at a segment's end", "s", 0.0, 30.0
     )
-    arrival_angle_tolerance: float = field(
-        default=0.05,
-        metadata=spec(
-            "The arm must be this close to the target before the gripper acts", "rad", 0.001, 1.0
-        ),
+    gripper_timeout: float = setting(3.0, "Longest wait for a gripper action", "s", 0.1, 60.0)
+    gripper_min_time: float = setting(
+        0.3, "A gripper action lasts at least this long", "s", 0.0, 10.0
     )
-    settle_timeout: float = field(
-        default=2.0, metadata=spec("Longest wait for arrival at a segment's end", "s", 0.0, 30.0)
+    gripper_still_speed: float = setting(
+        0.005, "Below this opening speed the gripper is still", "m/s", 0.0, 1.0
     )
-    gripper_timeout: float = field(
-        default=3.0, metadata=spec("Longest wait for a gripper action", "s", 0.1, 60.0)
+    gripper_still_time: float = setting(
+        0.2, "The gripper must be still this long to have finished", "s", 0.0, 10.0
     )
-    gripper_min_time: float = field(
-        default=0.3, metadata=spec("A gripper action lasts at least this long", "s", 0.0, 10.0)
+    grasp_min_width: float = setting(
+        0.01, "A grasp closing below this held nothing; 0 = off", "m", 0.0, 0.2
     )
-    gripper_still_speed: float = field(
-        default=0.005,
-        metadata=spec("Below this opening speed the gripper is still", "m/s", 0.0, 1.0),
+    symmetric_objects: tuple = setting(
+        (),
+        "Objects symmetric about their z axis (e.g. can, cup): their tracked orientation is "
+        "ignored, the demonstration's is used",
+        type=tuple[str, ...],
     )
-    gripper_still_time: float = field(
-        default=0.2,
-        metadata=spec("The gripper must be still this long to have finished", "s", 0.0, 10.0),
+    departure_distance: float = setting(
+        0.05,
+        "How far a segment after a gripper action departs as demonstrated before its goal "
+        "adapts; 0 = at once",
+        "m",
+        0.0,
+        1.0,
     )
-    grasp_min_width: float = field(
-        default=0.01,
-        metadata=spec("A grasp closing below this held nothing; 0 = off", "m", 0.0, 0.2),
+    descent_tolerance: float = setting(
+        0.003,
+        "Horizontal distance from the goal within which a grasp approach descends vertically; "
+        "0 = no descent guard",
+        "m",
+        0.0,
+        0.1,
     )
-    symmetric_objects: tuple = field(
-        default=(),
-        metadata=spec(
-            "Objects symmetric about their z axis (e.g. can, cup): their tracked orientation is "
-            "ignored, the demonstration's is used",
-            type=tuple[str, ...],
-        ),
+    descent_slope: float = setting(
+        8.0,
+        "Goal raised by this times the horizontal miss during a grasp's final descent",
+        "1",
+        0.0,
+        100.0,
     )
-    departure_distance: float = field(
-        default=0.05,
-        metadata=spec(
-            "How far a segment after a gripper action departs as demonstrated before its goal "
-            "adapts; 0 = at once",
-            "m",
-            0.0,
-            1.0,
-        ),
+    phase_stop_gain: float = setting(
+        200.0,
+        "Phase-stopping gain for DMPs learned without one; 0 = off",
+        "1/(m^2 + rad^2)",
+        0.0,
+        1e6,
     )
-    descent_tolerance: float = field(
-        default=0.003,
-        metadata=spec(
-            "Horizontal distance from the goal within which a grasp approach descends vertically; "
-            "0 = no descent guard",
-            "m",
-            0.0,
-            0.1,
-        ),
+    carried_height: float = setting(
+        0.03,
+        "A reference object risen this far off the table next to the gripper moves with the "
+        "arm: REFERENCE_CARRIED; 0 = off",
+        "m",
+        0.0,
+        1.0,
     )
-    descent_slope: float = field(
-        default=8.0,
-        metadata=spec(
-            "Goal raised by this times the horizontal miss during a grasp's final descent",
-            "1",
-            0.0,
-            100.0,
-        ),
+    future_stamp_tolerance: float = setting(
+        0.2, "Object poses stamped further than this in the future are dropped", "s", 0.0, 10.0
     )
-    phase_stop_gain: float = field(
-        default=200.0,
-        metadata=spec(
-            "Phase-stopping gain for DMPs learned without one; 0 = off",
-            "1/(m^2 + rad^2)",
-            0.0,
-            1e6,
-        ),
+    max_object_speed: float = setting(
+        2.0,
+        "The running segment's reference object moving faster is a tracking glitch: "
+        "OBJECT_IMPLAUSIBLE; 0 = off",
+        "m/s",
+        0.0,
+        100.0,
     )
-    carried_height: float = field(
-        default=0.03,
-        metadata=spec(
-            "A reference object risen this far off the table next to the gripper moves with the "
-            "arm: REFERENCE_CARRIED; 0 = off",
-            "m",
-            0.0,
-            1.0,
-        ),
+    object_jump_tolerance: float = setting(
+        0.1,
+        "Jump allowed on top of max_object_speed times the time between two poses",
+        "m",
+        0.0,
+        1.0,
     )
-    future_stamp_tolerance: float = field(
-        default=0.2,
-        metadata=spec(
-            "Object poses stamped further than this in the future are dropped", "s", 0.0, 10.0
-        ),
+    reach_radius: float = setting(
+        0.0,
+        "A goal derived from an object farther than this from reach_center is implausible: "
+        "OBJECT_IMPLAUSIBLE; 0 = off",
+        "m",
+        0.0,
+        100.0,
     )
-    max_object_speed: float = field(
-        default=2.0,
-        metadata=spec(
-            "The running segment's reference object moving faster is a tracking glitch: "
-            "OBJECT_IMPLAUSIBLE; 0 = off",
-            "m/s",
-            0.0,
-            100.0,
-        ),
+    reach_center: tuple = setting(
+        (0.0, 0.0, 0.0),
+        "Centre of the reachable sphere (the arm's first joint) in the task frame",
+        "m",
     )
-    object_jump_tolerance: float = field(
-        default=0.1,
-        metadata=spec(
-            "Jump allowed on top of max_object_speed times the time between two poses",
-            "m",
-            0.0,
-            1.0,
-        ),
+    tracking_gate: float = setting(
+        0.02,
+        "A still object's tracked positions are averaged; one this far from the average means "
+        "it moved; 0 = no averaging",
+        "m",
+        0.0,
+        1.0,
     )
-    reach_radius: float = field(
-        default=0.0,
-        metadata=spec(
-            "A goal derived from an object farther than this from reach_center is implausible: "
-            "OBJECT_IMPLAUSIBLE; 0 = off",
-            "m",
-            0.0,
-            100.0,
-        ),
+    tracking_window: float = setting(
+        1.0, "How far back a still object's positions are averaged", "s", 0.0, 60.0
     )
-    reach_center: tuple = field(
-        default=(0.0, 0.0, 0.0),
-        metadata=spec(
-            "Centre of the reachable sphere (the arm's first joint) in the task frame", "m"
-        ),
+    grasp_clearance: float = setting(
+        0.2,
+        "A grasp or release of a symmetric object with another object's centre this close "
+        "turns about its axis so the fingers close across the line to that neighbour; "
+        "0 = as demonstrated",
+        "m",
+        0.0,
+        1.0,
     )
-    tracking_gate: float = field(
-        default=0.02,
-        metadata=spec(
-            "A still object's tracked positions are averaged; one this far from the average means "
-            "it moved; 0 = no averaging",
-            "m",
-            0.0,
-            1.0,
-        ),
+    release_into_radius: float = setting(
+        0.05,
+        "A release this close to an object's centre puts the held object into or onto it: no "
+        "neighbour to turn from",
+        "m",
+        0.0,
+        0.5,
     )
-    tracking_window: float = field(
-        default=1.0,
-        metadata=spec("How far back a still object's positions are averaged", "s", 0.0, 60.0),
-    )
-    grasp_clearance: float = field(
-        default=0.2,
-        metadata=spec(
-            "A grasp or release of a symmetric object with another object's centre this close "
-            "turns about its axis so the fingers close across the line to that neighbour; "
-            "0 = as demonstrated",
-            "m",
-            0.0,
-            1.0,
-        ),
-    )
-    release_into_radius: float = field(
-        default=0.05,
-        metadata=spec(
-            "A release this close to an object's centre puts the held object into or onto it: no "
-            "neighbour to turn from",
-            "m",
-            0.0,
-            0.5,
-        ),
-    )
-    finger_axis: int = field(
-        default=1,
-        metadata=spec(
-            "Tool axis along which the fingers close: 0 = x, 1 = y, 2 = z",
-            "1",
-            0,
-            2,
-            choices=(0, 1, 2),
-        ),
+    finger_axis: int = setting(
+        1,
+        "Tool axis along which the fingers close: 0 = x, 1 = y, 2 = z",
+        "1",
+        0,
+        2,
+        choices=(0, 1, 2),
     )
 
     def validate(self) -> None:

@@ -22,10 +22,10 @@ This module is ROS-free.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from dmp_lfd.errors import ErrorCode, LearningError
-from dmp_lfd.settings import spec
+from dmp_lfd.settings import setting
 
 __all__ = [
     "OBJECT_SOURCES",
@@ -41,90 +41,68 @@ OBJECT_SOURCES = ("tracked_objects", "tf", "pose_stamped")
 GRIPPER_MAPPINGS = ("auto", "robotiq_2f140", "panda_hand", "linear")
 
 
-def _spec(*args, **kwargs) -> dict:
-    """A source setting's spec: a node reads it at each request (not read-only)."""
-    return spec(*args, read_only=False, **kwargs)
+def _live(default, description: str, unit: str = "", low=None, high=None, **spec_options):
+    """A source setting: a node reads it at each request (its parameter is not read-only)."""
+    return setting(default, description, unit, low, high, read_only=False, **spec_options)
 
 
 @dataclass
 class DemonstrationSources:
     """The topics of a demonstration bag and how they become a demonstration."""
 
-    joint_states_topic: str = field(
-        default="/joint_states",
-        metadata=_spec("sensor_msgs/JointState topic of the arm (any number of publishers)"),
+    joint_states_topic: str = _live(
+        "/joint_states", "sensor_msgs/JointState topic of the arm (any number of publishers)"
     )
-    arm_joints: tuple = field(
-        default=(),
-        metadata=_spec(
-            "Arm joints to learn, in order; empty: the robot description's chain to the "
-            "end-effector frame",
-            type=tuple[str, ...],
-        ),
+    arm_joints: tuple = _live(
+        (),
+        "Arm joints to learn, in order; empty: the robot description's chain to the "
+        "end-effector frame",
+        type=tuple[str, ...],
     )
-    gripper_topic: str = field(
-        default="/gripper_width",
-        metadata=_spec(
-            "Gripper opening topic (a one-joint sensor_msgs/JointState, position in m); "
-            "unused when gripper_joint is set"
-        ),
+    gripper_topic: str = _live(
+        "/gripper_width",
+        "Gripper opening topic (a one-joint sensor_msgs/JointState, position in m); "
+        "unused when gripper_joint is set",
     )
-    gripper_joint: str = field(
-        default="",
-        metadata=_spec(
-            "A joint in the joint states that measures the gripper (e.g. finger_joint); "
-            "empty: use gripper_topic"
-        ),
+    gripper_joint: str = _live(
+        "",
+        "A joint in the joint states that measures the gripper (e.g. finger_joint); "
+        "empty: use gripper_topic",
     )
-    gripper_mapping: str = field(
-        default="auto",
-        metadata=_spec(
-            "How gripper_joint becomes an opening: a built-in gripper, auto (the built-in "
-            "gripper of that joint), or linear (gripper_scale * q + gripper_offset)",
-            choices=GRIPPER_MAPPINGS,
-        ),
+    gripper_mapping: str = _live(
+        "auto",
+        "How gripper_joint becomes an opening: a built-in gripper, auto (the built-in "
+        "gripper of that joint), or linear (gripper_scale * q + gripper_offset)",
+        choices=GRIPPER_MAPPINGS,
     )
-    gripper_scale: float = field(
-        default=1.0,
-        metadata=_spec("a of the linear gripper mapping (opening per joint unit)", "1", -100, 100),
+    gripper_scale: float = _live(
+        1.0, "a of the linear gripper mapping (opening per joint unit)", "1", -100, 100
     )
-    gripper_offset: float = field(
-        default=0.0, metadata=_spec("b of the linear gripper mapping", "m", -10.0, 10.0)
+    gripper_offset: float = _live(0.0, "b of the linear gripper mapping", "m", -10.0, 10.0)
+    objects_source: str = _live(
+        "tracked_objects", "How the objects were recorded", choices=OBJECT_SOURCES
     )
-    objects_source: str = field(
-        default="tracked_objects",
-        metadata=_spec("How the objects were recorded", choices=OBJECT_SOURCES),
+    objects_topic: str = _live(
+        "/tracked_objects", "lfd_msgs/TrackedObjects topic (objects_source tracked_objects)"
     )
-    objects_topic: str = field(
-        default="/tracked_objects",
-        metadata=_spec("lfd_msgs/TrackedObjects topic (objects_source tracked_objects)"),
+    object_frames: tuple = _live(
+        (),
+        "objects_source tf: the objects as name=frame (or a frame, named by itself)",
+        type=tuple[str, ...],
     )
-    object_frames: tuple = field(
-        default=(),
-        metadata=_spec(
-            "objects_source tf: the objects as name=frame (or a frame, named by itself)",
-            type=tuple[str, ...],
-        ),
+    object_topics: tuple = _live(
+        (),
+        "objects_source pose_stamped: the objects as name=topic (or a topic, named by its "
+        "last part)",
+        type=tuple[str, ...],
     )
-    object_topics: tuple = field(
-        default=(),
-        metadata=_spec(
-            "objects_source pose_stamped: the objects as name=topic (or a topic, named by its "
-            "last part)",
-            type=tuple[str, ...],
-        ),
+    base_frame: str = _live(
+        "",
+        "Frame the object poses are expressed in; empty: the frame of the recorded poses "
+        "(tracked_objects, pose_stamped) or the root of the tf tree (tf)",
     )
-    base_frame: str = field(
-        default="",
-        metadata=_spec(
-            "Frame the object poses are expressed in; empty: the frame of the recorded poses "
-            "(tracked_objects, pose_stamped) or the root of the tf tree (tf)"
-        ),
-    )
-    tf_topic: str = field(default="/tf", metadata=_spec("tf2_msgs/TFMessage topic"))
-    tf_static_topic: str = field(
-        default="/tf_static", metadata=_spec("tf2_msgs/TFMessage topic of the static transforms")
-    )
+    tf_topic: str = _live("/tf", "tf2_msgs/TFMessage topic")
+    tf_static_topic: str = _live("/tf_static", "tf2_msgs/TFMessage topic of the static transforms")
 
 
 def named_pairs(entries, what: str, default_name) -> dict[str, str]:

@@ -33,7 +33,7 @@ Quaternions are **wxyz** (scalar first) everywhere in this module.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
@@ -46,7 +46,7 @@ from dmp_lfd.kinematics.ik_exceptions import (
     JointNotFound,
     TargetUnreachable,
 )
-from dmp_lfd.settings import spec
+from dmp_lfd.settings import setting
 
 __all__ = ["CartesianIK", "IKStatus", "IKSettings"]
 
@@ -309,33 +309,25 @@ class IKSettings:
         caught up), hence the default of 2 s.
     """
 
-    damping: float = field(
-        default=1e-4, metadata=spec("DLS damping added to J J^T", "m^2", 0.0, 1.0)
+    damping: float = setting(1e-4, "DLS damping added to J J^T", "m^2", 0.0, 1.0)
+    posture_gain: float | None = setting(
+        None,
+        "Null-space posture rate; -1 = 2 on redundant arms, 0 otherwise",
+        "1/s",
+        0.0,
+        100.0,
+        none=-1.0,
+        type=float,
     )
-    posture_gain: float | None = field(
-        default=None,
-        metadata=spec(
-            "Null-space posture rate; -1 = 2 on redundant arms, 0 otherwise",
-            "1/s",
-            0.0,
-            100.0,
-            none=-1.0,
-            type=float,
-        ),
+    position_margin: float = setting(0.02, "Distance kept from joint limits", "rad", 0.0, 0.5)
+    position_tolerance: float = setting(
+        0.005, "Residual position error counted as not followed", "m", 1e-5, 1.0
     )
-    position_margin: float = field(
-        default=0.02, metadata=spec("Distance kept from joint limits", "rad", 0.0, 0.5)
+    orientation_tolerance: float = setting(
+        0.03, "Residual orientation error counted as not followed", "rad", 1e-5, 3.2
     )
-    position_tolerance: float = field(
-        default=0.005,
-        metadata=spec("Residual position error counted as not followed", "m", 1e-5, 1.0),
-    )
-    orientation_tolerance: float = field(
-        default=0.03,
-        metadata=spec("Residual orientation error counted as not followed", "rad", 1e-5, 3.2),
-    )
-    unreachable_timeout: float = field(
-        default=2.0, metadata=spec("Time a target may stay not followed", "s", 0.0, 10.0)
+    unreachable_timeout: float = setting(
+        2.0, "Time a target may stay not followed", "s", 0.0, 10.0
     )
 
 

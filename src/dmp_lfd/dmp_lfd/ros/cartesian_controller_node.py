@@ -39,7 +39,7 @@ message); the parameters stay on this node.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
@@ -52,10 +52,10 @@ from dmp_lfd.kinematics.ik import CartesianIK, IKSettings
 from dmp_lfd.kinematics.ik_exceptions import IKError
 from dmp_lfd.kinematics.robots import builtin_robot
 from dmp_lfd.ros.lean_topics import lean_publisher, lean_subscription
-from dmp_lfd.ros.parameters import ArmSettings, declare_settings
+from dmp_lfd.ros.parameters import ArmSettings, declare_arm_settings, declare_settings
 from dmp_lfd.ros.run import run_node
 from dmp_lfd.ros.wait_loop import WaitLoop, loop_node
-from dmp_lfd.settings import spec
+from dmp_lfd.settings import setting
 
 __all__ = ["CartesianControllerNode", "ControllerSettings", "main", "default_joint_names"]
 
@@ -89,37 +89,28 @@ class ControllerSettings:
     """The node's own parameters (besides :class:`~dmp_lfd.ros.parameters.ArmSettings` and
     :class:`~dmp_lfd.kinematics.ik.IKSettings`)."""
 
-    joint_names: tuple = field(
-        default=(),
-        metadata=spec(
-            "Arm joints in command order (empty: the chain to the frame)", type=tuple[str, ...]
-        ),
+    joint_names: tuple = setting(
+        (), "Arm joints in command order (empty: the chain to the frame)", type=tuple[str, ...]
     )
-    controller_name: str = field(
-        default="arm_controller", metadata=spec("Commands go to /<controller_name>/commands")
+    controller_name: str = setting("arm_controller", "Commands go to /<controller_name>/commands")
+    target_topic: str = setting(
+        "/cartesian_controller/target", "geometry_msgs/PoseStamped targets"
     )
-    target_topic: str = field(
-        default="/cartesian_controller/target", metadata=spec("geometry_msgs/PoseStamped targets")
+    reseed_after: float = setting(
+        0.5,
+        "Pause between targets after which IK restarts from the measured joints",
+        "s",
+        0.001,
+        10.0,
     )
-    reseed_after: float = field(
-        default=0.5,
-        metadata=spec(
-            "Pause between targets after which IK restarts from the measured joints",
-            "s",
-            0.001,
-            10.0,
-        ),
+    velocity_scale: float = setting(
+        1.0, "Fraction of the joint velocity limits to use", "1", 0.01, 1.0
     )
-    velocity_scale: float = field(
-        default=1.0, metadata=spec("Fraction of the joint velocity limits to use", "1", 0.01, 1.0)
-    )
-    posture: tuple = field(
-        default=(0.0,),
-        metadata=spec(
-            "Null-space posture of a redundant arm, in joint_names order (default: the built-in "
-            "robot's home; [0.0]: the middle of each joint's range)",
-            "rad",
-        ),
+    posture: tuple = setting(
+        (0.0,),
+        "Null-space posture of a redundant arm, in joint_names order (default: the built-in "
+        "robot's home; [0.0]: the middle of each joint's range)",
+        "rad",
     )
 
 
@@ -139,10 +130,8 @@ class CartesianControllerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("cartesian_controller", **kwargs)
-        arm = declare_settings(self, ArmSettings)
-        own = self.node_settings = declare_settings(
-            self, ControllerSettings, defaults=_robot_defaults(arm)
-        )
+        arm, own = declare_arm_settings(self, ControllerSettings, _robot_defaults)
+        self.node_settings = own
         settings = declare_settings(self, IKSettings)
         self.reseed_after = own.reseed_after
         posture = own.posture if len(own.posture) > 1 else None

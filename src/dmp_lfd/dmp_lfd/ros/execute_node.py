@@ -55,7 +55,7 @@ import math
 import os
 import threading
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
@@ -83,11 +83,12 @@ from dmp_lfd.io.conversions import (
     task_from_msg,
 )
 from dmp_lfd.kinematics.robots import builtin_robot
+from dmp_lfd.ros.allowed_paths import real_directories, real_path_under
 from dmp_lfd.ros.lean_topics import lean_publisher, lean_subscription
-from dmp_lfd.ros.parameters import ArmSettings, declare_settings
+from dmp_lfd.ros.parameters import ArmSettings, declare_arm_settings, declare_settings
 from dmp_lfd.ros.run import run_node
 from dmp_lfd.ros.wait_loop import WaitLoop, loop_node
-from dmp_lfd.settings import spec
+from dmp_lfd.settings import setting
 from lfd_msgs.action import ExecuteTask
 from lfd_msgs.msg import TrackedObjects
 
@@ -104,54 +105,41 @@ class ExecuteNodeSettings:
     """The node's own parameters (besides :class:`~dmp_lfd.ros.parameters.ArmSettings`,
     :class:`LoopSettings` and :class:`ExecutionSettings`); see the module docstring."""
 
-    joint_names: tuple = field(
-        default=(),
-        metadata=spec("Arm joints (empty: the chain to the frame)", type=tuple[str, ...]),
+    joint_names: tuple = setting(
+        (), "Arm joints (empty: the chain to the frame)", type=tuple[str, ...]
     )
-    frame_id: str = field(default="world", metadata=spec("Frame of targets and tracked objects"))
-    target_topic: str = field(
-        default="/cartesian_controller/target",
-        metadata=spec("Where end-effector targets go (PoseStamped)"),
+    frame_id: str = setting("world", "Frame of targets and tracked objects")
+    target_topic: str = setting(
+        "/cartesian_controller/target", "Where end-effector targets go (PoseStamped)"
     )
-    gripper_controller: str = field(
-        default="gripper_controller",
-        metadata=spec("Gripper commands go to /<gripper_controller>/commands"),
+    gripper_controller: str = setting(
+        "gripper_controller", "Gripper commands go to /<gripper_controller>/commands"
     )
-    goal_policy: str = field(
-        default="preempt",
-        metadata=spec(
-            "A new goal while one runs: 'preempt' the old one or 'reject' the new",
-            choices=("preempt", "reject"),
-        ),
+    goal_policy: str = setting(
+        "preempt",
+        "A new goal while one runs: 'preempt' the old one or 'reject' the new",
+        choices=("preempt", "reject"),
     )
-    task_directories: tuple = field(
-        default=("~/.ros/dmp_lfd/tasks",),
-        metadata=spec(
-            "Directories task_bag_path may point into (links and '..' resolved); the default is "
-            "where learn_node saves"
-        ),
+    task_directories: tuple = setting(
+        ("~/.ros/dmp_lfd/tasks",),
+        "Directories task_bag_path may point into (links and '..' resolved); the default is "
+        "where learn_node saves",
     )
-    gripper_open_width: float = field(
-        default=0.08,
-        metadata=spec(
-            "Opening commanded to release (default: the built-in robot's)", "m", 0.0, 0.5
-        ),
+    gripper_open_width: float = setting(
+        0.08, "Opening commanded to release (default: the built-in robot's)", "m", 0.0, 0.5
     )
-    gripper_closed_width: float = field(
-        default=0.0,
-        metadata=spec("Opening commanded to grasp (default: the built-in robot's)", "m", 0.0, 0.5),
+    gripper_closed_width: float = setting(
+        0.0, "Opening commanded to grasp (default: the built-in robot's)", "m", 0.0, 0.5
     )
-    reach_radius: float | None = field(
-        default=None,
-        metadata=spec(
-            "Goals derived from objects farther than this from the arm's first joint are "
-            "implausible: OBJECT_IMPLAUSIBLE; -1 = the kinematic chain's bound, 0 = off",
-            "m",
-            0.0,
-            100.0,
-            none=-1.0,
-            type=float,
-        ),
+    reach_radius: float | None = setting(
+        None,
+        "Goals derived from objects farther than this from the arm's first joint are "
+        "implausible: OBJECT_IMPLAUSIBLE; -1 = the kinematic chain's bound, 0 = off",
+        "m",
+        0.0,
+        100.0,
+        none=-1.0,
+        type=float,
     )
 
 
@@ -187,9 +175,9 @@ def load_task(goal, task_directories=None) -> object:
             raise ExecutionError(ExecuteErrorCode.INVALID_TASK, f"task: {exc}") from exc
     path = goal.task_bag_path
     if task_directories is not None:
-        roots = [os.path.realpath(os.path.expanduser(d)) for d in task_directories if d]
-        real = os.path.realpath(os.path.expanduser(path))
-        if not any(os.path.commonpath([real, root]) == root for root in roots):
+        real = real_path_under(path, task_directories)
+        if real is None:
+            roots = real_directories(task_directories)
             raise ExecutionError(
                 ExecuteErrorCode.TASK_BAG_NOT_FOUND,
                 f"task_bag_path {path!r} is not under the task_directories {roots}",
@@ -239,10 +227,8 @@ class ExecuteNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("execute_dmp_lfd", **kwargs)
-        arm = declare_settings(self, ArmSettings)
-        own = self.node_settings = declare_settings(
-            self, ExecuteNodeSettings, defaults=_robot_defaults(arm)
-        )
+        arm, own = declare_arm_settings(self, ExecuteNodeSettings, _robot_defaults)
+        self.node_settings = own
         execution = declare_settings(
             self, ExecutionSettings, exclude=UNDECLARED_EXECUTION_SETTINGS
         )

@@ -31,7 +31,7 @@ only directories a ``demonstration_bag_path`` may be in (default the home direct
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from rclpy.node import Node
@@ -56,9 +56,10 @@ from dmp_lfd.learning.task_learning import (
     robot_model,
     validate_task_name,
 )
+from dmp_lfd.ros.allowed_paths import real_directories, real_path_under
 from dmp_lfd.ros.parameters import declare_settings, read_settings
 from dmp_lfd.ros.run import run_node
-from dmp_lfd.settings import spec
+from dmp_lfd.settings import setting
 from lfd_msgs.srv import LearnDMPLfD
 
 NODE_NAME = "learn_dmp_lfd"
@@ -69,42 +70,33 @@ SERVICE_NAME = "learn_dmp_lfd"
 class LearnNodeSettings:
     """The node's own parameters (besides the segmentation, DMP and limit settings)."""
 
-    output_directory: str = field(
-        default="~/.ros/dmp_lfd/tasks",
-        metadata=spec(
-            "Directory the task bags are saved in (created when needed)", read_only=False
-        ),
+    output_directory: str = setting(
+        "~/.ros/dmp_lfd/tasks",
+        "Directory the task bags are saved in (created when needed)",
+        read_only=False,
     )
-    robot_description: str = field(
-        default="",
-        metadata=spec(
-            "Robot of bag requests that name none: a built-in name, URDF/MJCF text or a file "
-            "under model_directories",
-            read_only=False,
-        ),
+    robot_description: str = setting(
+        "",
+        "Robot of bag requests that name none: a built-in name, URDF/MJCF text or a file "
+        "under model_directories",
+        read_only=False,
     )
-    end_effector_frame: str = field(
-        default="tcp",
-        metadata=spec("End-effector frame of bag requests that name no robot", read_only=False),
+    end_effector_frame: str = setting(
+        "tcp", "End-effector frame of bag requests that name no robot", read_only=False
     )
-    demonstration_directories: tuple = field(
-        default=("~",),
-        metadata=spec(
-            "Directories a demonstration_bag_path may be in (links and '..' resolved)",
-            type=tuple[str, ...],
-        ),
+    demonstration_directories: tuple = setting(
+        ("~",),
+        "Directories a demonstration_bag_path may be in (links and '..' resolved)",
+        type=tuple[str, ...],
     )
-    max_bag_size: int = field(
-        default=4_000_000_000,
-        metadata=spec("Largest demonstration bag read (all its files)", "bytes", 1, 10**12),
+    max_bag_size: int = setting(
+        4_000_000_000, "Largest demonstration bag read (all its files)", "bytes", 1, 10**12
     )
-    model_directories: tuple | None = field(
-        default=None,
-        metadata=spec(
-            "Directories a robot_description file may be in (links and '..' resolved); empty: "
-            "only built-in robot names and URDF/MJCF text",
-            type=tuple[str, ...],
-        ),
+    model_directories: tuple | None = setting(
+        None,
+        "Directories a robot_description file may be in (links and '..' resolved); empty: "
+        "only built-in robot names and URDF/MJCF text",
+        type=tuple[str, ...],
     )
 
 
@@ -244,12 +236,12 @@ def _allowed_bag(path: str, directories, max_size: int) -> str:
     Outside every directory the message is the same whether the path exists or not, so the
     service cannot probe for files; inside, a missing path is ``BAG_NOT_FOUND``.
     """
-    roots = [os.path.realpath(os.path.expanduser(d)) for d in directories if d]
-    real = os.path.realpath(os.path.expanduser(path))
-    if not any(os.path.commonpath([real, root]) == root for root in roots):
+    real = real_path_under(path, directories)
+    if real is None:
         raise LearningError(
             ErrorCode.BAG_NOT_FOUND,
-            f"demonstration_bag_path is not under demonstration_directories {roots}",
+            "demonstration_bag_path is not under demonstration_directories "
+            f"{real_directories(directories)}",
         )
     if not os.path.exists(real):
         raise LearningError(ErrorCode.BAG_NOT_FOUND, f"{path}: no such file or directory")

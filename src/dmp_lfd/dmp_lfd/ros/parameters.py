@@ -3,7 +3,9 @@
 :func:`declare_settings` declares every spec of a settings dataclass as a parameter of a node
 (type and default, description with the unit, ``floating_point_range`` or ``integer_range``,
 read-only flag, the choices as ``additional_constraints``) and returns the settings the
-parameters hold; :func:`read_settings` reads them again (a parameter a node reads at each use).
+parameters hold; :func:`declare_arm_settings` declares the arm, then a node's settings whose
+defaults depend on it. :func:`read_settings` reads them again (a parameter a node reads at each
+use).
 Both check the values against the specs (:func:`dmp_lfd.settings.validate`): ROS enforces the
 ranges, not the choices. See :mod:`dmp_lfd.settings` for how empty arrays and None defaults
 become parameters.
@@ -11,16 +13,23 @@ become parameters.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Mapping
+from dataclasses import dataclass
+from typing import Callable, Mapping
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from dmp_lfd.settings import Spec, spec, specs, validate
+from dmp_lfd.settings import Spec, setting, specs, validate
 
-__all__ = ["ArmSettings", "declare_settings", "read_settings", "descriptor", "parameter_type"]
+__all__ = [
+    "ArmSettings",
+    "declare_settings",
+    "declare_arm_settings",
+    "read_settings",
+    "descriptor",
+    "parameter_type",
+]
 
 _TYPES = {
     bool: Parameter.Type.BOOL,
@@ -37,13 +46,10 @@ class ArmSettings:
     """The arm a node works on (``execute_node``, ``cartesian_controller``); declared first, as
     the node's other defaults (joints, posture, gripper widths) depend on it."""
 
-    robot_description: str = field(
-        default="panda",
-        metadata=spec("URDF/MJCF path or built-in robot name ('panda', 'ur5e') of the arm"),
+    robot_description: str = setting(
+        "panda", "URDF/MJCF path or built-in robot name ('panda', 'ur5e') of the arm"
     )
-    end_effector_frame: str = field(
-        default="tcp", metadata=spec("End-effector frame (the controlled frame)")
-    )
+    end_effector_frame: str = setting("tcp", "End-effector frame (the controlled frame)")
 
 
 def parameter_type(s: Spec) -> Parameter.Type:
@@ -116,6 +122,29 @@ def declare_settings(
         value = s.parameter_value(defaults.get(s.name, s.default))
         node.declare_parameter(name, parameter_type(s) if value is None else value, descriptor(s))
     return read_settings(node, settings, exclude=exclude, prefix=prefix)
+
+
+def declare_arm_settings(
+    node: Node, settings: type, robot_defaults: Callable[[ArmSettings], Mapping]
+):
+    """Declare :class:`ArmSettings`, then ``settings`` with the defaults the arm gives.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+    settings : type
+        The node's own settings dataclass, some of whose defaults depend on the arm.
+    robot_defaults : callable
+        ``ArmSettings -> {field name: default}`` (a built-in robot's joints, posture, gripper
+        widths; empty for a robot description file).
+
+    Returns
+    -------
+    tuple
+        ``(ArmSettings, settings)`` with the parameters' values, as :func:`declare_settings`.
+    """
+    arm = declare_settings(node, ArmSettings)
+    return arm, declare_settings(node, settings, defaults=robot_defaults(arm))
 
 
 def read_settings(node: Node, settings: type, exclude=(), prefix: str = ""):
