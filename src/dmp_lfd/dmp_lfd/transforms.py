@@ -2,12 +2,15 @@
 
 Poses are pairs ``(position (..., 3) [m], quaternion (..., 4) wxyz)``. ``a2b`` names the transform
 that maps coordinates in frame ``a`` to frame ``b`` (e.g. ``ee2world``). Message types store xyzw;
-the conversion happens in :mod:`dmp_lfd.io.conversions` only.
+the conversion happens in :mod:`dmp_lfd.io.conversions` only. The Hamilton product, conjugate and
+sign continuity are dmp_core's, re-exported here beside the pose helpers built on them.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from dmp_core import quaternion_conjugate, quaternion_continuous, quaternion_multiply
 
 __all__ = [
     "quaternion_multiply",
@@ -20,27 +23,9 @@ __all__ = [
     "body_angular_velocity",
 ]
 
-
-def quaternion_multiply(q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
-    """Hamilton product ``q1 * q2`` of quaternions, shapes (..., 4) wxyz, broadcasting."""
-    w1, x1, y1, z1 = np.moveaxis(np.asarray(q1, dtype=float), -1, 0)
-    w2, x2, y2, z2 = np.moveaxis(np.asarray(q2, dtype=float), -1, 0)
-    return np.stack(
-        (
-            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-        ),
-        axis=-1,
-    )
-
-
-def quaternion_conjugate(q: np.ndarray) -> np.ndarray:
-    """Conjugate (the inverse of a unit quaternion), shape (..., 4) wxyz."""
-    q = np.array(q, dtype=float, copy=True)
-    q[..., 1:] *= -1.0
-    return q
+#: Flip signs along a trajectory (n, 4) so that consecutive quaternions have a positive dot (a DMP
+#: on the quaternion needs the continuous branch); the first one is kept as given.
+make_quaternions_continuous = quaternion_continuous
 
 
 def rotate_vector(q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -84,20 +69,6 @@ def quaternion_from_matrix(r: np.ndarray) -> np.ndarray:
     q /= np.linalg.norm(q, axis=-1, keepdims=True)
     q[q[:, 0] < 0] *= -1.0
     return q.reshape(shape + (4,))
-
-
-def make_quaternions_continuous(q: np.ndarray) -> np.ndarray:
-    """Flip signs along a trajectory (n, 4) so that consecutive quaternions have a positive dot.
-
-    ``q`` and ``-q`` are the same rotation; a DMP on the quaternion needs the continuous branch.
-    The first quaternion is kept as given.
-    """
-    q = np.array(q, dtype=float, copy=True)
-    if q.shape[0] < 2:
-        return q
-    flips = np.einsum("ij,ij->i", q[1:], q[:-1]) < 0.0
-    sign = np.concatenate(([1.0], np.where(np.cumsum(flips) % 2 == 1, -1.0, 1.0)))
-    return q * sign[:, None]
 
 
 def pose_compose(

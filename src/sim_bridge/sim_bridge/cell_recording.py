@@ -37,7 +37,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from dmp_lfd.io.bag_writer import Rosbag2Writer
-from dmp_lfd.io.conversions import stamp_fields_from_seconds
+from dmp_lfd.io.conversions import (
+    RosbagsTypes,
+    header_from_seconds,
+    joint_state_msg,
+    time_from_seconds,
+)
 from dmp_lfd.io.qos import qos_profile
 from dmp_lfd.transforms import pose_compose, pose_inverse, quaternion_from_matrix
 
@@ -176,6 +181,7 @@ class CellBagWriter:
         self.mount = mount or CameraMount()
         self._optical = pose_inverse(*self.mount.optical_pose())  # base -> optical coordinates
         self._store = cell_typestore()
+        self._types = RosbagsTypes(self._store)
         self._writer = Rosbag2Writer(
             path,
             storage,
@@ -206,26 +212,16 @@ class CellBagWriter:
         self._writer.close()
 
     # -- message pieces ---------------------------------------------------------------------------
-    def _new(self, msgtype: str, **fields):
-        return self._store.types[msgtype](**fields)
-
-    def _time(self, t: float):
-        sec, nanosec = stamp_fields_from_seconds(t)
-        return self._new("builtin_interfaces/msg/Time", sec=sec, nanosec=nanosec)
-
-    def _header(self, t: float, frame_id: str):
-        return self._new("std_msgs/msg/Header", stamp=self._time(t), frame_id=frame_id)
-
     def _transform(self, t: float, parent: str, child: str, p, q):
         v3, quat = "geometry_msgs/msg/Vector3", "geometry_msgs/msg/Quaternion"
-        transform = self._new(
+        transform = self._types(
             "geometry_msgs/msg/Transform",
-            translation=self._new(v3, x=float(p[0]), y=float(p[1]), z=float(p[2])),
-            rotation=self._new(quat, w=float(q[0]), x=float(q[1]), y=float(q[2]), z=float(q[3])),
+            translation=self._types(v3, x=float(p[0]), y=float(p[1]), z=float(p[2])),
+            rotation=self._types(quat, w=float(q[0]), x=float(q[1]), y=float(q[2]), z=float(q[3])),
         )
-        return self._new(
+        return self._types(
             "geometry_msgs/msg/TransformStamped",
-            header=self._header(t, parent),
+            header=header_from_seconds(self._types, t, parent),
             child_frame_id=child,
             transform=transform,
         )
@@ -234,27 +230,15 @@ class CellBagWriter:
         # The MCAP publish time stays the log time, as rosbag2's MCAP plugin writes it.
         self._writer.write(topic, int(round((t + RECEIVE_DELAY[topic]) * 1e9)), msg)
 
-    def _joint_state(self, t: float, names, position, velocity=(), effort=()):
-        def array(values):
-            return np.ascontiguousarray(values, dtype=np.float64).reshape(-1)
-
-        return self._new(
-            "sensor_msgs/msg/JointState",
-            header=self._header(t, ""),
-            name=list(names),
-            position=array(position),
-            velocity=array(velocity),
-            effort=array(effort),
-        )
-
     # -- topics -----------------------------------------------------------------------------------
     def arm_joint_state(self, t: float, names, position, velocity, effort) -> None:
         """The arm driver's ``/joint_states`` at ``t`` [s]: names (n,), rad, rad/s, N m."""
-        self._write("/joint_states", t, self._joint_state(t, names, position, velocity, effort))
+        msg = joint_state_msg(self._types, t, names, position, velocity, effort)
+        self._write("/joint_states", t, msg)
 
     def gripper_joint_state(self, t: float, position: float, velocity: float = 0.0) -> None:
         """The gripper driver's ``/joint_states`` at ``t`` [s]: the finger joint alone."""
-        msg = self._joint_state(t, [self.gripper_joint], [position], [velocity])
+        msg = joint_state_msg(self._types, t, [self.gripper_joint], [position], [velocity])
         self._write("/joint_states", t, msg)
 
     def static_camera(self, t: float) -> None:
@@ -264,7 +248,7 @@ class CellBagWriter:
             t, CAMERA_LINK, CAMERA_OPTICAL_FRAME, self.mount.optical_offset, _OPTICAL_IN_LINK
         )
         self._write(
-            "/tf_static", t, self._new("tf2_msgs/msg/TFMessage", transforms=[link, optical])
+            "/tf_static", t, self._types("tf2_msgs/msg/TFMessage", transforms=[link, optical])
         )
 
     def object_tags(self, t: float, poses: dict, stamp: float | None = None) -> None:
@@ -279,15 +263,15 @@ class CellBagWriter:
             )
             for name, (p, q) in poses.items()
         ]
-        self._write("/tf", t, self._new("tf2_msgs/msg/TFMessage", transforms=transforms))
+        self._write("/tf", t, self._types("tf2_msgs/msg/TFMessage", transforms=transforms))
 
     def image(self, t: float, rgb: np.ndarray) -> None:
         """One ``rgb8`` frame (height, width, 3) uint8 from the colour camera at ``t`` [s]."""
         rgb = np.ascontiguousarray(rgb, dtype=np.uint8)
         height, width = rgb.shape[:2]
-        msg = self._new(
+        msg = self._types(
             "sensor_msgs/msg/Image",
-            header=self._header(t, CAMERA_OPTICAL_FRAME),
+            header=header_from_seconds(self._types, t, CAMERA_OPTICAL_FRAME),
             height=height,
             width=width,
             encoding="rgb8",
@@ -299,9 +283,9 @@ class CellBagWriter:
 
     def log(self, t: float, node: str, text: str, level: int = _INFO, function: str = "") -> None:
         """One ``/rosout`` line of ``node`` at ``t`` [s] (level 10 debug ... 50 fatal)."""
-        msg = self._new(
+        msg = self._types(
             "rcl_interfaces/msg/Log",
-            stamp=self._time(t),
+            stamp=time_from_seconds(self._types, t),
             level=level,
             name=node,
             msg=text,
@@ -314,12 +298,12 @@ class CellBagWriter:
     def parameter_request(self, t: float, sequence: int, names) -> None:
         """A ``get_parameters`` request for ``names`` received by the server at ``t`` [s], as
         service introspection (contents) publishes it."""
-        request = self._new("rcl_interfaces/srv/GetParameters_Request", names=list(names))
+        request = self._types("rcl_interfaces/srv/GetParameters_Request", names=list(names))
         self._service_event(t, _REQUEST_RECEIVED, sequence, [request], [])
 
     def parameter_response(self, t: float, sequence: int, values) -> None:
         """The response with integer ``values`` the server sent at ``t`` [s]."""
-        new = self._new
+        new = self._types
         response = new(
             "rcl_interfaces/srv/GetParameters_Response",
             values=[_integer_parameter(new, v) for v in values],
@@ -327,14 +311,14 @@ class CellBagWriter:
         self._service_event(t, _RESPONSE_SENT, sequence, [], [response])
 
     def _service_event(self, t: float, kind: int, sequence: int, request, response) -> None:
-        info = self._new(
+        info = self._types(
             "service_msgs/msg/ServiceEventInfo",
             event_type=kind,
-            stamp=self._time(t),
+            stamp=time_from_seconds(self._types, t),
             client_gid=np.arange(1, 17, dtype=np.uint8),  # the calling client's gid
             sequence_number=sequence,
         )
-        event = self._new(SERVICE_EVENT_TYPE, info=info, request=request, response=response)
+        event = self._types(SERVICE_EVENT_TYPE, info=info, request=request, response=response)
         self._write(SERVICE_EVENT_TOPIC, t, event)
 
     def project(self, poses: dict, width: int, height: int, focal: float) -> dict:

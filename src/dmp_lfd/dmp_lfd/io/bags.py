@@ -27,10 +27,11 @@ from dmp_lfd.io.bag_writer import Rosbag2Writer
 from dmp_lfd.io.conversions import (
     RclpyTypes,
     RosbagsTypes,
+    header_from_seconds,
+    joint_state_msg,
     pose_msg_from_pose,
     task_from_msg,
     task_msg_from_task,
-    time_from_seconds,
 )
 from dmp_lfd.learning.demonstration import Demonstration
 from dmp_lfd.learning.task_learning import Task
@@ -211,56 +212,22 @@ class DemonstrationBagWriter:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def _header(self, stamp: float, frame_id: str):
-        return self._types(
-            "std_msgs/msg/Header", stamp=time_from_seconds(self._types, stamp), frame_id=frame_id
-        )
-
     def _write(self, kind: str, t: float, msg) -> None:
         self._writer.write(self._topics[kind], int(round(t * 1e9)), msg)
 
     def joint_state(self, t: float, names, position, velocity=(), effort=()) -> None:
-        """Write one joint state, stamped and logged at ``t``.
+        """Write one joint state, stamped and logged at ``t`` >= 0 [s].
 
-        Parameters
-        ----------
-        t : float
-            Time [s], >= 0.
-        names : sequence of str
-            Joint names (n,).
-        position : array_like, shape (n,)
-            Joint positions [rad or m].
-        velocity, effort : array_like, shape (n,) or (0,)
-            Joint velocities [rad/s or m/s] and efforts [N m or N]; empty by default.
+        ``names`` (n,), ``position`` (n,) [rad or m], ``velocity`` and ``effort`` (n,) or empty
+        [rad/s or m/s, N m or N], as :func:`~dmp_lfd.io.conversions.joint_state_msg` takes them.
         """
-        f = self._types.float_array
         self._write(
-            "joints",
-            t,
-            self._types(
-                "sensor_msgs/msg/JointState",
-                header=self._header(t, ""),
-                name=list(names),
-                position=f(position),
-                velocity=f(velocity),
-                effort=f(effort),
-            ),
+            "joints", t, joint_state_msg(self._types, t, names, position, velocity, effort)
         )
 
     def gripper_width(self, t: float, width: float) -> None:
         """Write one gripper opening ``width`` [m], stamped and logged at ``t`` [s]."""
-        self._write(
-            "gripper",
-            t,
-            self._types(
-                "sensor_msgs/msg/JointState",
-                header=self._header(t, ""),
-                name=[GRIPPER_JOINT],
-                position=self._types.float_array([width]),
-                velocity=self._types.float_array([]),
-                effort=self._types.float_array([]),
-            ),
-        )
+        self._write("gripper", t, joint_state_msg(self._types, t, [GRIPPER_JOINT], [width]))
 
     def tracked_objects(self, t: float, poses, stamp: float | None = None) -> None:
         """Write one ``TrackedObjects`` message, logged at ``t`` and stamped ``stamp``.
@@ -285,7 +252,7 @@ class DemonstrationBagWriter:
             t,
             types(
                 "lfd_msgs/msg/TrackedObjects",
-                header=self._header(t if stamp is None else stamp, self.frame_id),
+                header=header_from_seconds(types, t if stamp is None else stamp, self.frame_id),
                 objects=objects,
             ),
         )

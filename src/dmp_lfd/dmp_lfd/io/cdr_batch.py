@@ -28,7 +28,7 @@ rosbags deserialising the same payloads one by one):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Callable, Sequence
 
 import numpy as np
@@ -410,16 +410,59 @@ def _objects(values: list[str], repeats: int) -> np.ndarray:
     return np.tile(np.array(values, dtype=object), repeats)
 
 
-def _merged_rows(pieces: list[dict], empty: dict) -> dict:
-    """Row pieces of several groups joined in input order (stable sort by ``message_index``;
-    the rows of one message are in one piece, in order)."""
+def _stamped_pose_plan(headers: list[_Header], poses: list, k: int) -> tuple[dict, list]:
+    """The outputs and moves of :func:`_stamp_plan` and :func:`_pose_plan` together."""
+    outputs, moves = _stamp_plan(headers, k)
+    pose_outputs, pose_moves = _pose_plan(poses, k)
+    return {**outputs, **pose_outputs}, moves + pose_moves
+
+
+def _pose_columns(index: np.ndarray, outputs: dict, t: int) -> dict:
+    """``message_index``, ``position`` and ``quaternion_wxyz`` rows of a :func:`_pose_plan`
+    group of k messages (``index``) with t poses each, message-major."""
+    rows = len(index) * t
+    return {
+        "message_index": np.repeat(index, t),
+        "position": outputs["position"].reshape(rows, 3),
+        "quaternion_wxyz": outputs["quaternion_wxyz"].reshape(rows, 4),
+    }
+
+
+def _header_pose_columns(header: _Header, index: np.ndarray, outputs: dict, t: int) -> dict:
+    """:func:`_pose_columns` with the ``stamp_ns`` and ``frame_id`` of each message's one header
+    (from a :func:`_stamped_pose_plan` of that header) on each of its rows."""
+    columns = _pose_columns(index, outputs, t)
+    columns["stamp_ns"] = np.repeat(_stamps_ns(outputs)[:, 0], t)
+    columns["frame_id"] = _objects([header.frame_id], len(index) * t)
+    return columns
+
+
+def _empty_column(name: str) -> np.ndarray:
+    """A column of the row results with no rows: (0,) int64 indices and stamps, (0,) object
+    names, (0, 3) float64 positions, (0, 4) float64 quaternions."""
+    if name in ("message_index", "stamp_ns"):
+        return np.empty(0, np.int64)
+    if name in ("translation", "position"):
+        return np.empty((0, 3))
+    if name == "quaternion_wxyz":
+        return np.empty((0, 4))
+    return np.empty(0, object)
+
+
+def _merged_rows(row_type: type, pieces: list[dict]):
+    """A ``row_type`` (a row dataclass) of the row pieces of several groups, in input order.
+
+    Pieces are joined and stably sorted by ``message_index`` (the rows of one message are in one
+    piece, in order); no piece gives empty columns.
+    """
+    names = [field.name for field in fields(row_type)]
     if not pieces:
-        return empty
+        return row_type(**{name: _empty_column(name) for name in names})
     if len(pieces) == 1:
-        return pieces[0]
+        return row_type(**{name: pieces[0][name] for name in names})
     merged = {key: np.concatenate([piece[key] for piece in pieces]) for key in pieces[0]}
     order = np.argsort(merged["message_index"], kind="stable")
-    return {key: value[order] for key, value in merged.items()}
+    return row_type(**{name: merged[name][order] for name in names})
 
 
 # -- sensor_msgs/JointState -----------------------------------------------------------------------
@@ -537,23 +580,19 @@ def _walk_tf_message(reader: _LayoutReader) -> list[tuple]:
 
 
 def _plan_tf_message(layout: list[tuple], k: int) -> tuple[dict, list]:
-    outputs, moves = _stamp_plan([header for header, _, _ in layout], k)
-    poses, pose_moves = _pose_plan([pose for _, _, pose in layout], k)
-    outputs.update(poses)
-    return outputs, moves + pose_moves
+    headers = [header for header, _, _ in layout]
+    return _stamped_pose_plan(headers, [pose for _, _, pose in layout], k)
 
 
 def _transform_piece(layout: list[tuple], index: np.ndarray, outputs: dict) -> dict:
     """Rows of one group of TF messages (each with ``len(layout)`` transforms), message-major."""
     k, t = len(index), len(layout)
-    return {
-        "message_index": np.repeat(index, t),
-        "stamp_ns": _stamps_ns(outputs).reshape(k * t),
-        "parent": _objects([_strip_slash(header.frame_id) for header, _, _ in layout], k),
-        "child": _objects([_strip_slash(child) for _, child, _ in layout], k),
-        "translation": outputs["position"].reshape(k * t, 3),
-        "quaternion_wxyz": outputs["quaternion_wxyz"].reshape(k * t, 4),
-    }
+    columns = _pose_columns(index, outputs, t)
+    columns["translation"] = columns.pop("position")
+    columns["stamp_ns"] = _stamps_ns(outputs).reshape(k * t)
+    columns["parent"] = _objects([_strip_slash(header.frame_id) for header, _, _ in layout], k)
+    columns["child"] = _objects([_strip_slash(child) for _, child, _ in layout], k)
+    return columns
 
 
 def transforms_from_cdr(data: Sequence[bytes]) -> TransformRows:
@@ -575,16 +614,7 @@ def transforms_from_cdr(data: Sequence[bytes]) -> TransformRows:
         ``BAG_UNREADABLE`` for a truncated or malformed payload.
     """
     groups = _decode_groups(data, _walk_tf_message, _plan_tf_message, _TF_MESSAGE)
-    pieces = [_transform_piece(*group) for group in groups if group[0]]
-    empty = {
-        "message_index": np.empty(0, np.int64),
-        "stamp_ns": np.empty(0, np.int64),
-        "parent": np.empty(0, object),
-        "child": np.empty(0, object),
-        "translation": np.empty((0, 3)),
-        "quaternion_wxyz": np.empty((0, 4)),
-    }
-    return TransformRows(**_merged_rows(pieces, empty))
+    return _merged_rows(TransformRows, [_transform_piece(*group) for group in groups if group[0]])
 
 
 # -- geometry_msgs/PoseStamped --------------------------------------------------------------------
@@ -596,10 +626,7 @@ def _walk_pose_stamped(reader: _LayoutReader) -> tuple:
 
 def _plan_pose_stamped(layout: tuple, k: int) -> tuple[dict, list]:
     header, pose = layout
-    outputs, moves = _stamp_plan([header], k)
-    poses, pose_moves = _pose_plan([pose], k)
-    outputs.update(poses)
-    return outputs, moves + pose_moves
+    return _stamped_pose_plan([header], [pose], k)
 
 
 def pose_stamped_from_cdr(data: Sequence[bytes]) -> PoseRows:
@@ -620,28 +647,9 @@ def pose_stamped_from_cdr(data: Sequence[bytes]) -> PoseRows:
     LearningError
         ``BAG_UNREADABLE`` for a truncated or malformed payload.
     """
-    pieces = [
-        {
-            "message_index": index,
-            "stamp_ns": _stamps_ns(outputs)[:, 0],
-            "frame_id": _objects([header.frame_id], len(index)),
-            "position": outputs["position"][:, 0],
-            "quaternion_wxyz": outputs["quaternion_wxyz"][:, 0],
-        }
-        for (header, _), index, outputs in _decode_groups(
-            data, _walk_pose_stamped, _plan_pose_stamped, _POSE_STAMPED
-        )
-    ]
-    empty = {
-        "message_index": np.empty(0, np.int64),
-        "stamp_ns": np.empty(0, np.int64),
-        "frame_id": np.empty(0, object),
-        "position": np.empty((0, 3)),
-        "quaternion_wxyz": np.empty((0, 4)),
-    }
-    merged = _merged_rows(pieces, empty)
-    del merged["message_index"]
-    return PoseRows(**merged)
+    groups = _decode_groups(data, _walk_pose_stamped, _plan_pose_stamped, _POSE_STAMPED)
+    pieces = [_header_pose_columns(header, index, out, 1) for (header, _), index, out in groups]
+    return _merged_rows(PoseRows, pieces)
 
 
 # -- lfd_msgs/TrackedObjects ----------------------------------------------------------------------
@@ -658,24 +666,15 @@ def _walk_tracked_objects(reader: _LayoutReader) -> tuple:
 
 def _plan_tracked_objects(layout: tuple, k: int) -> tuple[dict, list]:
     header, objects = layout
-    outputs, moves = _stamp_plan([header], k)
-    poses, pose_moves = _pose_plan([pose for _, pose in objects], k)
-    outputs.update(poses)
-    return outputs, moves + pose_moves
+    return _stamped_pose_plan([header], [pose for _, pose in objects], k)
 
 
 def _object_piece(layout: tuple, index: np.ndarray, outputs: dict) -> dict:
     """Rows of one group of TrackedObjects messages (each with the same objects), message-major."""
     header, objects = layout
-    k, t = len(index), len(objects)
-    return {
-        "message_index": np.repeat(index, t),
-        "stamp_ns": np.repeat(_stamps_ns(outputs)[:, 0], t),
-        "frame_id": _objects([header.frame_id], k * t),
-        "name": _objects([name for name, _ in objects], k),
-        "position": outputs["position"].reshape(k * t, 3),
-        "quaternion_wxyz": outputs["quaternion_wxyz"].reshape(k * t, 4),
-    }
+    columns = _header_pose_columns(header, index, outputs, len(objects))
+    columns["name"] = _objects([name for name, _ in objects], len(index))
+    return columns
 
 
 def tracked_objects_from_cdr(data: Sequence[bytes]) -> ObjectRows:
@@ -698,16 +697,7 @@ def tracked_objects_from_cdr(data: Sequence[bytes]) -> ObjectRows:
         ``BAG_UNREADABLE`` for a truncated or malformed payload.
     """
     groups = _decode_groups(data, _walk_tracked_objects, _plan_tracked_objects, _TRACKED_OBJECTS)
-    pieces = [_object_piece(*group) for group in groups if group[0][1]]
-    empty = {
-        "message_index": np.empty(0, np.int64),
-        "stamp_ns": np.empty(0, np.int64),
-        "frame_id": np.empty(0, object),
-        "name": np.empty(0, object),
-        "position": np.empty((0, 3)),
-        "quaternion_wxyz": np.empty((0, 4)),
-    }
-    return ObjectRows(**_merged_rows(pieces, empty))
+    return _merged_rows(ObjectRows, [_object_piece(*group) for group in groups if group[0][1]])
 
 
 # -- any message that starts with a std_msgs/Header -----------------------------------------------

@@ -46,6 +46,8 @@ __all__ = [
     "parameters_from_msg",
     "sources_from_msg",
     "time_from_seconds",
+    "header_from_seconds",
+    "joint_state_msg",
     "seconds_from_time",
     "stamp_fields_from_seconds",
 ]
@@ -142,6 +144,40 @@ def seconds_from_time(stamp) -> float:
     return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
 
 
+def header_from_seconds(types: MessageFactory, seconds: float, frame_id: str = ""):
+    """``std_msgs/Header`` in ``frame_id`` stamped ``seconds`` >= 0 [s] (to the nearest ns)."""
+    return types("std_msgs/msg/Header", stamp=time_from_seconds(types, seconds), frame_id=frame_id)
+
+
+def joint_state_msg(
+    types: MessageFactory, seconds: float, names, position, velocity=(), effort=(), frame_id=""
+):
+    """``sensor_msgs/JointState`` stamped ``seconds`` [s], as a joint state broadcaster sends it.
+
+    Parameters
+    ----------
+    types : MessageFactory
+    seconds : float
+        ``header.stamp`` [s], >= 0.
+    names : sequence of str
+        Joint names (n,).
+    position : array_like, shape (n,)
+        Joint positions [rad or m].
+    velocity, effort : array_like, shape (n,) or (0,)
+        Joint velocities [rad/s or m/s] and efforts [N m or N]; empty by default.
+    frame_id : str
+        ``header.frame_id`` (empty, as the broadcasters leave it, by default).
+    """
+    return types(
+        "sensor_msgs/msg/JointState",
+        header=header_from_seconds(types, seconds, frame_id),
+        name=list(names),
+        position=types.float_array(position),
+        velocity=types.float_array(velocity),
+        effort=types.float_array(effort),
+    )
+
+
 def _header(types, stamp, frame_id):
     return types(
         "std_msgs/msg/Header",
@@ -183,6 +219,27 @@ def pose_from_msg(msg) -> tuple[np.ndarray, np.ndarray]:
     """Position (3,) [m] and quaternion (4,) **wxyz** of one ``geometry_msgs/Pose`` (xyzw)."""
     positions, quaternions = arrays_from_poses([msg])
     return positions[0], quaternions[0]
+
+
+def _stamp_of(header) -> tuple[int, int]:
+    """``(sec, nanosec)`` of a ``std_msgs/Header``'s stamp, as :func:`_header` takes it."""
+    return int(header.stamp.sec), int(header.stamp.nanosec)
+
+
+def _scene_object_msgs(types, names, positions, quaternions) -> list:
+    """``lfd_msgs/SceneObject`` messages of named objects at positions (m, 3) [m] and
+    quaternions (m, 4) wxyz."""
+    return [
+        types("lfd_msgs/msg/SceneObject", name=name, pose=pose_msg_from_pose(types, p, q))
+        for name, p, q in zip(names, positions, quaternions)
+    ]
+
+
+def _scene_objects_from_msgs(objects) -> tuple[list, np.ndarray, np.ndarray]:
+    """Names, positions (m, 3) [m] and quaternions (m, 4) wxyz of ``lfd_msgs/SceneObject``
+    messages."""
+    positions, quaternions = arrays_from_poses([o.pose for o in objects])
+    return [o.name for o in objects], positions, quaternions
 
 
 # -- demonstration --------------------------------------------------------------------------------
@@ -254,8 +311,7 @@ def demonstration_from_msg(msg, source: str = "service request") -> Demonstratio
     positions = quaternions = None
     if len(msg.end_effector_poses):
         positions, quaternions = arrays_from_poses(msg.end_effector_poses)
-    names = [o.name for o in msg.objects]
-    op, oq = arrays_from_poses([o.pose for o in msg.objects])
+    names, op, oq = _scene_objects_from_msgs(msg.objects)
     return Demonstration(
         t=t,
         joint_names=joint_names,
@@ -269,7 +325,7 @@ def demonstration_from_msg(msg, source: str = "service request") -> Demonstratio
         robot_description=msg.robot_description,
         end_effector_frame=msg.end_effector_frame,
         frame_id=msg.header.frame_id,
-        stamp=(int(msg.header.stamp.sec), int(msg.header.stamp.nanosec)),
+        stamp=_stamp_of(msg.header),
         source=source,
     )
 
@@ -308,10 +364,6 @@ def demonstration_msg_from_demonstration(
     poses = []
     if demo.has_poses:
         poses = [pose_msg_from_pose(types, p, q) for p, q in zip(demo.positions, demo.quaternions)]
-    objects = [
-        types("lfd_msgs/msg/SceneObject", name=name, pose=pose_msg_from_pose(types, p, q))
-        for name, p, q in zip(demo.object_names, demo.object_positions, demo.object_quaternions)
-    ]
     return types(
         "lfd_msgs/msg/LfDDemonstration",
         header=_header(types, demo.stamp, demo.frame_id),
@@ -322,7 +374,9 @@ def demonstration_msg_from_demonstration(
         joint_positions=joint_positions,
         end_effector_poses=poses,
         gripper_width=types.float_array(demo.gripper_width),
-        objects=objects,
+        objects=_scene_object_msgs(
+            types, demo.object_names, demo.object_positions, demo.object_quaternions
+        ),
     )
 
 
@@ -472,10 +526,6 @@ def task_msg_from_task(task: Task, types: MessageFactory):
         )
         for s in task.segments
     ]
-    objects = [
-        types("lfd_msgs/msg/SceneObject", name=name, pose=pose_msg_from_pose(types, p, q))
-        for name, p, q in zip(task.object_names, task.object_positions, task.object_quaternions)
-    ]
     return types(
         "lfd_msgs/msg/DMPLfDTask",
         header=_header(types, task.stamp, task.frame_id),
@@ -483,7 +533,9 @@ def task_msg_from_task(task: Task, types: MessageFactory):
         source=task.source,
         robot_description=task.robot_description,
         end_effector_frame=task.end_effector_frame,
-        objects=objects,
+        objects=_scene_object_msgs(
+            types, task.object_names, task.object_positions, task.object_quaternions
+        ),
         segments=segments,
         parameters=parameters_msg_from_parameters(task.parameters, types),
     )
@@ -507,15 +559,14 @@ def task_from_msg(msg) -> Task:
                 end_time=float(s.end_time),
             )
         )
-    names = [o.name for o in msg.objects]
-    op, oq = arrays_from_poses([o.pose for o in msg.objects])
+    names, op, oq = _scene_objects_from_msgs(msg.objects)
     return Task(
         name=msg.name,
         source=msg.source,
         robot_description=msg.robot_description,
         end_effector_frame=msg.end_effector_frame,
         frame_id=msg.header.frame_id,
-        stamp=(int(msg.header.stamp.sec), int(msg.header.stamp.nanosec)),
+        stamp=_stamp_of(msg.header),
         object_names=names,
         object_positions=op,
         object_quaternions=oq,

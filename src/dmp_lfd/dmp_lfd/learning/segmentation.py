@@ -277,6 +277,36 @@ def _dominant_run_start(v: np.ndarray, first: int, last: int, threshold: float) 
     return i
 
 
+def _smoothed_band_clusters(
+    t: np.ndarray, velocity: np.ndarray, sigma: float, band: tuple, mask: np.ndarray | None = None
+) -> tuple[np.ndarray, list, list]:
+    """The smoothing and clustering that steps 1 and 3 share (thesis section 3.3.2).
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times [s], strictly increasing.
+    velocity : ndarray, shape (n,)
+        Gripper-width or roll velocity.
+    sigma : float
+        ``smoothing_sigma`` [s].
+    band : (float, float, float)
+        ``threshold`` (velocity unit), ``distance_duration`` [s] and ``min_duration`` [s] of
+        :func:`~dmp_lfd.learning.clustering.cluster_band_exceedances`.
+    mask : ndarray of bool, shape (n,), optional
+        Only these samples take part.
+
+    Returns
+    -------
+    velocity_smooth : ndarray, shape (n,)
+    clusters, rejected : list of Cluster
+    """
+    dt = _nominal_dt(t)
+    smoothed = smooth(velocity, sigma, dt)
+    kept, rejected = cluster_band_exceedances(t, smoothed, *band, mask=mask, dt=dt)
+    return smoothed, kept, rejected
+
+
 def detect_gripper_events(
     t: np.ndarray, width: np.ndarray, params: SegmentationParameters
 ) -> tuple[np.ndarray, np.ndarray, list, list, list]:
@@ -310,19 +340,15 @@ def detect_gripper_events(
     merges that bump and the opening into one cluster. Taking its first sample would release
     where the object was still being lowered.
     """
-    dt = _nominal_dt(t)
     # Relative to the first sample, a constant width differentiates to exactly 0: the rounding of
     # the non-uniform gradient weights would otherwise scale with the width itself.
     v = np.gradient(width - width[0], t)
-    vs = smooth(v, params.smoothing_sigma, dt)
-    kept, rejected = cluster_band_exceedances(
-        t,
-        vs,
+    band = (
         params.gripper_change_threshold,
         params.gripper_change_distance_duration,
         params.gripper_change_min_duration,
-        dt=dt,
     )
+    vs, kept, rejected = _smoothed_band_clusters(t, v, params.smoothing_sigma, band)
     events = []
     lower = 0
     for c in kept:
@@ -435,19 +461,14 @@ def detect_rotation_events(
     events : list of int
         Sample just before each kept rotation starts.
     """
-    dt = _nominal_dt(t)
     v = body_angular_velocity(t, quaternions)[:, params.roll_axis]
-    vs = smooth(v, params.smoothing_sigma, dt)
-    mask = _held_mask(t.shape[0], manipulations)
-    kept, rejected = cluster_band_exceedances(
-        t,
-        vs,
+    band = (
         params.roll_angle_change_threshold,
         params.roll_angle_change_distance_duration,
         params.roll_angle_change_min_duration,
-        mask=mask,
-        dt=dt,
     )
+    held = _held_mask(t.shape[0], manipulations)
+    vs, kept, rejected = _smoothed_band_clusters(t, v, params.smoothing_sigma, band, held)
     events = []
     for c in kept:
         lower = max([m.start_index for m in manipulations if m.start_index <= c.first] + [0])
