@@ -18,10 +18,10 @@ Prints medians (and min/max) over the repetitions. Needs the workspace environme
 import argparse
 import statistics
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
+from timing import wall_times
 
 
 def _stats(ts):
@@ -29,15 +29,6 @@ def _stats(ts):
     return (
         f"median {np.median(ts):7.1f} ms  (min {ts.min():6.1f}, max {ts.max():6.1f}, n={ts.size})"
     )
-
-
-def _timed(repeats, work):
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        work()
-        ts.append(time.perf_counter() - t0)
-    return ts
 
 
 def _write_bags(directory: Path, duration: float):
@@ -90,17 +81,17 @@ def main():
         ours = {}
         for name, bag in paths.items():
             demo = read_demonstration(bag, path, "right_hand", joint_names=chain)  # warm-up
-            ours[name] = _timed(
-                args.repeats,
+            ours[name] = wall_times(
                 lambda bag=bag: read_demonstration(bag, path, "right_hand", joint_names=chain),
+                args.repeats,
             )
             print(f"read_demonstration {name:8s} {demo.n_samples} samples: {_stats(ours[name])}")
-        peer = _timed(max(3, args.repeats // 2), lambda: _rosbags_per_message(paths["mcap"]))
+        peer = wall_times(lambda: _rosbags_per_message(paths["mcap"]), max(3, args.repeats // 2))
         print(f"rosbags per message  mcap, {n_messages} messages: {_stats(peer)}")
         cli = [paths["mcap"], "--robot", path, "--ee-frame", "right_hand", "--out", str(tmp)]
         cli += ["--name", "task", "--overwrite"]
         learn_cli(cli)  # warm-up: kernels
-        end_to_end = _timed(args.repeats, lambda: learn_cli(cli))
+        end_to_end = wall_times(lambda: learn_cli(cli), args.repeats)
         print(f"learn_cli bag -> task bag: {_stats(end_to_end)}")
 
     m_ours = statistics.median(ours["mcap"])

@@ -13,6 +13,7 @@ import os
 import time
 
 import numpy as np
+from timing import median_wall_time
 
 import dmp_core as dc
 
@@ -69,13 +70,26 @@ def pydmps_dmp(p, dt):
     return d
 
 
-def median_time(fn, repeats):
-    ts = []
-    for _ in range(repeats):
-        a = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - a)
-    return float(np.median(ts))
+def step_times_us(reset, set_goal, step, goals, moves, goal_every=20):
+    """Wall time [us] of each step of ``moves`` movements after a warm-up one (discarded).
+
+    Each movement calls ``reset()``, then ``step()`` once per row of ``goals`` [m], with
+    ``set_goal(goals[k])`` inside the timed step every ``goal_every`` steps. A lambda around the
+    DMP's step adds its own call to every timed step: 14 ns (``timeit``, 42.7 ns against 29.0 ns
+    for the bare call), within the run-to-run spread of the dmp_core median (1.02 to 1.14 us).
+    """
+    movements = []
+    for _ in range(moves + 1):
+        reset()
+        times = []
+        for k in range(len(goals)):
+            start = time.perf_counter_ns()
+            if k % goal_every == 0:
+                set_goal(goals[k])
+            step()
+            times.append(time.perf_counter_ns() - start)
+        movements.append(times)
+    return np.array(movements[1:], dtype=float).ravel() * 1e-3
 
 
 def ratio(peer, ours):
@@ -102,14 +116,14 @@ def bench_learning(quick):
     dc.CartesianDMP(30).fit(*demo(200))  # compile / load caches
     for n in (1000, 10000, 60000):
         t, p, q = demo(n)
-        ours = median_time(lambda: dc.CartesianDMP(30).fit(t, p, q), 5 if quick else 21)
+        ours = median_wall_time(lambda: dc.CartesianDMP(30).fit(t, p, q), 5 if quick else 21)
         mp = None
         if mp_dmp is not None and not (quick and n > 10000):
             Y = np.hstack([p, q])
-            mp = median_time(lambda: mp_cartesian_dmp(t, Y), 1 if n > 10000 else 3)
+            mp = median_wall_time(lambda: mp_cartesian_dmp(t, Y), 1 if n > 10000 else 3)
         pyd = None
         if pydmps is not None:
-            pyd = median_time(lambda: pydmps_dmp(p, 1.0 / n), 3)
+            pyd = median_wall_time(lambda: pydmps_dmp(p, 1.0 / n), 3)
         print(
             f"{n:8d} {fmt_ms(ours)} {fmt_ms(mp):>20} {ratio(mp, ours)}"
             f" {fmt_ms(pyd):>16} {ratio(pyd, ours)}"
@@ -123,18 +137,7 @@ def bench_step(quick):
     rng = np.random.default_rng(0)
     dmp = dc.CartesianDMP(30).fit(t, p, q)
     goals = p[-1] + rng.normal(scale=0.01, size=(5000, 3))
-    times = []
-    for _ in range(n_moves + 1):
-        dmp.reset()
-        tt = []
-        for k in range(5000):
-            a = time.perf_counter_ns()
-            if k % 20 == 0:
-                dmp.set_goal(goals[k])
-            dmp.step(0.001)
-            tt.append(time.perf_counter_ns() - a)
-        times.append(tt)
-    ours = np.array(times[1:], dtype=float).ravel() * 1e-3
+    ours = step_times_us(dmp.reset, dmp.set_goal, lambda: dmp.step(0.001), goals, n_moves)
     print(
         f"dmp_core            median {np.median(ours):7.2f} us   "
         f"p99 {np.percentile(ours, 99):7.2f} us   ({ours.size} steps)"
@@ -142,20 +145,23 @@ def bench_step(quick):
     if mp_dmp is not None:
         d = mp_cartesian_dmp(t, np.hstack([p, q]))
         y0 = np.hstack([p[0], q[0]])
-        times = []
-        for _ in range(max(1, n_moves // 2) + 1):
+        state = []  # [pose (7,), velocity (6,)] of the movement
+
+        def mp_reset():
             d.reset()
             d.configure(start_y=y0, goal_y=np.hstack([p[-1], q[-1]]))
-            y, yd = y0.copy(), np.zeros(6)
-            tt = []
-            for k in range(5000):
-                a = time.perf_counter_ns()
-                if k % 20 == 0:
-                    d.configure(goal_y=np.hstack([goals[k], q[-1]]))
-                y, yd = d.step(y, yd)
-                tt.append(time.perf_counter_ns() - a)
-            times.append(tt)
-        mp = np.array(times[1:], dtype=float).ravel() * 1e-3
+            state[:] = [y0.copy(), np.zeros(6)]
+
+        def mp_step():
+            state[:] = d.step(*state)
+
+        mp = step_times_us(
+            mp_reset,
+            lambda g: d.configure(goal_y=np.hstack([g, q[-1]])),
+            mp_step,
+            goals,
+            max(1, n_moves // 2),
+        )
         print(
             f"movement_primitives median {np.median(mp):7.2f} us   "
             f"p99 {np.percentile(mp, 99):7.2f} us   ratio (median) "
@@ -163,16 +169,13 @@ def bench_step(quick):
         )
     if pydmps is not None:
         d = pydmps_dmp(p, 0.001)
-        tt = []
-        for rep in range(2):
-            d.reset_state()
-            for k in range(5000):
-                a = time.perf_counter_ns()
-                if k % 20 == 0:
-                    d.goal = goals[k].copy()
-                d.step(tau=1.0 / T_DEMO)
-                tt.append(time.perf_counter_ns() - a)
-        pyd = np.array(tt[5000:], dtype=float) * 1e-3
+        pyd = step_times_us(
+            d.reset_state,
+            lambda g: setattr(d, "goal", g.copy()),
+            lambda: d.step(tau=1.0 / T_DEMO),
+            goals,
+            1,
+        )
         print(
             f"pydmps (3-D pos)    median {np.median(pyd):7.2f} us   "
             f"p99 {np.percentile(pyd, 99):7.2f} us   ratio (median) "
@@ -185,15 +188,15 @@ def bench_rollout(quick):
     t, p, q = demo(5001)
     dmp = dc.CartesianDMP(30).fit(t, p, q)
     dmp.rollout(0.001)
-    ours = median_time(lambda: dmp.rollout(0.001), 5 if quick else 21)
+    ours = median_wall_time(lambda: dmp.rollout(0.001), 5 if quick else 21)
     print(f"dmp_core             {fmt_ms(ours)}")
     if mp_dmp is not None:
         d = mp_cartesian_dmp(t, np.hstack([p, q]))
-        mp = median_time(lambda: d.open_loop(), 3)
+        mp = median_wall_time(lambda: d.open_loop(), 3)
         print(f"movement_primitives  {fmt_ms(mp)}   ratio {ratio(mp, ours)}")
     if pydmps is not None:
         d = pydmps_dmp(p, 0.001)
-        pyd = median_time(lambda: d.rollout(timesteps=5001, tau=1.0 / T_DEMO), 3)
+        pyd = median_wall_time(lambda: d.rollout(timesteps=5001, tau=1.0 / T_DEMO), 3)
         print(f"pydmps (3-D pos)     {fmt_ms(pyd)}   ratio {ratio(pyd, ours)}")
 
 

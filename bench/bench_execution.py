@@ -31,10 +31,10 @@ from dmp_core import CartesianDMP  # noqa: E402
 from dmp_lfd.execution import ExecutionSegment, TaskExecution  # noqa: E402
 from dmp_lfd.kinematics.ik import CartesianIK  # noqa: E402
 from dmp_lfd.kinematics.robots import ROBOTS  # noqa: E402
+from sim_bridge.line_task import DOWN, line_task  # noqa: E402
 from sim_bridge.robots import model_path  # noqa: E402
 
 DT = 0.002
-DOWN = np.array([0.0, 1.0, 0.0, 0.0])
 
 
 def main():
@@ -180,37 +180,22 @@ def _start_latency_graph(sim_time: bool) -> list:
 
 
 def _latency_task(cup, types):
-    """A 60 s line from home to 25 cm above ``cup`` [m], relative to the cup (a task message)."""
+    """A 60 s minimum-jerk line from home to 25 cm above ``cup`` [m], relative to the cup (a task
+    message)."""
     from dmp_lfd.io.conversions import task_msg_from_task
-    from dmp_lfd.learning.segmentation import EventKind, GripperAction
-    from dmp_lfd.learning.task_learning import Task, TaskSegment
 
     home = np.array([0.39983, 0.0, 0.34873])
-    goal = cup + [0.0, 0.0, 0.25]
-    t = np.linspace(0, 60, 301)
-    path = home + np.outer(t / 60, goal - home)
-    seg = TaskSegment(
-        dmp=CartesianDMP(n_basis=10).fit(t, path, np.tile(DOWN, (t.size, 1))),
-        reference_object="cup",
-        offset_position=np.array([0, 0, 0.25]),
-        offset_quaternion=DOWN,
-        gripper_action=GripperAction.NONE,
-        event_kind=EventKind.END,
-        held_object="",
-        start_time=0.0,
-        end_time=60.0,
-    )
-    task = Task(
+    above_cup = np.array([0.0, 0.0, 0.25])
+    task = line_task(
+        home,
+        cup + above_cup,
+        60.0,
+        "cup",
+        above_cup,
+        objects={"cup": cup},
         name="bench",
-        source="bench",
-        robot_description="panda",
-        end_effector_frame="tcp",
-        frame_id="world",
-        stamp=(0, 0),
-        object_names=["cup"],
-        object_positions=cup[None],
-        object_quaternions=np.array([[1.0, 0, 0, 0]]),
-        segments=[seg],
+        n_basis=10,
+        rate=5.0,
     )
     return task_msg_from_task(task, types)
 

@@ -115,6 +115,14 @@ def _init_worker(tasks, tracking):
     _worker["tracking"] = tracking
 
 
+#: Options of the tracking imperfections: flag, default, help text.
+TRACKING_OPTIONS = (
+    ("--noise", 0.001, "standard deviation of the tracked positions' noise [m]"),
+    ("--latency", 0.03, "tracking latency [s]"),
+    ("--dropout", 0.05, "probability that a tracked observation is lost"),
+)
+
+
 def _parse_args(argv):
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -130,19 +138,8 @@ def _parse_args(argv):
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=1000)
     parser.add_argument("--output", default=os.path.join(ROOT, "output", "trials"))
-    parser.add_argument(
-        "--noise",
-        type=float,
-        default=0.001,
-        help="standard deviation of the tracked positions' noise [m]",
-    )
-    parser.add_argument("--latency", type=float, default=0.03, help="tracking latency [s]")
-    parser.add_argument(
-        "--dropout",
-        type=float,
-        default=0.05,
-        help="probability that a tracked observation is lost",
-    )
+    for flag, default, meaning in TRACKING_OPTIONS:
+        parser.add_argument(flag, type=float, default=default, help=meaning)
     parser.add_argument(
         "--through-ros",
         action="store_true",

@@ -8,7 +8,6 @@ import numpy as np
 PYTHON = sys.executable
 
 HOME = np.array([0.39983, 0.0, 0.34873])  # Panda tcp at the home configuration
-DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tcp pointing down, wxyz
 
 
 def spin_until(node, future, timeout_sec=30.0):
@@ -22,42 +21,12 @@ def line_task(goal, duration, reference="", offset=(0.0, 0.0, 0.0), start=HOME):
     """A one-segment ``DMPLfDTask`` message: a minimum-jerk line from ``start`` to ``goal``.
 
     With a ``reference`` object the goal is ``offset`` [m] in that object's frame, the tool
-    pointing down.
+    pointing down (:func:`sim_bridge.line_task.line_task`).
     """
-    from dmp_core import CartesianDMP
     from dmp_lfd.io.conversions import RclpyTypes, task_msg_from_task
-    from dmp_lfd.learning.segmentation import EventKind, GripperAction
-    from dmp_lfd.learning.task_learning import Task, TaskSegment
+    from sim_bridge.line_task import line_task as world_line_task
 
-    t = np.linspace(0.0, duration, int(duration * 50) + 1)
-    u = t / duration
-    s = 10 * u**3 - 15 * u**4 + 6 * u**5
-    p = np.asarray(start) + np.outer(s, np.asarray(goal) - np.asarray(start))
-    dmp = CartesianDMP(n_basis=15).fit(t, p, np.tile(DOWN, (t.size, 1)))
-    # With a reference (upright in the world), the offset keeps the tool pointing down.
-    seg = TaskSegment(
-        dmp=dmp,
-        reference_object=reference,
-        offset_position=np.asarray(offset, dtype=float),
-        offset_quaternion=DOWN if reference else np.array([1.0, 0, 0, 0]),
-        gripper_action=GripperAction.NONE,
-        event_kind=EventKind.END,
-        held_object="",
-        start_time=0.0,
-        end_time=duration,
-    )
-    task = Task(
-        name="t",
-        source="test",
-        robot_description="panda",
-        end_effector_frame="tcp",
-        frame_id="world",
-        stamp=(0, 0),
-        object_names=[],
-        object_positions=np.zeros((0, 3)),
-        object_quaternions=np.zeros((0, 4)),
-        segments=[seg],
-    )
+    task = world_line_task(start, goal, duration, reference, offset, name="t")
     return task_msg_from_task(task, RclpyTypes())
 
 
@@ -83,3 +52,18 @@ def panda_world_commands(execute_parameters=None):
         "controller": [PYTHON, "-m", "dmp_lfd.ros.cartesian_controller_node"],
         "execute": [PYTHON, "-m", "dmp_lfd.ros.execute_node", *ros_args(execute)],
     }
+
+
+def start_learn_node(ros_node, start_process, parameters):
+    """Start learn_node with ``parameters`` (see ``ros_args``) and wait for /learn_dmp_lfd.
+
+    Returns the process and a ``LearnDMPLfD`` client of ``ros_node``; fails the test when the
+    service does not come up within 60 s.
+    """
+    from dmp_lfd.ros.pipeline import ros_args
+    from lfd_msgs.srv import LearnDMPLfD
+
+    process = start_process(PYTHON, "-m", "dmp_lfd.ros.learn_node", *ros_args(parameters))
+    client = ros_node.create_client(LearnDMPLfD, "/learn_dmp_lfd")
+    assert client.wait_for_service(timeout_sec=60.0), "learn_node did not come up"
+    return process, client

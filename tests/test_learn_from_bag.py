@@ -12,7 +12,7 @@ import os
 
 import pytest
 from cli_request import request_from_yaml
-from ros_testing import PYTHON, spin_until
+from ros_testing import spin_until, start_learn_node
 
 from dmp_lfd.io import bags
 from dmp_lfd.learn_cli import run as learn_cli
@@ -92,22 +92,16 @@ def test_the_readme_one_line_call_learns_a_recorded_bag(
 ):
     bag, truth, cell_bag = recorded
     out = tmp_path / "tasks"
-    start_process(
-        PYTHON,
-        "-m",
-        "dmp_lfd.ros.learn_node",
-        "--ros-args",
-        "-p",
-        f"output_directory:={out}",
-        "-p",
-        "robot_description:=ur5e",
-        "-p",
-        f"roll_axis:={teacher.ROLL_AXIS}",
-        "-p",
-        f"demonstration_directories:=['{os.path.dirname(bag)}', '{tmp_path}']",
+    _, client = start_learn_node(
+        ros_node,
+        start_process,
+        {
+            "output_directory": out,
+            "robot_description": "ur5e",
+            "roll_axis": teacher.ROLL_AXIS,
+            "demonstration_directories": [os.path.dirname(bag), str(tmp_path)],
+        },
     )
-    client = ros_node.create_client(LearnDMPLfD, "/learn_dmp_lfd")
-    assert client.wait_for_service(timeout_sec=60.0), "learn_node did not come up"
 
     response = _call(
         ros_node,

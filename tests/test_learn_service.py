@@ -4,7 +4,7 @@ import copy
 import os
 
 import numpy as np
-from ros_testing import PYTHON, spin_until
+from ros_testing import spin_until, start_learn_node
 
 from dmp_lfd.io import bags
 from dmp_lfd.io.conversions import RclpyTypes, demonstration_msg_from_demonstration
@@ -94,18 +94,9 @@ def _bad_requests(good, good_msg, types):
 
 def test_learn_service_good_and_bad_requests(ros_node, start_process, tmp_path):
     out = tmp_path / "tasks"
-    node_process = start_process(
-        PYTHON,
-        "-m",
-        "dmp_lfd.ros.learn_node",
-        "--ros-args",
-        "-p",
-        f"output_directory:={out}",
-        "-p",
-        "max_samples:=50000",
+    node_process, client = start_learn_node(
+        ros_node, start_process, {"output_directory": out, "max_samples": 50000}
     )
-    client = ros_node.create_client(LearnDMPLfD, "/learn_dmp_lfd")
-    assert client.wait_for_service(timeout_sec=60.0), "learn_node did not come up"
     types = RclpyTypes()
     good = sd.coke_in_cup(rate=200.0).demonstration
     good_msg = demonstration_msg_from_demonstration(good, types)

@@ -19,32 +19,25 @@ def _line_dmp(a, b, duration=1.5, rate=100.0):
     return CartesianDMP(n_basis=20).fit(t, p, np.tile(DOWN, (t.size, 1)))
 
 
+def _segment(start, end, reference, offset, gripper_action=GripperAction.NONE, held=""):
+    """A line from ``start`` to ``end`` whose goal is ``offset`` in ``reference``, tool down."""
+    return ExecutionSegment(
+        _line_dmp(start, end),
+        reference_object=reference,
+        goal_offset_position=offset,
+        goal_offset_quaternion=DOWN,
+        gripper_action=gripper_action,
+        held_object=held,
+    )
+
+
 def _task():
     start = CAN + [0.0, 0.1, 0.3]
     carried = CAN + GRASP + [0.0, 0.25, 0.15]
     return [
-        ExecutionSegment(
-            _line_dmp(start, CAN + GRASP),
-            reference_object="can",
-            goal_offset_position=GRASP,
-            goal_offset_quaternion=DOWN,
-            gripper_action=GripperAction.GRASP,
-        ),
-        ExecutionSegment(
-            _line_dmp(CAN + GRASP, carried),
-            reference_object="cup",
-            goal_offset_position=[0.0, -0.07, 0.24],
-            goal_offset_quaternion=DOWN,
-            held_object="can",
-        ),
-        ExecutionSegment(
-            _line_dmp(carried, CAN + GRASP),
-            reference_object="can",
-            goal_offset_position=GRASP,
-            goal_offset_quaternion=DOWN,
-            gripper_action=GripperAction.RELEASE,
-            held_object="can",
-        ),
+        _segment(start, CAN + GRASP, "can", GRASP, GripperAction.GRASP),
+        _segment(CAN + GRASP, carried, "cup", [0.0, -0.07, 0.24], held="can"),
+        _segment(carried, CAN + GRASP, "can", GRASP, GripperAction.RELEASE, held="can"),
     ]
 
 

@@ -11,7 +11,10 @@ TOLERANCE = 0.05  # [s]
 
 
 def _segment(demo, params=None):
-    """Segment with the thesis's rules (a release never refers to the released object's place)."""
+    """Segment ``demo`` with ``params``; by default the thesis's rules (a release never refers to
+    the released object's place)."""
+    if params is None:
+        params = SegmentationParameters(put_back_reference=False)
     return segment_demonstration(
         demo.t,
         demo.positions,
@@ -20,7 +23,7 @@ def _segment(demo, params=None):
         demo.object_names,
         demo.object_positions,
         demo.object_quaternions,
-        params or SegmentationParameters(put_back_reference=False),
+        params,
     )
 
 
@@ -120,16 +123,7 @@ def test_put_back_refers_to_the_place_the_can_was_grasped_from():
     the thesis's references."""
     truth = sd.pouring(noise=True, seed=3)
     demo = truth.demonstration
-    seg = segment_demonstration(
-        demo.t,
-        demo.positions,
-        demo.quaternions,
-        demo.gripper_width,
-        demo.object_names,
-        demo.object_positions,
-        demo.object_quaternions,
-        SegmentationParameters(),
-    )
+    seg = _segment(demo, SegmentationParameters())
     grasp, release = seg.events[0], seg.events[-1]
     assert (release.reference_object, release.held_object) == ("can", "can")
     np.testing.assert_allclose(
@@ -156,16 +150,7 @@ def _put_down_at(place):
     b.move(2.0, pos=sd.HOME)
     b.hold(1.0)
     demo = sd._noisy_demo(b, 1000.0, True, 0, [("can", sd.CAN), ("cup", sd.CUP)])
-    return segment_demonstration(
-        demo.t,
-        demo.positions,
-        demo.quaternions,
-        demo.gripper_width,
-        demo.object_names,
-        demo.object_positions,
-        demo.object_quaternions,
-        SegmentationParameters(),
-    )
+    return _segment(demo, SegmentationParameters())
 
 
 @pytest.mark.parametrize("toward_cup", [0.30, 0.40, 0.60])

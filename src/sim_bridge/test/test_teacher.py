@@ -7,6 +7,7 @@ import numpy as np
 from rosbags.rosbag2 import Reader
 
 from dmp_lfd.io.bags import lfd_typestore
+from dmp_lfd.kinematics.robots import ROBOTS
 from sim_bridge.teacher import record_demonstration
 
 
@@ -40,14 +41,7 @@ def test_recorded_coke_in_cup_demo_is_a_readable_bag_with_true_events(tmp_path):
                 objects.append((t, {o.name: o for o in msg.objects}))
 
     t_joint = np.array([j[0] for j in joints])
-    assert joints[0][1][:6] == [
-        "shoulder_pan_joint",
-        "shoulder_lift_joint",
-        "elbow_joint",
-        "wrist_1_joint",
-        "wrist_2_joint",
-        "wrist_3_joint",
-    ]
+    assert joints[0][1][:6] == ROBOTS["ur5e"].arm_joint_names
     assert 495 < 1.0 / np.median(np.diff(t_joint)) < 505, "joint states at 500 Hz"
     t_obj = np.array([o[0] for o in objects])
     assert 25 < 1.0 / np.median(np.diff(t_obj)) < 35, "tracked objects at about 30 Hz"
