@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """The thesis end to end in simulation (``make demo``; ``DEMO_ARGS="--task pouring"`` for pouring).
 
-1. A scripted teacher demonstrates the task on the UR5e and records a rosbag2 bag.
+1. A scripted teacher demonstrates the task on the UR5e and records a rosbag2 bag: the project's
+   three topics, or with ``--recording cell`` what a real cell records (the gripper's finger
+   joint from a second /joint_states publisher, camera tags on /tf, ...).
 2. ``/learn_dmp_lfd`` learns the task from the bag (``roll_axis`` of the teacher's grasp from
    above, :data:`sim_bridge.teacher.ROLL_AXIS`).
 3. ``/execute_task`` runs it on the Panda in ``sim_node``; the cup is pushed 10 cm aside while the
@@ -46,6 +48,12 @@ def parse_args(argv=None):
         default=1.5,
         help="simulated seconds per wall second of sim_node",
     )
+    parser.add_argument(
+        "--recording",
+        choices=("lfd", "cell"),
+        default="lfd",
+        help="the teacher's bag: the project's three topics, or what a real cell records",
+    )
     parser.add_argument("--output", default=os.path.join(ROOT, "output"))
     parser.add_argument("--no-gif", action="store_true")
     return parser.parse_args(argv)
@@ -66,12 +74,17 @@ def main(argv=None) -> int:
 
     from dmp_lfd.ros.client import LfdClient, TaskResult
     from dmp_lfd.ros.processes import stop_processes
+    from sim_bridge.cell_recording import cell_sources
     from sim_bridge.scene import SceneConfig
-    from sim_bridge.teacher import record_demonstration
+    from sim_bridge.teacher import TeacherConfig, record_demonstration
 
     # 1. Demonstration on the UR5e.
     say(f"teacher demonstrates {args.task} on the UR5e (seed {args.seed}) ...")
-    bag, truth = record_demonstration(args.task, args.seed, os.path.join(args.output, "demos"))
+    config = TeacherConfig(recording=args.recording)
+    bag, truth = record_demonstration(
+        args.task, args.seed, os.path.join(args.output, "demos"), config
+    )
+    sources = cell_sources("ur5e", truth["initial_objects"]) if args.recording == "cell" else None
     say(f"recorded {bag} ({truth['duration']:.1f} s, teacher succeeded: {truth['success']})")
 
     scene = (
@@ -89,7 +102,7 @@ def main(argv=None) -> int:
         if not client.wait_for_servers(60.0):
             say("the nodes did not come up; see output/logs")
             return 1
-        task_msg, task_bag, task = _learn(client, bag, args.task)
+        task_msg, task_bag, task = _learn(client, bag, args.task, sources)
         pushed = _execute(client, watch, task_msg, task_bag, task, args.push, states)
         # let the released can settle and collect the final state
         end = time.monotonic() + 1.0
@@ -105,7 +118,7 @@ def main(argv=None) -> int:
         if not args.no_gif:
             gif = _replay_gif(states, scene, os.path.join(args.output, f"{args.task}_panda.gif"))
             say(f"wrote {gif}")
-        _figures(bag, args.task, args.output)
+        _figures(bag, args.task, args.output, sources)
         _summary(args, success, detail, client.result.name, pushed, wall0)
         return 0 if success and client.result == TaskResult.SUCCEEDED else 1
     finally:
@@ -203,14 +216,14 @@ class _Watch:
         self.mover.call_async(request)
 
 
-def _learn(client, bag: str, task_name: str):
+def _learn(client, bag: str, task_name: str, sources=None):
     """2. Learning through ``/learn_dmp_lfd``: ``(task message, task bag path, task)``."""
     from dmp_lfd.io.conversions import task_from_msg
     from sim_bridge.teacher import ROLL_AXIS
 
     say(f"learning through /learn_dmp_lfd (roll_axis {ROLL_AXIS}) ...")
     task_msg, task_bag = client.learn(
-        bag, task_name, save=True, robot_description="ur5e", overwrite=True
+        bag, task_name, save=True, robot_description="ur5e", overwrite=True, sources=sources
     )  # the previous run's task bag
     task = task_from_msg(task_msg)
     say(f"learned {len(task.segments)} segments:")
@@ -286,6 +299,7 @@ def _summary(
     summary = dict(
         task=args.task,
         seed=args.seed,
+        recording=args.recording,
         success=bool(success),
         detail=detail,
         action_result=action_result,
@@ -297,7 +311,7 @@ def _summary(
     say(f"done in {summary['wall_time_s']:.0f} s wall time")
 
 
-def _figures(bag, task_name, output):
+def _figures(bag, task_name, output, sources=None):
     try:
         from dmp_lfd.learning import figures
     except ImportError:
@@ -309,7 +323,9 @@ def _figures(bag, task_name, output):
     from dmp_lfd.learning.task_learning import learn_task
     from sim_bridge.teacher import ROLL_AXIS
 
-    demo = read_demonstration(bag, "ur5e", "tcp", joint_names=ROBOTS["ur5e"].arm_joint_names)
+    demo = read_demonstration(
+        bag, "ur5e", "tcp", sources, joint_names=ROBOTS["ur5e"].arm_joint_names
+    )
     learned = learn_task(demo, task_name, SegmentationParameters(roll_axis=ROLL_AXIS))
     try:
         paths = figures.render_segmentation_figures(learned, output, prefix=f"{task_name}_")

@@ -6,7 +6,8 @@ laid out as Jazzy's recorder lays it out):
 
 ``/joint_states`` (``sensor_msgs/msg/JointState``), two publishers
     the arm driver (arm joints with position, velocity and effort, 500 Hz in the teacher) and the
-    gripper driver (only the finger joint as the real driver names it, :data:`GRIPPER_JOINTS`:
+    gripper driver (only the finger joint as the real driver names it, the catalog's
+    ``gripper_driver_joint``:
     ``finger_joint`` of the UR5e's Robotiq 2F-140 in rad, ``panda_finger_joint1`` of the Franka
     hand in m, the simulator's gripper coordinate) at its own rate and with its own stamps.
 ``/tf_static`` (``tf2_msgs/msg/TFMessage``, latched), once at the start
@@ -44,10 +45,11 @@ from dmp_lfd.io.conversions import (
     time_from_seconds,
 )
 from dmp_lfd.io.qos import qos_profile
+from dmp_lfd.io.sources import DemonstrationSources
+from dmp_lfd.kinematics.robots import ROBOTS
 from dmp_lfd.transforms import pose_compose, pose_inverse, quaternion_from_matrix
 
 __all__ = [
-    "GRIPPER_JOINTS",
     "CAMERA_LINK",
     "CAMERA_OPTICAL_FRAME",
     "TAG_SUFFIX",
@@ -59,10 +61,9 @@ __all__ = [
     "cell_typestore",
     "CellBagWriter",
     "write_cell_recording",
+    "cell_sources",
 ]
 
-#: The gripper joint as the real driver names it on ``/joint_states``.
-GRIPPER_JOINTS = {"ur5e": "finger_joint", "panda": "panda_finger_joint1"}
 CAMERA_LINK = "camera_link"
 CAMERA_OPTICAL_FRAME = "camera_color_optical_frame"
 TAG_SUFFIX = "_tag"
@@ -155,7 +156,7 @@ class CellBagWriter:
     path : path-like
         Bag directory to create (it must not exist).
     robot : {"ur5e", "panda"}
-        Names the gripper joint (:data:`GRIPPER_JOINTS`).
+        A built-in robot: names the gripper joint (the catalog's ``gripper_driver_joint``).
     base_frame : str
         The robot base, parent of the camera (the project's ``world``: the arm's base frame).
     mount : CameraMount, optional
@@ -174,9 +175,9 @@ class CellBagWriter:
         chunk_compression: str = "",
         max_bag_size: int = 0,
     ):
-        if robot not in GRIPPER_JOINTS:
-            raise ValueError(f"robot must be one of {sorted(GRIPPER_JOINTS)}, got {robot!r}")
-        self.gripper_joint = GRIPPER_JOINTS[robot]
+        if robot not in ROBOTS:
+            raise ValueError(f"robot must be one of {sorted(ROBOTS)}, got {robot!r}")
+        self.gripper_joint = ROBOTS[robot].gripper_driver_joint
         self.base_frame = base_frame
         self.mount = mount or CameraMount()
         self._optical = pose_inverse(*self.mount.optical_pose())  # base -> optical coordinates
@@ -466,3 +467,13 @@ def _cell_chatter(bag: CellBagWriter, t0: float, t_end: float) -> list:
     )
     calls.append((served, SERVICE_EVENT_TOPIC, bag.parameter_response, (served, 1, [500])))
     return calls
+
+
+def cell_sources(robot: str, object_names) -> DemonstrationSources:
+    """The demonstration sources that read a bag of :class:`CellBagWriter`: the gripper driver's
+    finger joint on ``/joint_states`` and the objects as tag frames on ``/tf``."""
+    return DemonstrationSources(
+        gripper_joint=ROBOTS[robot].gripper_driver_joint,
+        objects_source="tf",
+        object_frames=tuple(f"{name}={name}{TAG_SUFFIX}" for name in object_names),
+    )

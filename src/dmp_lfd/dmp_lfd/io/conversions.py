@@ -45,6 +45,7 @@ __all__ = [
     "parameters_msg_from_parameters",
     "parameters_from_msg",
     "sources_from_msg",
+    "sources_msg_from_sources",
     "time_from_seconds",
     "header_from_seconds",
     "joint_state_msg",
@@ -434,6 +435,15 @@ def sources_from_msg(msg, defaults: DemonstrationSources) -> DemonstrationSource
             gripper_scale=float(msg.gripper_scale), gripper_offset=float(msg.gripper_offset)
         )
     return dataclasses.replace(defaults, **given)
+
+
+def sources_msg_from_sources(sources: DemonstrationSources, types: MessageFactory):
+    """:class:`DemonstrationSources` -> ``lfd_msgs/msg/DemonstrationSources``, every field set."""
+    fields = {}
+    for f in dataclasses.fields(DemonstrationSources):
+        value = getattr(sources, f.name)
+        fields[f.name] = list(value) if isinstance(value, tuple) else value
+    return types("lfd_msgs/msg/DemonstrationSources", **fields)
 
 
 # -- DMP ------------------------------------------------------------------------------------------

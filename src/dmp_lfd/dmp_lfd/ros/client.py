@@ -122,6 +122,7 @@ class LfdClient:
         joint_names=None,
         timeout: float = 60.0,
         overwrite: bool = False,
+        sources=None,
     ):
         """Learn a task; returns ``(task message, saved bag path or "")``.
 
@@ -133,6 +134,8 @@ class LfdClient:
         robot_description, end_effector_frame, joint_names
             For a bag: the demonstrating robot (empty: the node's ``robot_description``), its
             frame and the arm joints to keep (default: the chain to the frame).
+        sources : dmp_lfd.io.sources.DemonstrationSources, optional
+            For a bag: where its signals are (default: the node's source parameters).
         overwrite : bool
             With ``save``: replace a task bag of the same name (otherwise the service answers
             ``TASK_EXISTS``).
@@ -149,7 +152,12 @@ class LfdClient:
             request.demonstration_bag_path = demonstration
             request.robot_description = robot_description
             request.end_effector_frame = end_effector_frame if robot_description else ""
-            request.sources.arm_joints = list(joint_names or [])
+            if sources is not None:
+                from dmp_lfd.io.conversions import RclpyTypes, sources_msg_from_sources
+
+                request.sources = sources_msg_from_sources(sources, RclpyTypes())
+            if joint_names:
+                request.sources.arm_joints = list(joint_names)
         else:
             request.demonstration = demonstration
         request.task_name = task_name
