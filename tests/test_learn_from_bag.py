@@ -158,3 +158,18 @@ def test_learn_cli_learns_the_cell_bag_like_the_three_topic_bag(tmp_path, record
     wrong = cell[:-6] + ["--gripper-topic", "/joint_states", "--name", "wrong", *cell[-4:]]
     assert learn_cli(wrong) == 2
     assert "not an opening width" in capsys.readouterr().err
+
+
+def test_the_teachers_bag_is_in_the_order_a_recorder_writes(recorded):
+    """Every topic up to any cut: a recorder killed mid-run leaves all three topics."""
+    from mcap.reader import make_reader
+
+    bag, _, _ = recorded
+    mcap = next(f for f in os.listdir(bag) if f.endswith(".mcap"))
+    with open(os.path.join(bag, mcap), "rb") as handle:
+        reader = make_reader(handle)
+        stream = [(m.log_time, c.topic) for _, c, m in reader.iter_messages(log_time_order=False)]
+    log_times = [t for t, _ in stream]
+    assert log_times == sorted(log_times)
+    first_tenth = {topic for _, topic in stream[: len(stream) // 10]}
+    assert first_tenth == {"/joint_states", "/gripper_width", "/tracked_objects"}

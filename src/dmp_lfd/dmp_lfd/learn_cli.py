@@ -111,9 +111,15 @@ def _parser(figures_only: bool) -> argparse.ArgumentParser:
     return p
 
 
+def _bag_name(path: str) -> str:
+    """A bag's name: its directory's, also when given one of its storage files."""
+    path = os.path.normpath(path)
+    return os.path.basename(os.path.dirname(path) if os.path.isfile(path) else path)
+
+
 def run(argv=None, figures_only: bool = False) -> int:
     args = _parser(figures_only).parse_args(argv)
-    name = "" if figures_only else (args.name or os.path.basename(os.path.normpath(args.bag)))
+    name = "" if figures_only else (args.name or _bag_name(args.bag))
     params = SegmentationParameters(**{s.name: getattr(args, s.name) for s in _SEGMENTATION})
     dmp = DmpSettings(**{s.name: getattr(args, s.name) for s in _DMP})
     limits = LearningLimits(**{s.name: getattr(args, s.name) for s in _DEMONSTRATION_LIMITS})
@@ -165,9 +171,7 @@ def run(argv=None, figures_only: bool = False) -> int:
     if args.figures:
         from dmp_lfd.learning.figures import render_segmentation_figures
 
-        for path in render_segmentation_figures(
-            result, args.figures, name or os.path.basename(os.path.normpath(args.bag))
-        ):
+        for path in render_segmentation_figures(result, args.figures, name or _bag_name(args.bag)):
             print(f"figure: {path}")
     return 0
 

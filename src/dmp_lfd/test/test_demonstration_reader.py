@@ -78,8 +78,9 @@ class _Bag:
             orientation=self.new("geometry_msgs/msg/Quaternion", w=q[0], x=q[1], y=q[2], z=q[3]),
         )
 
-    def transforms(self, topic, stamp_ns, edges):
-        """``edges``: (parent, child, p, q wxyz) each."""
+    def transforms(self, topic, stamp_ns, edges, log_ns=None):
+        """``edges``: (parent, child, p, q wxyz) each; logged at ``log_ns`` (default the
+        stamp)."""
         v3, quat = "geometry_msgs/msg/Vector3", "geometry_msgs/msg/Quaternion"
         stamped = [
             self.new(
@@ -94,9 +95,8 @@ class _Bag:
             )
             for parent, child, p, q in edges
         ]
-        self.writer.write(
-            topic, int(stamp_ns), self.new("tf2_msgs/msg/TFMessage", transforms=stamped)
-        )
+        msg = self.new("tf2_msgs/msg/TFMessage", transforms=stamped)
+        self.writer.write(topic, int(stamp_ns if log_ns is None else log_ns), msg)
 
     def close(self):
         self.writer.close()
@@ -299,3 +299,123 @@ def test_simulated_time_zero_and_repeated_stamps(tmp_path, robot):
     np.testing.assert_allclose(read.t, short.t, atol=1e-9)
     assert read.n_samples == short.n_samples
     assert any("1 samples with a repeated stamp merged" in line for line in lines), lines
+
+
+# -- recorders and drivers that do things their own way -------------------------------------------
+
+
+def _cell_bag(path, demo, *, gripper_stamped=True, velocity_driver=False, gripper_topic=None):
+    """Arm on /joint_states; the hand driver there (or on ``gripper_topic``), its stamps 0 when
+    not ``gripper_stamped``; optionally a velocity-only conveyor driver; still objects as
+    TrackedObjects in a ``camera`` frame tied to world by /tf_static."""
+    topics = dict(LFD_TOPICS) | {"/tf_static": "tf2_msgs/msg/TFMessage"}
+    del topics["/gripper_width"]
+    if gripper_topic:
+        topics[gripper_topic] = "sensor_msgs/msg/JointState"
+    bag = _Bag(path, topics)
+    camera = (np.array([0.2, 0.0, 1.0]), np.array([1.0, 0.0, 0.0, 0.0]))
+    bag.transforms("/tf_static", EPOCH_NS, [("world", "camera", *camera)])
+    for i, t in enumerate(demo.t):
+        stamp = EPOCH_NS + int(round(t * 1e9))
+        bag.joint_state("/joint_states", stamp, demo.joint_names, demo.joint_positions[i])
+        finger = _finger_from_width(demo.gripper_width[i])
+        gripper_stamp = stamp + 1_000_000 if gripper_stamped else 0
+        bag.joint_state(
+            gripper_topic or "/joint_states",
+            gripper_stamp,
+            ["panda_finger_joint1"],
+            [finger],
+            log_ns=stamp + 1_000_000,
+        )
+        if velocity_driver:
+            msg = bag.new(
+                "sensor_msgs/msg/JointState",
+                header=bag.header(stamp),
+                name=["conveyor"],
+                position=np.zeros(0),
+                velocity=np.array([0.1]),
+                effort=np.zeros(0),
+            )
+            bag.writer.write("/joint_states", stamp + 2, msg)
+    in_camera = demo.object_positions - camera[0]
+    objects = [
+        bag.new("lfd_msgs/msg/SceneObject", name=n, pose=bag.pose(p, [2.0, 0.0, 0.0, 0.0]))
+        for n, p in zip(demo.object_names, in_camera)  # a non-unit quaternion from the tracker
+    ]
+    header = bag.header(EPOCH_NS, "/camera")
+    msg = bag.new("lfd_msgs/msg/TrackedObjects", header=header, objects=objects)
+    bag.writer.write("/tracked_objects", EPOCH_NS + 5_000_000, msg)
+    bag.close()
+    return str(bag.writer.path)
+
+
+def test_drivers_that_do_things_their_own_way(tmp_path, robot):
+    """An unstamped hand driver, a velocity-only driver, objects in a camera frame given with a
+    leading slash and a non-unit quaternion: the demonstration reads as recorded."""
+    short = _panda_demo(robot, duration=6.0, rate=100.0, seed=6)
+    path = _cell_bag(tmp_path / "own_way", short, gripper_stamped=False, velocity_driver=True)
+    sources = DemonstrationSources(gripper_joint="panda_finger_joint1", base_frame="world")
+    lines = []
+    read = read_demonstration(
+        path, "panda", "right_hand", sources, chain_joint_names(robot), log=lines.append
+    )
+    assert any("['panda_finger_joint1'] is 0" in line for line in lines), lines
+    assert np.max(np.abs(read.gripper_width - short.gripper_width)) < 2e-3
+    np.testing.assert_allclose(read.object_positions, short.object_positions, atol=1e-9)
+    np.testing.assert_allclose(read.object_quaternions, [[1.0, 0.0, 0.0, 0.0]] * 2)
+    assert read.frame_id == "world"
+    assert [s.reference_object for s in learn_task(read, "own").task.segments] == [
+        s.reference_object for s in learn_task(short, "truth").task.segments
+    ]
+
+
+def test_a_hand_on_its_own_topic(tmp_path, robot):
+    """franka_gripper publishes the fingers on its own JointState topic."""
+    short = _panda_demo(robot, duration=4.0, rate=100.0, seed=7)
+    topic = "/franka_gripper/joint_states"
+    path = _cell_bag(tmp_path / "franka", short, gripper_topic=topic)
+    sources = DemonstrationSources(
+        gripper_topic=topic, gripper_joint="panda_finger_joint1", base_frame="world"
+    )
+    read = read_demonstration(path, "panda", "", sources, chain_joint_names(robot))
+    assert np.max(np.abs(read.gripper_width - short.gripper_width)) < 2e-3
+
+
+def test_unstamped_tags_are_timed_by_the_log(tmp_path, robot):
+    """Tags on /tf with every stamp 0: the first sighting is the first logged, not the last."""
+    short = _panda_demo(robot, duration=4.0, rate=100.0, seed=8)
+    topics = {"/joint_states": "sensor_msgs/msg/JointState", "/tf": "tf2_msgs/msg/TFMessage"}
+    bag = _Bag(tmp_path / "unstamped_tags", topics)
+    _write_arm_and_hand(bag, short)
+    for k in range(60):  # the can carried from y = +0.2 to y = -0.2, every stamp 0
+        p = np.array([0.5, 0.2 - 0.4 * k / 59, 0.05])
+        edge = ("world", "can_tag", p, np.array([1.0, 0.0, 0.0, 0.0]))
+        bag.transforms("/tf", 0, [edge], log_ns=EPOCH_NS + k * 66_000_000)
+    bag.close()
+    sources = DemonstrationSources(
+        gripper_joint="panda_finger_joint1", objects_source="tf", object_frames=("can=/can_tag",)
+    )
+    lines = []
+    read = read_demonstration(
+        bag.writer.path, "panda", "", sources, chain_joint_names(robot), log=lines.append
+    )
+    np.testing.assert_allclose(read.object_positions[0], [0.5, 0.2, 0.05], atol=1e-9)
+    assert any("/tf: every header stamp is 0" in line for line in lines), lines
+
+
+def test_too_little_to_learn_from(tmp_path, robot):
+    short = _panda_demo(robot, duration=1.0, rate=100.0, seed=9)
+    bag = _Bag(tmp_path / "one", LFD_TOPICS)
+    bag.joint_state("/joint_states", EPOCH_NS, short.joint_names, short.joint_positions[0])
+    bag.joint_state("/joint_states", EPOCH_NS, short.joint_names, short.joint_positions[1])
+    bag.joint_state("/gripper_width", EPOCH_NS, ["gripper_width"], [0.05])
+    _tracked_objects(bag, short, EPOCH_NS)
+    bag.close()
+    chain = chain_joint_names(robot)
+    code, text = _code(lambda: read_demonstration(bag.writer.path, "panda", "", joint_names=chain))
+    assert code == ErrorCode.EMPTY_DEMONSTRATION and "1 arm sample" in text
+    hand_only = DemonstrationSources(  # a joint-state topic with the gripper alone
+        joint_states_topic="/gripper_width", gripper_joint="gripper_width"
+    )
+    code, text = _code(lambda: read_demonstration(bag.writer.path, "", "", hand_only))
+    assert code == ErrorCode.MISSING_JOINT and "arm_joints" in text

@@ -78,3 +78,11 @@ def test_storage_faults_are_one_line_and_exit_2(tmp_path, recorded, capsys):
     assert _cli(path, tmp_path, "--objects-topic", "/apriltag/detections") == 2
     line = _one_line_error(capsys, "MISSING_TOPICS", "/apriltag/detections", "/tracked_objects")
     assert "/joint_states (sensor_msgs/msg/JointState)" in line
+
+
+def test_a_storage_file_names_the_task_after_its_bag(tmp_path, recorded):
+    _, path = recorded
+    mcap = next(f for f in os.listdir(path) if f.endswith(".mcap"))
+    args = [os.path.join(path, mcap), "--robot", "panda", "--ee-frame", "right_hand"]
+    assert learn_cli([*args, "--out", str(tmp_path)]) == 0
+    assert os.path.isdir(tmp_path / "demo") and not os.path.exists(tmp_path / mcap)

@@ -380,15 +380,15 @@ def record_demonstration(task: str, seed: int, out_dir: str, config: TeacherConf
 
 
 def _write_lfd_bag(bag_path: str, sim: Simulation, rec) -> None:
-    """The project's three topics: every joint, the gripper width, the tracked objects."""
+    """The project's three topics (every joint, the gripper width, the tracked objects), in the
+    order a recorder receives them, so a cut bag holds every topic up to the cut."""
     with DemonstrationBagWriter(bag_path) as bag:
         names = sim.joint_names
-        for t, q, dq, eff in rec.joints:
-            bag.joint_state(t, names, q, dq, eff)
-        for t, w in rec.widths:
-            bag.gripper_width(t, w)
-        for t, stamp, poses in rec.objects:
-            bag.tracked_objects(t, poses, stamp)
+        calls = [(t, 0, bag.joint_state, (t, names, q, dq, eff)) for t, q, dq, eff in rec.joints]
+        calls += [(t, 1, bag.gripper_width, (t, w)) for t, w in rec.widths]
+        calls += [(t, 2, bag.tracked_objects, (t, p, stamp)) for t, stamp, p in rec.objects]
+        for _t, _order, write, args in sorted(calls, key=lambda c: c[:2]):
+            write(*args)
 
 
 def _poses_json(poses: dict) -> dict:

@@ -80,7 +80,7 @@ class JointStateBatch:
     stamp_ns : ndarray of int64, shape (k,)
         ``header.stamp`` as integer nanoseconds (``sec * 10**9 + nanosec``).
     frame_id : str
-    position, velocity, effort : ndarray of float64, shape (k, n)
+    position, velocity, effort : ndarray of float64, shape (k, n) or (k, 0) when empty
         Joint values [rad or m, rad/s or m/s, N m or N]; velocity and effort are (k, 0) when the
         messages leave them empty.
     """
@@ -484,7 +484,7 @@ def _walk_joint_state(reader: _LayoutReader) -> _JointStateLayout:
     velocity = reader.sequence("f8", "velocity")
     layout = _JointStateLayout(header, names, position, velocity, reader.sequence("f8", "effort"))
     for what, field, allowed in (
-        ("positions", position, (len(names),)),
+        ("positions", position, (0, len(names))),  # empty: a velocity-only driver
         ("velocities", velocity, (0, len(names))),
         ("efforts", layout.effort, (0, len(names))),
     ):
@@ -521,9 +521,10 @@ def joint_states_from_cdr(data: Sequence[bytes]) -> list[JointStateBatch]:
     Raises
     ------
     LearningError
-        ``INCONSISTENT_LENGTHS`` when a message has other than one position per name (or velocity
-        or effort neither empty nor one per name); ``BAG_UNREADABLE`` for a truncated or malformed
-        payload.
+        ``INCONSISTENT_LENGTHS`` when a message's position, velocity or effort is neither empty
+        nor one per name (``sensor_msgs/JointState``: each array is empty or one per name; a
+        batch of messages without positions has ``position`` of shape (k, 0));
+        ``BAG_UNREADABLE`` for a truncated or malformed payload.
     """
     parts: dict[tuple, list[JointStateBatch]] = {}
     for layout, index, out in _decode_groups(
