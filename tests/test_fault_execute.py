@@ -220,7 +220,9 @@ def test_an_object_jumping_away_holds_the_arm(cell):
         assert client.result_code == ExecuteErrorCode.OBJECT_IMPLAUSIBLE, client.result_message
         assert ended - sent < 2.0
         _spin_for(client, 1.0)
-        during = [s for s in cell["joints"] if s[0] <= ended]
+        # From the jump until the arm holds (an answer within a joint-state period left an
+        # empty window up to ``ended`` alone).
+        during = [s for s in cell["joints"] if s[0] <= ended + 0.5]
         after = [s for s in cell["joints"] if s[0] > ended + 0.5]
         assert np.all(_max_speed(during) <= np.asarray(ROBOTS["panda"].velocity_limits)), (
             _max_speed(during)
