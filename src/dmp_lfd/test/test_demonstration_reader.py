@@ -262,6 +262,14 @@ LFD_TOPICS = {
 }
 
 
+def _closed_and_refused(bag, demo, robot):
+    """Finish ``bag`` with the objects of ``demo``; the code and message reading it raises."""
+    _tracked_objects(bag, demo, EPOCH_NS)
+    bag.close()
+    chain = chain_joint_names(robot)
+    return _code(lambda: read_demonstration(bag.writer.path, "panda", "", joint_names=chain))
+
+
 def test_two_publishers_of_one_arm_joint_are_refused(tmp_path, robot):
     short = _panda_demo(robot, duration=2.0, rate=100.0, seed=3)
     bag = _Bag(tmp_path / "dup", LFD_TOPICS)
@@ -270,10 +278,7 @@ def test_two_publishers_of_one_arm_joint_are_refused(tmp_path, robot):
         bag.joint_state("/joint_states", stamp, short.joint_names, short.joint_positions[i])
         bag.joint_state("/joint_states", stamp + 1, ["joint7"], short.joint_positions[i, -1:])
         bag.joint_state("/gripper_width", stamp, ["gripper_width"], [0.05])
-    _tracked_objects(bag, short, EPOCH_NS)
-    bag.close()
-    chain = chain_joint_names(robot)
-    code, text = _code(lambda: read_demonstration(bag.writer.path, "panda", "", joint_names=chain))
+    code, text = _closed_and_refused(bag, short, robot)
     assert code == ErrorCode.DUPLICATE_JOINT_NAME and "joint7" in text
 
 
@@ -409,10 +414,7 @@ def test_too_little_to_learn_from(tmp_path, robot):
     bag.joint_state("/joint_states", EPOCH_NS, short.joint_names, short.joint_positions[0])
     bag.joint_state("/joint_states", EPOCH_NS, short.joint_names, short.joint_positions[1])
     bag.joint_state("/gripper_width", EPOCH_NS, ["gripper_width"], [0.05])
-    _tracked_objects(bag, short, EPOCH_NS)
-    bag.close()
-    chain = chain_joint_names(robot)
-    code, text = _code(lambda: read_demonstration(bag.writer.path, "panda", "", joint_names=chain))
+    code, text = _closed_and_refused(bag, short, robot)
     assert code == ErrorCode.EMPTY_DEMONSTRATION and "1 arm sample" in text
     hand_only = DemonstrationSources(  # a joint-state topic with the gripper alone
         joint_states_topic="/gripper_width", gripper_joint="gripper_width"
