@@ -6,9 +6,6 @@ against rosbags: ``python src/dmp_lfd/test/test_cdr_batch.py``.
 
 from __future__ import annotations
 
-import statistics
-import time
-
 import numpy as np
 import pytest
 
@@ -349,69 +346,3 @@ def test_malformed_payloads_are_learning_errors():
         cdr_batch.header_stamps_ns([good, good[:9]])
     with pytest.raises(LearningError, match="not plain CDR"):
         cdr_batch.header_stamps_ns([good, parameter_list_cdr])
-
-
-# -- measurement (not a test) ---------------------------------------------------------------------
-
-
-def _median_seconds(function, repeats: int = 5) -> tuple[float, float]:
-    """Median wall-clock and process CPU time of ``repeats`` calls [s]."""
-    wall, cpu = [], []
-    for _ in range(repeats):
-        start_wall, start_cpu = time.perf_counter(), time.process_time()
-        function()
-        wall.append(time.perf_counter() - start_wall)
-        cpu.append(time.process_time() - start_cpu)
-    return statistics.median(wall), statistics.median(cpu)
-
-
-def _benchmark_payloads() -> tuple[list[bytes], list[bytes]]:
-    """120,000 JointState (60,000 arm + 60,000 finger, interleaved) and 60,000 TFMessage of 8."""
-    rng = np.random.default_rng(5)
-    joints = []
-    for i in range(60_000):
-        stamp = (EPOCH_SEC + i // 1000, i % 1000 * 1_000_003)
-        joints.append(
-            serialize(joint_state(ARM, stamp, "", *rng.normal(size=(3, 6))), JOINT_STATE)
-        )
-        joints.append(
-            serialize(joint_state(["finger"], stamp, "", rng.normal(size=1)), JOINT_STATE)
-        )
-    frames = [f"object_{j}" for j in range(8)]
-    tfs = []
-    for i in range(60_000):
-        transforms = [
-            T["geometry_msgs/msg/TransformStamped"](
-                header=header(EPOCH_SEC + i // 1000, i % 1000 * 1_000_003, "world"),
-                child_frame_id=frame,
-                transform=T["geometry_msgs/msg/Transform"](
-                    translation=T["geometry_msgs/msg/Vector3"](*rng.normal(size=3)),
-                    rotation=T["geometry_msgs/msg/Quaternion"](*rng.normal(size=4)),
-                ),
-            )
-            for frame in frames
-        ]
-        tfs.append(serialize(T[TF_MESSAGE](transforms=transforms), TF_MESSAGE))
-    return joints, tfs
-
-
-def benchmark() -> None:
-    """Print the decoders' median times on 120,000 JointState and 60,000 TFMessage payloads."""
-    joints, tfs = _benchmark_payloads()
-    for what, data, ours, typename in (
-        ("joint_states_from_cdr", joints, cdr_batch.joint_states_from_cdr, JOINT_STATE),
-        ("transforms_from_cdr", tfs, cdr_batch.transforms_from_cdr, TF_MESSAGE),
-    ):
-        ours_wall, ours_cpu = _median_seconds(lambda: ours(data))
-        theirs_wall, theirs_cpu = _median_seconds(
-            lambda: [STORE.deserialize_cdr(d, typename) for d in data]
-        )
-        print(
-            f"{what}: {len(data)} payloads: {ours_wall:.3f} s (CPU {ours_cpu:.3f} s); rosbags "
-            f"deserialize_cdr: {theirs_wall:.2f} s (CPU {theirs_cpu:.2f} s); "
-            f"{theirs_wall / ours_wall:.0f}x; medians of 5"
-        )
-
-
-if __name__ == "__main__":
-    benchmark()

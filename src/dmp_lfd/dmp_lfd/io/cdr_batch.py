@@ -18,7 +18,7 @@ so big-endian and odd messages decode on the same path, only slower.
 
 Hand-written because rosbags' ``deserialize_cdr`` builds Python objects for every message (20 us
 a JointState, 140 us a TFMessage of 8 transforms). Measured by
-``python src/dmp_lfd/test/test_cdr_batch.py`` (2 cores shared with other jobs, load average 5;
+``python bench/bench_cdr_batch.py`` (2 cores shared with other jobs, load average 5;
 JointState: 6-joint arm and 1-joint finger messages interleaved; wall-clock medians of 5,
 rosbags deserialising the same payloads one by one):
 
