@@ -23,6 +23,7 @@ import time
 import numpy as np
 
 from dmp_lfd.ros.ros_isolation import isolate_ros_environment
+from sim_bridge.teacher import RECORDINGS, TASKS
 
 isolate_ros_environment()
 
@@ -35,7 +36,7 @@ def parse_args(argv=None):
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--task", choices=("coke_in_cup", "pouring"), default="coke_in_cup")
+    parser.add_argument("--task", choices=TASKS, default="coke_in_cup")
     parser.add_argument(
         "--seed", type=int, default=0, help="teacher seed (placements, speed, tremor)"
     )
@@ -50,7 +51,7 @@ def parse_args(argv=None):
     )
     parser.add_argument(
         "--recording",
-        choices=("lfd", "cell"),
+        choices=[r for r in RECORDINGS if r != "both"],
         default="lfd",
         help="the teacher's bag: the project's three topics, or what a real cell records",
     )

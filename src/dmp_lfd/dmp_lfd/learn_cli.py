@@ -32,7 +32,6 @@ from dmp_lfd.errors import LearningError
 from dmp_lfd.io import bags
 from dmp_lfd.io.demonstration_reader import read_demonstration
 from dmp_lfd.io.sources import DemonstrationSources
-from dmp_lfd.kinematics.robot_model import RobotModel
 from dmp_lfd.kinematics.robots import builtin_robot
 from dmp_lfd.learning.parameters import (
     DEMONSTRATION_LIMIT_NAMES,
@@ -41,7 +40,12 @@ from dmp_lfd.learning.parameters import (
     SegmentationParameters,
 )
 from dmp_lfd.learning.segmentation import EventKind, GripperAction
-from dmp_lfd.learning.task_learning import chain_joint_names, check_task_bag_free, learn_task
+from dmp_lfd.learning.task_learning import (
+    chain_joint_names,
+    check_task_bag_free,
+    learn_task,
+    robot_model,
+)
 from dmp_lfd.settings import Spec, specs
 
 _SEGMENTATION = specs(SegmentationParameters)
@@ -131,9 +135,7 @@ def run(argv=None, figures_only: bool = False) -> int:
         t0 = time.perf_counter()
         models, chain = {}, None
         if args.robot:
-            model = RobotModel.from_description(args.robot, args.ee_frame)
-            models[(args.robot, args.ee_frame)] = model
-            chain = chain_joint_names(model)
+            chain = chain_joint_names(robot_model(args.robot, args.ee_frame, models, limits))
         demo = read_demonstration(
             args.bag,
             args.robot,
