@@ -17,6 +17,7 @@ import numpy as np
 from . import _fit_kernels as fk
 from . import _kernels as kn
 from ._base import DMPBase, sample_arrays
+from ._serialization import check_kind, dict_array, fitted_dict
 from ._validation import (
     check_array,
     check_measurement,
@@ -24,6 +25,9 @@ from ._validation import (
     check_scalar,
     check_times,
 )
+
+#: The keys that mark a dict of :meth:`CartesianDMP.to_dict`.
+_KIND = {"type": "CartesianDMP", "quaternion_order": "wxyz"}
 
 
 def _fill_derivatives(
@@ -487,44 +491,32 @@ regularization, goal_filter_gain :
         angular velocity, duration, goal_filter_gain, phase_stop_gain.
         """
         self._check_fitted()
-        d = {"type": "CartesianDMP", "quaternion_order": "wxyz"}
-        d.update(self._config_dict())
-        d.update(
-            {
-                "weights": self.weights_.tolist(),
-                "start_position": self.start_position_.tolist(),
-                "start_quaternion": self.start_quaternion_.tolist(),
-                "goal_position": self.goal_position_.tolist(),
-                "goal_quaternion": self.goal_quaternion_.tolist(),
-                "start_velocity": self.start_velocity_.tolist(),
-                "start_angular_velocity": self.start_angular_velocity_.tolist(),
-                "duration": float(self.duration_),
-            }
+        return fitted_dict(
+            self,
+            _KIND,
+            weights=self.weights_,
+            start_position=self.start_position_,
+            start_quaternion=self.start_quaternion_,
+            goal_position=self.goal_position_,
+            goal_quaternion=self.goal_quaternion_,
+            start_velocity=self.start_velocity_,
+            start_angular_velocity=self.start_angular_velocity_,
+            duration=self.duration_,
         )
-        return d
 
     @classmethod
     def from_dict(cls, d: dict) -> "CartesianDMP":
         """Inverse of :meth:`to_dict`; the rollout is reproduced bit for bit."""
-        if d.get("type", "CartesianDMP") != "CartesianDMP":
-            raise ValueError(f"d['type'] must be 'CartesianDMP', got {d.get('type')!r}")
-        if d.get("quaternion_order", "wxyz") != "wxyz":
-            raise ValueError("d['quaternion_order'] must be 'wxyz'")
+        check_kind(d, _KIND)
         obj = cls._from_config(d)
-
-        def arr(key, shape):
-            if key not in d:
-                raise ValueError(f"d is missing the key {key!r}")
-            return check_array(d[key], f"d[{key!r}]", shape).copy()
-
         obj._configure(
-            arr("start_position", (3,)),
-            arr("start_quaternion", (4,)),
-            arr("goal_position", (3,)),
-            arr("goal_quaternion", (4,)),
+            dict_array(d, "start_position", (3,)),
+            dict_array(d, "start_quaternion", (4,)),
+            dict_array(d, "goal_position", (3,)),
+            dict_array(d, "goal_quaternion", (4,)),
             check_scalar(d["duration"], "d['duration']", positive=True),
-            arr("weights", (6, obj.n_basis)),
-            arr("start_velocity", (3,)),
-            arr("start_angular_velocity", (3,)),
+            dict_array(d, "weights", (6, obj.n_basis)),
+            dict_array(d, "start_velocity", (3,)),
+            dict_array(d, "start_angular_velocity", (3,)),
         )
         return obj

@@ -4,8 +4,12 @@ import numpy as np
 
 from . import _kernels as kn
 from ._base import DMPBase
+from ._serialization import check_kind, dict_array, fitted_dict
 from ._transformation import derivatives_from_positions
 from ._validation import check_array, check_measurement, check_scalar, check_times
+
+#: The keys that mark a dict of :meth:`DMP.to_dict`.
+_KIND = {"type": "DMP"}
 
 
 class DMP(DMPBase):
@@ -297,32 +301,28 @@ class DMP(DMPBase):
     def to_dict(self) -> dict:
         """Plain JSON-able dict (floats, ints, strings, lists)."""
         self._check_fitted()
-        d = {"type": "DMP"}
-        d.update(self._config_dict())
-        d.update(
-            {
-                "n_dims": int(self.n_dims_),
-                "weights": self.weights_.tolist(),
-                "start": self.start_.tolist(),
-                "goal": self.goal_.tolist(),
-                "start_velocity": self.start_velocity_.tolist(),
-                "duration": float(self.duration_),
-            }
+        return fitted_dict(
+            self,
+            _KIND,
+            n_dims=self.n_dims_,
+            weights=self.weights_,
+            start=self.start_,
+            goal=self.goal_,
+            start_velocity=self.start_velocity_,
+            duration=self.duration_,
         )
-        return d
 
     @classmethod
     def from_dict(cls, d: dict) -> "DMP":
         """Inverse of :meth:`to_dict`; the rollout is reproduced bit for bit."""
-        if d.get("type", "DMP") != "DMP":
-            raise ValueError(f"d['type'] must be 'DMP', got {d.get('type')!r}")
+        check_kind(d, _KIND)
         obj = cls._from_config(d)
         nd = int(d["n_dims"])
         obj._configure(
-            check_array(d["start"], "d['start']", (nd,)).copy(),
-            check_array(d["goal"], "d['goal']", (nd,)).copy(),
+            dict_array(d, "start", (nd,)),
+            dict_array(d, "goal", (nd,)),
             check_scalar(d["duration"], "d['duration']", positive=True),
-            check_array(d["weights"], "d['weights']", (nd, obj.n_basis)).copy(),
-            check_array(d["start_velocity"], "d['start_velocity']", (nd,)).copy(),
+            dict_array(d, "weights", (nd, obj.n_basis)),
+            dict_array(d, "start_velocity", (nd,)),
         )
         return obj

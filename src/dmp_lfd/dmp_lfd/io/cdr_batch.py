@@ -28,6 +28,7 @@ rosbags deserialising the same payloads one by one):
 
 from __future__ import annotations
 
+import textwrap
 from dataclasses import dataclass, fields
 from typing import Callable, Sequence
 
@@ -465,6 +466,43 @@ def _merged_rows(row_type: type, pieces: list[dict]):
     return row_type(**{name: merged[name][order] for name in names})
 
 
+# -- the decoders' docstrings ---------------------------------------------------------------------
+
+_MALFORMED = "``BAG_UNREADABLE`` for a truncated or malformed payload."
+
+
+def _decoder_doc(returns_type: str, returns: str, raises: str = _MALFORMED) -> Callable:
+    """Complete a decoder's one-line docstring with the sections every decoder has.
+
+    Every public decoder takes the payloads as ``data`` and raises :class:`LearningError`; only
+    its summary (the decorated function's own docstring), what it returns and the error codes it
+    raises differ.
+
+    Parameters
+    ----------
+    returns_type : str
+        The type line of the Returns section.
+    returns, raises : str
+        What the result is, and when which code is raised (wrapped to the line length).
+    """
+
+    def body(text: str) -> str:
+        return textwrap.fill(text, 99, initial_indent=" " * 8, subsequent_indent=" " * 8)
+
+    sections = (
+        "\n\n    Parameters\n    ----------\n    data : sequence of bytes-like\n"
+        + body("rosbag2 payloads (encapsulation header + CDR), e.g. every message of one topic.")
+        + f"\n\n    Returns\n    -------\n    {returns_type}\n{body(returns)}"
+        + f"\n\n    Raises\n    ------\n    LearningError\n{body(raises)}\n    "
+    )
+
+    def document(decoder: Callable) -> Callable:
+        decoder.__doc__ = (decoder.__doc__ or "") + sections  # None under python -OO
+        return decoder
+
+    return document
+
+
 # -- sensor_msgs/JointState -----------------------------------------------------------------------
 
 
@@ -505,27 +543,15 @@ def _plan_joint_state(layout: _JointStateLayout, k: int) -> tuple[dict, list]:
     return outputs, moves
 
 
+@_decoder_doc(
+    "list of JointStateBatch",
+    "Ordered by their first message.",
+    "``INCONSISTENT_LENGTHS`` when a message's position, velocity or effort is neither empty nor "
+    "one per name (``sensor_msgs/JointState``: each array is empty or one per name; a batch of "
+    "messages without positions has ``position`` of shape (k, 0)); " + _MALFORMED,
+)
 def joint_states_from_cdr(data: Sequence[bytes]) -> list[JointStateBatch]:
-    """Decode ``sensor_msgs/JointState`` CDR payloads into one batch per name list.
-
-    Parameters
-    ----------
-    data : sequence of bytes-like
-        rosbag2 payloads (encapsulation header + CDR), e.g. every message of one topic.
-
-    Returns
-    -------
-    list of JointStateBatch
-        Ordered by their first message.
-
-    Raises
-    ------
-    LearningError
-        ``INCONSISTENT_LENGTHS`` when a message's position, velocity or effort is neither empty
-        nor one per name (``sensor_msgs/JointState``: each array is empty or one per name; a
-        batch of messages without positions has ``position`` of shape (k, 0));
-        ``BAG_UNREADABLE`` for a truncated or malformed payload.
-    """
+    """Decode ``sensor_msgs/JointState`` CDR payloads into one batch per name list."""
     parts: dict[tuple, list[JointStateBatch]] = {}
     for layout, index, out in _decode_groups(
         data, _walk_joint_state, _plan_joint_state, _JOINT_STATE
@@ -596,24 +622,9 @@ def _transform_piece(layout: list[tuple], index: np.ndarray, outputs: dict) -> d
     return columns
 
 
+@_decoder_doc("TransformRows", "Every transform of every message, in input order.")
 def transforms_from_cdr(data: Sequence[bytes]) -> TransformRows:
-    """Decode ``tf2_msgs/TFMessage`` CDR payloads into one row per transform.
-
-    Parameters
-    ----------
-    data : sequence of bytes-like
-        rosbag2 payloads (encapsulation header + CDR).
-
-    Returns
-    -------
-    TransformRows
-        Every transform of every message, in input order.
-
-    Raises
-    ------
-    LearningError
-        ``BAG_UNREADABLE`` for a truncated or malformed payload.
-    """
+    """Decode ``tf2_msgs/TFMessage`` CDR payloads into one row per transform."""
     groups = _decode_groups(data, _walk_tf_message, _plan_tf_message, _TF_MESSAGE)
     return _merged_rows(TransformRows, [_transform_piece(*group) for group in groups if group[0]])
 
@@ -630,24 +641,9 @@ def _plan_pose_stamped(layout: tuple, k: int) -> tuple[dict, list]:
     return _stamped_pose_plan([header], [pose], k)
 
 
+@_decoder_doc("PoseRows", "In input order.")
 def pose_stamped_from_cdr(data: Sequence[bytes]) -> PoseRows:
-    """Decode ``geometry_msgs/PoseStamped`` CDR payloads into one row per message.
-
-    Parameters
-    ----------
-    data : sequence of bytes-like
-        rosbag2 payloads (encapsulation header + CDR).
-
-    Returns
-    -------
-    PoseRows
-        In input order.
-
-    Raises
-    ------
-    LearningError
-        ``BAG_UNREADABLE`` for a truncated or malformed payload.
-    """
+    """Decode ``geometry_msgs/PoseStamped`` CDR payloads into one row per message."""
     groups = _decode_groups(data, _walk_pose_stamped, _plan_pose_stamped, _POSE_STAMPED)
     pieces = [_header_pose_columns(header, index, out, 1) for (header, _), index, out in groups]
     return _merged_rows(PoseRows, pieces)
@@ -678,25 +674,13 @@ def _object_piece(layout: tuple, index: np.ndarray, outputs: dict) -> dict:
     return columns
 
 
+@_decoder_doc(
+    "ObjectRows",
+    "In input order, objects in message order within a message; a message without objects gives "
+    "no row.",
+)
 def tracked_objects_from_cdr(data: Sequence[bytes]) -> ObjectRows:
-    """Decode ``lfd_msgs/TrackedObjects`` CDR payloads into one row per object per message.
-
-    Parameters
-    ----------
-    data : sequence of bytes-like
-        rosbag2 payloads (encapsulation header + CDR).
-
-    Returns
-    -------
-    ObjectRows
-        In input order, objects in message order within a message; a message without objects
-        gives no row.
-
-    Raises
-    ------
-    LearningError
-        ``BAG_UNREADABLE`` for a truncated or malformed payload.
-    """
+    """Decode ``lfd_msgs/TrackedObjects`` CDR payloads into one row per object per message."""
     groups = _decode_groups(data, _walk_tracked_objects, _plan_tracked_objects, _TRACKED_OBJECTS)
     return _merged_rows(ObjectRows, [_object_piece(*group) for group in groups if group[0][1]])
 
@@ -704,24 +688,13 @@ def tracked_objects_from_cdr(data: Sequence[bytes]) -> ObjectRows:
 # -- any message that starts with a std_msgs/Header -----------------------------------------------
 
 
+@_decoder_doc(
+    "ndarray of int64, shape (k,)",
+    "``sec * 10**9 + nanosec`` [ns] of every payload, in input order.",
+    "``BAG_UNREADABLE`` for a payload shorter than the stamp or not plain CDR.",
+)
 def header_stamps_ns(data: Sequence[bytes]) -> np.ndarray:
-    """``header.stamp`` of payloads of a message type whose first field is a ``std_msgs/Header``.
-
-    Parameters
-    ----------
-    data : sequence of bytes-like
-        rosbag2 payloads (encapsulation header + CDR).
-
-    Returns
-    -------
-    ndarray of int64, shape (k,)
-        ``sec * 10**9 + nanosec`` [ns] of every payload, in input order.
-
-    Raises
-    ------
-    LearningError
-        ``BAG_UNREADABLE`` for a payload shorter than the stamp or not plain CDR.
-    """
+    """``header.stamp`` of payloads of a type whose first field is a ``std_msgs/Header``."""
     size = _HEADER_SIZE + 8
     if not data:
         return np.empty(0, dtype=np.int64)

@@ -18,6 +18,7 @@ Gripper openings [m] come from a width topic (:func:`check_width_topic`) or from
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -224,15 +225,31 @@ def merge_joint_states(
     return stamp, q, report
 
 
+def raise_at_first_bad(bad: np.ndarray, code: ErrorCode, message: Callable[..., str]) -> None:
+    """Raise ``LearningError(code, message(*index))`` for the first true element of ``bad``.
+
+    Parameters
+    ----------
+    bad : ndarray of bool
+        The samples (or values) that fail a check; nothing is raised when none does.
+    code : ErrorCode
+    message : callable
+        Called with the first bad element's index (one int per axis of ``bad``, C order).
+    """
+    if np.any(bad):
+        raise LearningError(code, message(*(int(i) for i in np.argwhere(bad)[0])))
+
+
 def _check_finite(q: np.ndarray, stamp_ns: np.ndarray, joints: list, topic: str) -> None:
     bad = ~np.isfinite(q)
-    if np.any(bad):
-        row, column = np.argwhere(bad)[0]
-        raise LearningError(
-            ErrorCode.NON_FINITE_VALUES,
-            f"{topic}: joint {joints[column]!r} is {q[row, column]} at stamp {stamp_ns[row]} ns "
-            f"({np.count_nonzero(bad)} non-finite values)",
-        )
+    raise_at_first_bad(
+        bad,
+        ErrorCode.NON_FINITE_VALUES,
+        lambda row, column: (
+            f"{topic}: joint {joints[column]!r} is {q[row, column]} at stamp "
+            f"{stamp_ns[row]} ns ({np.count_nonzero(bad)} non-finite values)"
+        ),
+    )
 
 
 def seconds_from_stamps(stamp_ns, origin_ns: int) -> np.ndarray:
@@ -281,14 +298,15 @@ def _check_range(values: np.ndarray, low: float, high: float, what: str, unit: s
     """``INVALID_GRIPPER_WIDTH`` for a value outside [low, high] widened by the tolerance."""
     tolerance = RANGE_TOLERANCE * (high - low)
     bad = ~((values >= low - tolerance) & (values <= high + tolerance))  # NaN is bad
-    if np.any(bad):
-        i = int(np.flatnonzero(bad)[0])
-        raise LearningError(
-            ErrorCode.INVALID_GRIPPER_WIDTH,
+    raise_at_first_bad(
+        bad,
+        ErrorCode.INVALID_GRIPPER_WIDTH,
+        lambda i: (
             f"{what}: {values[i]:.6g} {unit} at sample {i} is outside the range "
             f"[{low:.6g}, {high:.6g}] {unit} (tolerance {tolerance:.3g}; {np.count_nonzero(bad)} "
-            f"samples outside){hint}",
-        )
+            f"samples outside){hint}"
+        ),
+    )
 
 
 def gripper_width_from_joint(
@@ -463,13 +481,11 @@ def resample_quaternions(t_new, t, quaternion_wxyz) -> np.ndarray:
     """
     q = np.asarray(quaternion_wxyz, dtype=float).reshape(-1, 4)
     norm = np.linalg.norm(q, axis=1)
-    bad = ~(norm > 1e-9)
-    if np.any(bad):
-        i = int(np.flatnonzero(bad)[0])
-        raise LearningError(
-            ErrorCode.INVALID_QUATERNION,
-            f"quaternion {q[i].tolist()} at sample {i} is not a rotation",
-        )
+    raise_at_first_bad(
+        ~(norm > 1e-9),
+        ErrorCode.INVALID_QUATERNION,
+        lambda i: f"quaternion {q[i].tolist()} at sample {i} is not a rotation",
+    )
     q = make_quaternions_continuous(q / norm[:, None])
     out = resample_rows(t_new, t, q)
     return out / np.linalg.norm(out, axis=1, keepdims=True)

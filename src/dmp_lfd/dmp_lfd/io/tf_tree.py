@@ -22,7 +22,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from dmp_lfd.errors import ErrorCode, LearningError
-from dmp_lfd.io.signals import resample_rows, seconds_from_stamps
+from dmp_lfd.io.signals import raise_at_first_bad, resample_rows, seconds_from_stamps
 from dmp_lfd.transforms import pose_compose, pose_inverse
 
 __all__ = ["TfTree"]
@@ -102,15 +102,15 @@ def _check_rows(rows, what: str) -> None:
     quaternion = np.asarray(rows.quaternion_wxyz, dtype=float).reshape(-1, 4)
     values = np.concatenate([quaternion, np.asarray(rows.translation, float).reshape(-1, 3)], 1)
     norm = np.linalg.norm(quaternion, axis=1)
-    bad = ~(norm > 1e-9) | ~np.all(np.isfinite(values), axis=1)
-    if np.any(bad):
-        i = int(np.flatnonzero(bad)[0])
-        raise LearningError(
-            ErrorCode.INVALID_QUATERNION,
+    raise_at_first_bad(
+        ~(norm > 1e-9) | ~np.all(np.isfinite(values), axis=1),
+        ErrorCode.INVALID_QUATERNION,
+        lambda i: (
             f"{what}: transform {rows.parent[i]!r} -> {rows.child[i]!r} at stamp "
             f"{int(rows.stamp_ns[i])} ns has translation {values[i, 4:].tolist()} and quaternion "
-            f"(wxyz) {quaternion[i].tolist()}, not a rigid transform",
-        )
+            f"(wxyz) {quaternion[i].tolist()}, not a rigid transform"
+        ),
+    )
 
 
 class TfTree:

@@ -138,7 +138,10 @@ def minimum_jerk_path(start, pieces, rate: float = 100.0) -> tuple[np.ndarray, n
 
 
 class _Builder:
-    """Accumulates minimum-jerk pieces of (position, roll, width) and the event ground truth."""
+    """Accumulates minimum-jerk pieces of (position, roll, width) and the event ground truth.
+
+    The position is the end effector's [m] or, in joint space, the arm's configuration [rad].
+    """
 
     def __init__(self, start: np.ndarray, roll: float = 0.0, width: float = OPEN):
         self.keys = [(0.0, np.array(start, float), float(roll), float(width))]
@@ -175,6 +178,14 @@ class _Builder:
     def roll(self, duration, roll, reference, pos=None):
         self.events.append(TrueEvent(self.now, EventKind.ROTATION, GripperAction.NONE, reference))
         return self.move(duration, pos=pos, roll=roll)
+
+    def stretch(self, duration: float):
+        """Scale every piece and event time so that the whole lasts ``duration`` [s]."""
+        factor = duration / self.now
+        self.keys = [(t * factor, *values) for t, *values in self.keys]
+        for event in self.events:
+            event.time *= factor
+        return self
 
     def sample(self, rate: float):
         n = int(round(self.now * rate)) + 1
@@ -339,33 +350,6 @@ def _revolute_joint_names(model) -> list:
     ]
 
 
-def _sample_joint_plan(plan, duration: float, rate: float, home):
-    """Sample a joint-space ``plan`` (minimum-jerk pieces) at ``rate`` over ``duration``.
-
-    Returns the times, joint positions, gripper widths and the true events.
-    """
-    scale = duration / sum(p[0] for p in plan)
-    keys_t = np.concatenate(([0.0], np.cumsum([p[0] * scale for p in plan])))
-    t = np.arange(int(round(keys_t[-1] * rate)) + 1) / rate
-    q = np.tile(plan[-1][1], (t.size, 1))
-    width = np.full(t.size, plan[-1][2])
-    prev_q, prev_w = home, OPEN
-    events = []
-    for (w_, cfg, wd, ev), t0, t1 in zip(plan, keys_t[:-1], keys_t[1:]):
-        sel = (t >= t0) & (t < t1)
-        s = minimum_jerk((t[sel] - t0) / (t1 - t0))
-        q[sel] = prev_q + s[:, None] * (cfg - prev_q)
-        width[sel] = prev_w + s * (wd - prev_w)
-        if ev is not None:
-            kind = EventKind.ROTATION if ev == "roll" else EventKind.GRIPPER
-            action = {"grasp": GripperAction.GRASP, "release": GripperAction.RELEASE}.get(
-                ev, GripperAction.NONE
-            )
-            events.append(TrueEvent(float(t0), kind, action, "can" if ev == "grasp" else "cup"))
-        prev_q, prev_w = cfg, wd
-    return t, q, width, events
-
-
 def joint_space_demo(
     robot_model, duration: float = 60.0, rate: float = 1000.0, seed: int = 0, noise: bool = True
 ) -> SyntheticDemo:
@@ -391,24 +375,23 @@ def joint_space_demo(
     over = mid - 0.3 * span * np.sign(np.cos(np.arange(nj) + 1.0))
     poured = over.copy()
     poured[-1] += 1.5
-    plan = [  # (duration weight, configuration, width, event)
-        (1.0, home, OPEN, None),
-        (3.0, grasp, OPEN, None),
-        (0.7, grasp, CLOSED, "grasp"),
-        (0.5, grasp, CLOSED, None),
-        (2.5, lifted, CLOSED, None),
-        (3.0, over, CLOSED, None),
-        (1.8, poured, CLOSED, "roll"),
-        (1.5, poured, CLOSED, None),
-        (1.8, over, CLOSED, "roll"),
-        (3.0, grasp, CLOSED, None),
-        (0.5, grasp, CLOSED, None),
-        (0.7, grasp, OPEN, "release"),
-        (0.5, grasp, OPEN, None),
-        (3.0, home, OPEN, None),
-        (1.0, home, OPEN, None),
-    ]
-    t, q, width, events = _sample_joint_plan(plan, duration, rate, home)
+    b = _Builder(home)  # piece durations are shares of ``duration`` (stretched below)
+    b.hold(1.0)
+    b.move(3.0, pos=grasp)
+    b.grip(0.7, CLOSED, "can")
+    b.hold(0.5)
+    b.move(2.5, pos=lifted)
+    b.move(3.0, pos=over)
+    b.roll(1.8, None, "cup", pos=poured)  # the last joint rolls: no separate roll angle
+    b.hold(1.5)
+    b.roll(1.8, None, "cup", pos=over)
+    b.move(3.0, pos=grasp)
+    b.hold(0.5)
+    b.grip(0.7, OPEN, "cup")
+    b.hold(0.5)
+    b.move(3.0, pos=home)
+    b.hold(1.0)
+    t, q, _, width = b.stretch(duration).sample(rate)
     pos_grasp, quat_grasp = robot_model.forward_kinematics(names, grasp[None, :])
     pos_over, _ = robot_model.forward_kinematics(names, over[None, :])
     can = pos_grasp[0]
@@ -429,5 +412,5 @@ def joint_space_demo(
         frame_id="world",
         source="synthetic",
     )
-    events.append(TrueEvent(float(t[-1]), EventKind.END, GripperAction.NONE, ""))
+    events = b.events + [TrueEvent(float(t[-1]), EventKind.END, GripperAction.NONE, "")]
     return SyntheticDemo(demo, events)
