@@ -1,20 +1,57 @@
 """The parameter schema: each settings field says what it is, in one place.
 
-A field of a settings dataclass carries its :class:`Spec` (description, unit, range, choices,
-read-only-ness) in its metadata, made by :func:`spec`; :func:`setting` declares such a field in
-one call (default first, then the arguments of :func:`spec`)::
+A settings dataclass declares each field in one line with :func:`setting` (the default, the
+range, then options) and describes it in the numpydoc ``Attributes`` section of its docstring,
+the one place where a field's description and unit live::
 
     @dataclass
-    class ExecutionSettings:
-        goal_update_position: float = setting(0.001, "Goal change passed to the DMP", "m", 0, 0.1)
-        symmetric_objects: tuple = setting((), "Objects symmetric about z", type=tuple[str, ...])
+    class Approach:
+        '''How the arm approaches an object.
 
-where the first is ``field(default=0.001, metadata=spec("Goal change ...", "m", 0, 0.1))``.
+        Attributes
+        ----------
+        speed : float
+            [m/s] Approach speed; 0 = the demonstrated one.
+        position_tolerance, angle_tolerance : float
+            [m], [rad] The arm must be this close to the object to grasp it.
+        objects : tuple of str
+            Objects approached from above (e.g. ``can``).
+        '''
 
-:func:`specs` lists a dataclass's specs in field order, :func:`validate` checks an instance
-against them. The same specs are the nodes' ROS parameters (:mod:`dmp_lfd.ros.parameters`
-declares each with its description and unit, range and read-only flag, and reads it back) and
-``learn_cli``'s options. This module is ROS-free.
+        speed: float = setting(0.0, 0.0, 1.0, read_only=False)
+        position_tolerance: float = setting(0.005, 0.0001, 0.1)
+        angle_tolerance: float = setting(0.05, 0.001, 1.0)
+        objects: tuple = setting((), type=tuple[str, ...])
+
+A field made by :func:`setting` is ``field(default=..., metadata=spec(low, high, ...))``: its
+:class:`Spec` holds the range, choices, read-only flag and type; :func:`specs` lists the specs of
+a dataclass in field order, completed with each field's name and default and the description
+and unit of its ``Attributes`` entry, and :func:`validate` checks an instance against them. The
+same specs are the nodes' ROS parameters (:mod:`dmp_lfd.ros.parameters` declares each with its
+description and unit, range and read-only flag, and reads it back) and ``learn_cli``'s options.
+This module is ROS-free.
+
+Attributes entries
+------------------
+An entry is a ``name : type`` line followed by its indented text; ``a, b : float`` gives several
+fields one text. An entry of a base class serves its subclasses, and a field shared with another
+class (:func:`same_as`, :func:`shared_setting`) keeps the other class's text.
+
+- **Unit**: the text starts with the unit in square brackets (``[m] ...``); every number (an
+  ``int``, a ``float``, a tuple of ``float``) has one, strings, booleans and string arrays have
+  none. A grouped entry may start with one unit for all its names or with one per name, in
+  order (``[m], [rad] ...``).
+- **Description**: the rest of the text as one line, reST markup reduced to plain text
+  (````x```` is ``x``; a role such as ``:func:`a.b``` is its name as written, ``:data:`~a.B```
+  the last dotted part ``B``), the first letter capitalized and a final period dropped. A ROS
+  user reads it in ``ros2 param describe``, the unit in brackets after it (:attr:`Spec.text`),
+  so it says what ranges mean (``0 = off``), which error code a limit raises, and so on.
+
+A field without an entry, a number without a unit, a unit on anything else and a unit list of the
+wrong length raise ``ValueError`` naming the class and the field (when :func:`specs` first reads
+the class). A dataclass whose docstring does not describe its fields may instead give the text in
+the declaration, ``setting(default, description, unit, low, high, ...)`` (the same for
+:func:`spec`); the schema's settings classes do not.
 
 Types
 -----
@@ -32,20 +69,32 @@ names its type with ``type=``. Between a field and its parameter (:meth:`Spec.pa
 
 Units
 -----
-Numbers have a unit: SI symbols (``"m"``, ``"rad"``, ``"s"``, ``"Hz"``, ``"m/s"``), counts
-(``"samples"``, ``"joints"``, ``"bytes"``), or ``"1"`` for a dimensionless number (a gain, a
-factor, an index). :attr:`Spec.text` is the description with the unit in brackets, ``"1"`` and
-``""`` left out.
+SI symbols (``m``, ``rad``, ``s``, ``Hz``, ``m/s``), counts (``samples``, ``joints``, ``bytes``),
+or ``1`` for a dimensionless number (a gain, a factor, an index). :attr:`Spec.text` is the
+description with the unit in brackets, ``1`` left out.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
+import inspect
 import math
+import re
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["Spec", "spec", "setting", "same_as", "specs", "spec_of", "validate", "SPEC_TYPES"]
+__all__ = [
+    "Spec",
+    "spec",
+    "setting",
+    "same_as",
+    "shared_setting",
+    "specs",
+    "spec_of",
+    "validate",
+    "SPEC_TYPES",
+]
 
 _KEY = "dmp_lfd.settings.spec"
 
@@ -68,9 +117,10 @@ class Spec:
     type : type
         One of :data:`SPEC_TYPES`.
     description : str
-        What the value does, without the unit.
+        What the value does, without the unit: the field's Attributes entry (module docstring).
     unit : str
-        See the module docstring; ``""`` for strings and booleans.
+        The unit at the start of that entry (``"1"`` when dimensionless); ``""`` for strings,
+        booleans and string arrays.
     low, high : float or None
         Inclusive range of a number (of each element of a float array); None = unbounded.
     choices : tuple or None
@@ -164,27 +214,26 @@ class Spec:
 
 
 def spec(
-    description: str,
-    unit: str = "",
     low: float | None = None,
     high: float | None = None,
-    *,
+    *explicit_range,
     choices=None,
     read_only: bool = True,
     none: float | None = None,
     type=None,
 ) -> dict:
     """The metadata of a settings field: ``field(default=..., metadata=spec(...))``, which
-    :func:`setting` writes in one call.
+    :func:`setting` writes in one call. The description and unit come from the class docstring
+    (see the module docstring).
 
     Parameters
     ----------
-    description : str
-        What the value does, without the unit.
-    unit : str
-        Unit of a number (``"1"`` when dimensionless); see the module docstring.
     low, high : float, optional
-        Inclusive range of a number.
+        Inclusive range of a number (of each element of a float array).
+    *explicit_range
+        Only in the explicit form ``spec(description, unit, low, high, ...)`` of a dataclass
+        whose docstring does not describe its fields: ``low`` and ``high`` are then the
+        description and the unit, and these the range.
     choices : sequence, optional
         The allowed values of a string.
     read_only : bool
@@ -198,49 +247,42 @@ def spec(
     -------
     dict
         ``metadata`` for :func:`dataclasses.field`; :func:`specs` completes it with the field's
-        name and default.
+        name, default, description and unit.
+
+    Raises
+    ------
+    ValueError
+        One of ``low``, ``high`` without the other, or ``none`` not below ``low``.
+    TypeError
+        More than two numbers before the keywords.
     """
+    description = unit = None
+    if isinstance(low, str):
+        description, unit = low, high or ""
+        low, high = (*explicit_range, None, None)[:2]
+    elif explicit_range:
+        raise TypeError(f"spec() takes low and high, then keywords; got {explicit_range}")
     if (low is None) != (high is None):
-        raise ValueError(f"{description!r}: give both low and high, or neither")
+        raise ValueError(f"range {low} .. {high}: give both low and high, or neither")
     if none is not None and (low is None or not none < low):
-        raise ValueError(f"{description!r}: none must lie below low")
-    return {
-        _KEY: Spec(
-            "",
-            None,
-            type,
-            description,
-            unit,
-            low,
-            high,
-            tuple(choices) if choices is not None else None,
-            read_only,
-            none,
-        )
-    }
+        raise ValueError(f"none = {none} must lie below low = {low}")
+    choices = tuple(choices) if choices is not None else None
+    return {_KEY: Spec("", None, type, description, unit, low, high, choices, read_only, none)}
 
 
 def setting(
-    default: Any,
-    description: str,
-    unit: str = "",
-    low: float | None = None,
-    high: float | None = None,
-    **spec_options,
+    default: Any, low: float | None = None, high: float | None = None, *explicit_range, **options
 ):
-    """A dataclass field with a default and a spec: the one way a settings field is declared.
-
-    ``setting(default, description, ...)`` is ``field(default=default,
-    metadata=spec(description, unit, low, high, **spec_options))``.
+    """A dataclass field with a default and a spec: the one way a settings field is declared,
+    ``field(default=default, metadata=spec(low, high, **options))``; its description and unit
+    are its entry in the class docstring's ``Attributes`` section.
 
     Parameters
     ----------
     default : object
         The field's default: an immutable value (a number, string, tuple or None).
-    description, unit, low, high
-        As in :func:`spec`.
-    **spec_options
-        ``choices``, ``read_only``, ``none``, ``type`` of :func:`spec`.
+    low, high, *explicit_range, **options
+        As in :func:`spec`: the range, then ``choices``, ``read_only``, ``none``, ``type``.
 
     Returns
     -------
@@ -251,22 +293,40 @@ def setting(
     --------
     >>> @dataclass
     ... class Gains:
-    ...     stiffness: float = setting(100.0, "Goal spring constant", "1/s^2", 0.0, 1e4)
+    ...     '''Gains of a DMP.
+    ...
+    ...     Attributes
+    ...     ----------
+    ...     stiffness : float
+    ...         [1/s^2] Spring constant of the goal attractor.
+    ...     '''
+    ...
+    ...     stiffness: float = setting(100.0, 0.0, 1e4)
     >>> spec_of(Gains, "stiffness").text
-    'Goal spring constant [1/s^2]'
+    'Spring constant of the goal attractor [1/s^2]'
     """
-    return dataclasses.field(
-        default=default, metadata=spec(description, unit, low, high, **spec_options)
-    )
+    metadata = spec(low, high, *explicit_range, **options)
+    return dataclasses.field(default=default, metadata=metadata)
 
 
 def same_as(settings, name: str) -> dict:
     """The metadata of field ``name`` of another settings dataclass, for a field both share
-    (one spec, one parameter): ``field(default=..., metadata=same_as(Other, "name"))``."""
-    for f in dataclasses.fields(settings):
-        if f.name == name and _KEY in f.metadata:
-            return dict(f.metadata)
-    raise KeyError(f"{name!r} is no specified field of {getattr(settings, '__name__', settings)}")
+    (one spec, one parameter, one text): ``field(default=..., metadata=same_as(Other, "name"))``.
+
+    Raises
+    ------
+    KeyError
+        When ``settings`` has no specified field ``name``.
+    """
+    return {_KEY: spec_of(settings, name)}
+
+
+def shared_setting(settings, name: str):
+    """A dataclass field that is field ``name`` of another settings dataclass (its default and
+    :func:`same_as` spec), declared in one line."""
+    return dataclasses.field(
+        default=spec_of(settings, name).default, metadata=same_as(settings, name)
+    )
 
 
 def _type_of(name: str, value: Any, given):
@@ -285,17 +345,136 @@ def _type_of(name: str, value: Any, given):
     return kind
 
 
+_UNIT = re.compile(r"\[([^\[\]]+)\]\s*")
+_MARKUP = re.compile(
+    r":[\w.+-]+(?::[\w.+-]+)*:`(?P<role>[^`]+)`"
+    r"|``(?P<literal>.+?)``"
+    r"|`(?P<reference>[^`]+)`_{0,2}"
+    r"|(?<![\w*])(?P<stars>\*\*?)(?=\S)(?P<emphasis>.+?)(?<=\S)(?P=stars)(?![\w*])"
+)
+
+
+def _is_underline(line: str) -> bool:
+    return len(line.strip()) >= 3 and set(line.strip()) == {"-"}
+
+
+def _section(doc: str, title: str) -> list[str]:
+    """The lines of the numpydoc section ``title`` of ``doc``, between its underline and the
+    next section's title."""
+    lines = inspect.cleandoc(doc).splitlines()
+    for i in range(len(lines) - 1):
+        if lines[i].strip() == title and _is_underline(lines[i + 1]):
+            body = lines[i + 2 :]
+            for j in range(len(body) - 1):
+                if body[j][:1].strip() and _is_underline(body[j + 1]):
+                    return body[:j]
+            return body
+    return []
+
+
+def _entries(section: list[str]) -> list[tuple[tuple[str, ...], str]]:
+    """``(names, text)`` of each ``names : type`` line and its indented text (one line)."""
+    entries = []
+    for line in section:
+        if line[:1].strip():
+            names = line.partition(":")[0].split(",")
+            entries.append((tuple(n.strip() for n in names), []))
+        elif entries and line.strip():
+            entries[-1][1].append(line.strip())
+    return [(names, " ".join(text)) for names, text in entries]
+
+
+def _leading_units(text: str) -> tuple[tuple[str, ...], str]:
+    """The units in brackets at the start of ``text`` (``[m], [rad] ...``) and the rest."""
+    units = []
+    while match := _UNIT.match(text):
+        units.append(match.group(1).strip())
+        text = text[match.end() :]
+        if not (text.startswith(",") and _UNIT.match(text[1:].lstrip())):
+            break
+        text = text[1:].lstrip()
+    return tuple(units), text.strip()
+
+
+def _plain_markup(match: re.Match) -> str:
+    """The plain text of one piece of reST markup (a role shows its title, or the last dotted
+    part of a ``~`` target)."""
+    if match["literal"] is not None:
+        return match["literal"]
+    if match["emphasis"] is not None:
+        return match["emphasis"]
+    target = (match["role"] or match["reference"]).strip()
+    if target.endswith(">") and "<" in target:
+        return target[: target.rindex("<")].strip()
+    return target[1:].rsplit(".", 1)[-1] if target.startswith("~") else target
+
+
+def _description(text: str) -> str:
+    """``text`` as plain text, first letter capitalized, a final period dropped."""
+    plain = _MARKUP.sub(_plain_markup, text).strip()
+    if plain.endswith(".") and not plain.endswith(".."):
+        plain = plain[:-1]
+    return plain[:1].upper() + plain[1:]
+
+
+@functools.cache
+def _attribute_texts(cls: type) -> dict[str, tuple[str, str]]:
+    """``{name: (unit, description)}`` of the Attributes section of ``cls``'s own docstring
+    (unit ``""`` when the text starts with none), by the rules of the module docstring.
+
+    A small parser of its own: numpydoc is not installed in the workspace (nor a dependency of
+    any package), and its parser would still leave the units and the markup to take apart.
+
+    Raises
+    ------
+    ValueError
+        A grouped entry with a unit list whose length is neither 1 nor that of its names.
+    """
+    texts = {}
+    for names, text in _entries(_section(cls.__dict__.get("__doc__") or "", "Attributes")):
+        units, rest = _leading_units(text)
+        if len(units) > 1 and len(units) != len(names):
+            raise ValueError(
+                f"{cls.__name__}.{', '.join(names)}: {len(units)} units {list(units)} for "
+                f"{len(names)} names in the Attributes entry"
+            )
+        for i, name in enumerate(names):
+            texts[name] = (units[i] if len(units) > 1 else "".join(units), _description(rest))
+    return texts
+
+
+def _unit_and_description(cls: type, name: str, partial: Spec) -> tuple[str, str]:
+    """The unit and description of field ``name``: given in its spec, or its Attributes entry
+    in the docstring of ``cls`` or of a base class."""
+    if partial.description is not None:
+        return partial.unit, partial.description
+    for owner in cls.__mro__:
+        if name in _attribute_texts(owner):
+            return _attribute_texts(owner)[name]
+    raise ValueError(
+        f"{cls.__name__}.{name} has no entry in the Attributes section of the class docstring"
+    )
+
+
 def specs(settings) -> tuple[Spec, ...]:
     """The specs of a settings dataclass (or instance), in field order; fields without one are
-    left out.
+    left out. The class docstring is read once.
 
     Raises
     ------
     TypeError
         When a spec's type cannot be told from its default.
+    ValueError
+        Naming the class and the field: a field without an Attributes entry, a number without a
+        unit, a unit on anything else, a unit list of the wrong length.
     """
+    return _class_specs(settings if isinstance(settings, type) else type(settings))
+
+
+@functools.cache
+def _class_specs(cls: type) -> tuple[Spec, ...]:
     out = []
-    for f in dataclasses.fields(settings):
+    for f in dataclasses.fields(cls):
         partial = f.metadata.get(_KEY)
         if partial is None:
             continue
@@ -306,7 +485,25 @@ def specs(settings) -> tuple[Spec, ...]:
         else:
             default = None
         kind = _type_of(f.name, default, partial.type)
-        out.append(dataclasses.replace(partial, name=f.name, default=default, type=kind))
+        unit, description = _unit_and_description(cls, f.name, partial)
+        number = kind in _NUMBERS or kind == tuple[float, ...]
+        if number and not unit:
+            raise ValueError(
+                f"{cls.__name__}.{f.name} is a number without a unit: start its Attributes "
+                "entry with it in brackets ('[1]' when dimensionless)"
+            )
+        if unit and not number:
+            raise ValueError(f"{cls.__name__}.{f.name} is no number, so has no unit [{unit}]")
+        out.append(
+            dataclasses.replace(
+                partial,
+                name=f.name,
+                default=default,
+                type=kind,
+                description=description,
+                unit=unit,
+            )
+        )
     return tuple(out)
 
 

@@ -1,8 +1,11 @@
-"""The parameter schema without ROS: every settings field has its spec, validate enforces it."""
+"""The parameter schema without ROS: every settings field has its spec, described in its class
+docstring; validate enforces it."""
 
 import dataclasses
+import importlib
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import pytest
 
@@ -16,7 +19,17 @@ from dmp_lfd.learning.parameters import (
     LearningLimits,
     SegmentationParameters,
 )
-from dmp_lfd.settings import SPEC_TYPES, Spec, same_as, spec, spec_of, specs, validate
+from dmp_lfd.settings import (
+    SPEC_TYPES,
+    Spec,
+    same_as,
+    setting,
+    shared_setting,
+    spec,
+    spec_of,
+    specs,
+    validate,
+)
 
 SETTINGS = (
     ExecutionSettings,
@@ -28,6 +41,8 @@ SETTINGS = (
 )
 #: Fields that are no number, bool or string (nor an array of them) and need no spec.
 WITHOUT_SPEC = {"LearningLimits.model_directories"}
+#: Settings classes that still give their texts in the declarations, not in their docstring.
+EXPLICIT_TEXTS = {"DemonstrationSources"}
 
 
 @pytest.mark.parametrize("cls", SETTINGS, ids=lambda c: c.__name__)
@@ -97,20 +112,47 @@ def test_loop_and_execution_share_one_future_stamp_tolerance():
         ExecutionSettings, "future_stamp_tolerance"
     )
     assert LoopSettings().future_stamp_tolerance == ExecutionSettings().future_stamp_tolerance
-    assert same_as(LoopSettings, "control_rate") == dict(
-        dataclasses.fields(LoopSettings)[0].metadata
-    )
+    assert same_as(LoopSettings, "control_rate") == {
+        key: spec_of(LoopSettings, "control_rate")
+        for key in dataclasses.fields(LoopSettings)[0].metadata
+    }
+
+    @dataclass
+    class Shared:
+        """No entry: the shared fields keep the texts of LoopSettings."""
+
+        control_rate: float = field(default=100.0, metadata=same_as(LoopSettings, "control_rate"))
+        feedback_rate: float = shared_setting(LoopSettings, "feedback_rate")
+
+    rate, feedback = specs(Shared)
+    assert rate == dataclasses.replace(spec_of(LoopSettings, "control_rate"), default=100.0)
+    assert feedback == spec_of(LoopSettings, "feedback_rate") and Shared().feedback_rate == 20.0
+    with pytest.raises(KeyError, match="no_such_field"):
+        same_as(LoopSettings, "no_such_field")
 
 
 @dataclass
 class _Example:
-    names: tuple = field(default=(), metadata=spec("Names", type=tuple[str, ...]))
-    gain: float | None = field(
-        default=None,
-        metadata=spec("A gain; -1 = automatic", "1/s", 0.0, 10.0, none=-1.0, type=float),
-    )
-    paths: tuple | None = field(default=None, metadata=spec("Paths", type=tuple[str, ...]))
-    posture: tuple = field(default=(0.5, 0.25), metadata=spec("Posture", "rad"))
+    """A settings class of the tests.
+
+    Attributes
+    ----------
+    names : tuple of str
+        Names.
+    gain : float or None
+        [1/s] A gain; -1 = automatic.
+    paths : tuple of str or None
+        Paths.
+    posture : tuple of float
+        [rad] Posture.
+    unspecified : int
+        Not a setting, so needs no unit.
+    """
+
+    names: tuple = setting((), type=tuple[str, ...])
+    gain: float | None = setting(None, 0.0, 10.0, none=-1.0, type=float)
+    paths: tuple | None = setting(None, type=tuple[str, ...])
+    posture: tuple = setting((0.5, 0.25))
     unspecified: int = 3
 
 
@@ -132,20 +174,170 @@ def test_parameter_values_of_empty_arrays_and_none():
 def test_a_spec_needs_its_type_when_the_default_does_not_tell():
     @dataclass
     class Bad:
-        names: tuple = field(default=(), metadata=spec("Names"))
+        """A tuple default that does not tell its type.
+
+        Attributes
+        ----------
+        names : tuple of str
+            Names.
+        """
+
+        names: tuple = setting(())
 
     with pytest.raises(TypeError, match="names"):
         specs(Bad)
     with pytest.raises(ValueError, match="low and high"):
-        spec("Half a range", "m", 0.0)
+        spec(0.0)
     with pytest.raises(ValueError, match="below low"):
-        spec("A sentinel inside the range", "m", 0.0, 1.0, none=0.5)
+        spec(0.0, 1.0, none=0.5)
+    with pytest.raises(TypeError, match="low and high"):
+        spec(0.0, 1.0, 2.0)
 
 
 def test_spec_text_carries_the_unit():
     s = Spec("x", 1.0, float, "Distance; 0 = off", "m", 0.0, 1.0)
     assert s.text == "Distance; 0 = off [m]"
     assert Spec("x", 1.0, float, "A gain", "1").text == "A gain"
+
+
+@dataclass
+class _Described:
+    """Docstring forms the parser reads.
+
+    Parameters
+    ----------
+    ignored : float
+        [m] Another section is not read.
+
+    Attributes
+    ----------
+    reach, turn : float
+        [m], [rad] How far the arm may
+        move (``0`` = not at all).
+    width, depth : float
+        [m] Size of the :class:`~dmp_lfd.kinematics.robots.Gripper` box, see
+        :func:`dmp_lfd.kinematics.ik.damped_step` and `the guide <https://example.org>`_.
+    frame : str
+        **Frame** of *every* pose, e.g. ``tool0``.
+    speed : float
+        [m/s] speed in [0, 1], 2 * x + 1.
+
+    Notes
+    -----
+    frame : str
+        [s] A later section is not read either.
+    """
+
+    reach: float = setting(0.5, 0.0, 1.0)
+    turn: float = setting(0.1, 0.0, 3.0)
+    width: float = setting(0.08, 0.0, 0.2)
+    depth: float = setting(0.02, 0.0, 0.2)
+    frame: str = setting("tcp")
+    speed: float = setting(0.1, 0.0, 1.0)
+
+
+@dataclass
+class _SubDescribed(_Described):
+    """A subclass whose docstring describes only its own field.
+
+    Attributes
+    ----------
+    extra : int
+        [samples] One more.
+    """
+
+    extra: int = setting(3, 0, 10)
+
+
+def test_the_attributes_section_gives_description_and_unit():
+    reach, turn, width, depth, frame, speed = specs(_Described)
+    assert (reach.unit, turn.unit) == ("m", "rad")
+    assert reach.description == turn.description == "How far the arm may move (0 = not at all)"
+    assert (width.unit, depth.unit) == ("m", "m") and width.description == depth.description
+    assert width.description == (
+        "Size of the Gripper box, see dmp_lfd.kinematics.ik.damped_step and the guide"
+    )
+    assert (frame.unit, frame.description) == ("", "Frame of every pose, e.g. tool0")
+    assert speed.text == "Speed in [0, 1], 2 * x + 1 [m/s]"
+    assert specs(_SubDescribed)[:6] == specs(_Described)
+    assert spec_of(_SubDescribed, "extra").text == "One more [samples]"
+    assert specs(_Described) is specs(_Described())  # read once per class
+
+
+def _described_class(entry: str, gap: dataclasses.Field):
+    """A settings class with one Attributes entry (its lines indented by 4) and a field ``gap``."""
+    doc = "A class.\n\nAttributes\n----------\n" + entry
+    return dataclasses.make_dataclass("Broken", [("gap", float, gap)], namespace={"__doc__": doc})
+
+
+@pytest.mark.parametrize(
+    "entry, gap, message",
+    [
+        ("other : float\n    [m] Not this field.\n", setting(0.1, 0.0, 1.0), "gap has no entry"),
+        ("gap : float\n    A gap.\n", setting(0.1, 0.0, 1.0), "gap is a number without a unit"),
+        ("gap : str\n    [m] A name.\n", setting("a"), "gap is no number"),
+        ("gap, far : float\n    [m], [s], [1] Gaps.\n", setting(0.1), "gap, far: 3 units"),
+    ],
+    ids=["no entry", "no unit", "unit on a string", "unit list length"],
+)
+def test_a_docstring_that_does_not_describe_a_field_is_refused(entry, gap, message):
+    with pytest.raises(ValueError, match=f"Broken.{message}"):
+        specs(_described_class(entry, gap))
+
+
+def test_a_dataclass_without_a_docstring_may_give_its_texts_in_the_declaration():
+    @dataclass
+    class Explicit:
+        rate: float = setting(2.0, "Rate", "Hz", 1.0, 10.0, read_only=False)
+        mode: str = field(default="a", metadata=spec("Mode", choices=("a", "b")))
+
+    rate, mode = specs(Explicit)
+    assert (rate.text, rate.low, rate.high, rate.read_only) == ("Rate [Hz]", 1.0, 10.0, False)
+    assert (mode.text, mode.choices) == ("Mode", ("a", "b"))
+
+
+def _settings_modules():
+    """The modules of the tree that declare settings fields."""
+    src = Path(__file__).resolve().parents[2]
+    for path in sorted(src.glob("*/*/**/*.py")):
+        package_root = path.relative_to(src).parts[0]
+        text = path.read_text()
+        if "test" not in path.parts[2:] and any(
+            word in text for word in ("setting(", "same_as(", "shared_setting(")
+        ):
+            yield ".".join(path.relative_to(src / package_root).with_suffix("").parts)
+
+
+def _settings_classes():
+    found = []
+    for name in _settings_modules():
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as missing:  # an optional dependency, not our own module
+            if missing.name.split(".")[0] in ("dmp_core", "dmp_lfd", "sim_bridge", "lfd_msgs"):
+                raise
+            continue
+        for value in vars(module).values():
+            if (
+                isinstance(value, type)
+                and dataclasses.is_dataclass(value)
+                and value.__module__ == name
+                and any(dataclasses.fields(value))
+            ):
+                found.append(value)
+    return found
+
+
+def test_every_settings_class_in_the_tree_describes_every_field():
+    classes = _settings_classes()
+    assert set(SETTINGS) <= set(classes)
+    for cls in classes:
+        described = specs(cls)  # ValueError naming the class and field when an entry is missing
+        for s in () if cls.__name__ in EXPLICIT_TEXTS else described:
+            assert s.description and s.description[0].isupper(), s
+            assert not s.description.endswith("."), s
+            is_number = s.is_number or s.type == tuple[float, ...]
+            assert bool(s.unit) == is_number, s
 
 
 def test_learn_cli_options_are_the_specs():

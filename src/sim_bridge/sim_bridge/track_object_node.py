@@ -38,16 +38,22 @@ __all__ = ["TrackObjectNode", "TrackObjectSettings", "main"]
 @dataclass
 class TrackObjectSettings:
     """The node's own parameters (besides the numbers of
-    :class:`~sim_bridge.tracking.TrackerConfig`)."""
+    :class:`~sim_bridge.tracking.TrackerConfig`).
 
-    objects: tuple = setting(("can", "cup"), "Names of the objects to track (empty = all)")
-    rate: float = setting(30.0, "Publishing rate", "Hz", 0.1, 1000.0)
-    hidden_windows: tuple = setting(
-        (),
-        "Objects hidden for a time window, 'name:start:end' in observation time",
-        "s",
-        type=tuple[str, ...],
-    )
+    Attributes
+    ----------
+    objects : tuple of str
+        Names of the objects to track (empty = all).
+    rate : float
+        [Hz] Publishing rate.
+    hidden_windows : tuple of str
+        Objects hidden for a time window, ``name:start:end`` with start and end in seconds of
+        observation time.
+    """
+
+    objects: tuple = setting(("can", "cup"))
+    rate: float = setting(30.0, 0.1, 1000.0)
+    hidden_windows: tuple = setting((), type=tuple[str, ...])
 
 
 class TrackObjectNode(Node):

@@ -58,25 +58,23 @@ class TrackerConfig:
     objects : list of str, optional
         Names to report; empty or None = every object.
     noise_std : float
-        Standard deviation [m] of the Gaussian noise on each position coordinate.
+        [m] Standard deviation of the Gaussian noise on each position coordinate.
     latency : float
-        Delay [s] between observation (the reported stamp) and publication.
+        [s] Delay between observation (the reported stamp) and publication.
     dropout_probability : float
-        Probability in [0, 1] that an object is missing from one sample.
+        [1] Probability in [0, 1] that an object is missing from one sample (one message).
     hidden : list of HiddenWindow
         Objects hidden during time windows.
     seed : int
-        Seed of the noise and drop-out generator.
+        [1] Seed of the noise and drop-out generator.
     """
 
     objects: list | None = None
-    noise_std: float = setting(0.0, "Position noise standard deviation", "m", 0.0, 1.0)
-    latency: float = setting(0.0, "Delay from observation to publication", "s", 0.0, 10.0)
-    dropout_probability: float = setting(
-        0.0, "Probability that an object is missing from one message", "1", 0.0, 1.0
-    )
+    noise_std: float = setting(0.0, 0.0, 1.0)
+    latency: float = setting(0.0, 0.0, 10.0)
+    dropout_probability: float = setting(0.0, 0.0, 1.0)
     hidden: list = field(default_factory=list)
-    seed: int = setting(0, "Seed of noise and drop-outs", "1", 0, 2**31 - 1)
+    seed: int = setting(0, 0, 2**31 - 1)
 
     def __post_init__(self):
         """Raise ``ValueError`` naming a field outside its spec

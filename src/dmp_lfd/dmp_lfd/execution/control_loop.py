@@ -35,7 +35,7 @@ from dmp_lfd.execution.guards import observation_fault
 from dmp_lfd.execution.segments import ExecutionCommand, ExecutionResult
 from dmp_lfd.execution.settings import ExecutionSettings
 from dmp_lfd.execution.task_execution import TaskExecution
-from dmp_lfd.settings import same_as, setting
+from dmp_lfd.settings import setting, shared_setting
 
 __all__ = ["LoopSettings", "LoopOutput", "ControlLoop"]
 
@@ -49,53 +49,35 @@ class LoopSettings:
     Attributes
     ----------
     control_rate : float
-        Ticks per second [Hz]; the first tick's step is one period.
+        [Hz] DMP steps (ticks) per second on the node's clock; the first tick's step is one
+        period.
     feedback_rate : float
-        Feedback messages per second [Hz].
+        [Hz] Feedback messages per second.
     joint_state_timeout : float
-        [s] of this loop's ticks without a new joint state that end the goal
+        [s] Joint states older than this, counted over this loop's ticks, abort the goal
         (``JOINT_STATES_STALE``).
     joint_state_wall_timeout : float
-        [s] of wall time without a new joint state that end the goal, whatever the clock does.
+        [s] Joint states not received for this long in wall time abort the goal, whatever
+        ``/clock`` does.
     max_tick_gap : float
-        [s], the longest step the DMP integrates at once.
+        [s] Longest step the DMP integrates at once: a late tick integrates its real duration up
+        to this, a stall does not make the target leap (keep it above one control period).
     watchdog_period : float
-        [s] of wall time between two calls of :meth:`ControlLoop.watchdog`; a check later than
-        twice this counts as two periods (the process was held up).
+        [s] Wall time between two calls of :meth:`ControlLoop.watchdog` (the checks of
+        ``joint_state_wall_timeout``); a check later than twice this counts as two periods (the
+        process was held up).
     future_stamp_tolerance : float
-        [s] an object pose may be stamped ahead of the clock before it is dropped; pass the
-        execution's :attr:`ExecutionSettings.future_stamp_tolerance`.
+        [s] The field of :class:`ExecutionSettings` (one spec, one parameter): pass the
+        execution's value.
     """
 
-    control_rate: float = setting(
-        500.0, "DMP steps per second on the node's clock", "Hz", 10.0, 2000.0
-    )
-    feedback_rate: float = setting(20.0, "Feedback messages a second", "Hz", 0.1, 500.0)
-    joint_state_timeout: float = setting(
-        0.25, "Joint states older than this abort", "s", 0.005, 10.0
-    )
-    joint_state_wall_timeout: float = setting(
-        0.5,
-        "Joint states not received for this long in wall time abort, whatever /clock does",
-        "s",
-        0.1,
-        10.0,
-    )
-    max_tick_gap: float = setting(
-        0.1,
-        "Longest step the DMP integrates at once: a late tick integrates its real duration up "
-        "to this, a stall does not make the target leap (keep it above one control period)",
-        "s",
-        0.001,
-        1.0,
-    )
-    watchdog_period: float = setting(
-        0.05, "Wall time between two checks of joint_state_wall_timeout", "s", 0.001, 1.0
-    )
-    future_stamp_tolerance: float = field(
-        default=ExecutionSettings.future_stamp_tolerance,
-        metadata=same_as(ExecutionSettings, "future_stamp_tolerance"),
-    )
+    control_rate: float = setting(500.0, 10.0, 2000.0)
+    feedback_rate: float = setting(20.0, 0.1, 500.0)
+    joint_state_timeout: float = setting(0.25, 0.005, 10.0)
+    joint_state_wall_timeout: float = setting(0.5, 0.1, 10.0)
+    max_tick_gap: float = setting(0.1, 0.001, 1.0)
+    watchdog_period: float = setting(0.05, 0.001, 1.0)
+    future_stamp_tolerance: float = shared_setting(ExecutionSettings, "future_stamp_tolerance")
 
 
 @dataclass

@@ -290,45 +290,32 @@ class IKSettings:
     Attributes
     ----------
     damping : float
-        Damping ``lambda`` added to the diagonal of ``J J^T`` [m^2 or rad^2]; larger is more robust
-        near singularities and less exact.
+        [m^2] DLS damping ``lambda`` added to the diagonal of ``J J^T`` (rad^2 for the rotation
+        rows); larger is more robust near singularities and less exact.
     posture_gain : float or None
-        Rate [1/s] at which the null-space term pulls the joints towards the posture. None (the
-        default) means 2 1/s on redundant arms (more than 6 joints) and 0 otherwise: with damping
-        the null-space projector of a 6-DoF arm is not exactly zero and would bias the solution.
+        [1/s] Null-space posture rate at which the joints are pulled towards the posture; None
+        (parameter -1, the default) = 2 on redundant arms (more than 6 joints), 0 otherwise: with
+        damping the null-space projector of a 6-DoF arm is not exactly zero and would bias the
+        solution.
     position_margin : float
-        Distance [rad] kept from each joint's position limits.
+        [rad] Distance kept from each joint's position limits.
     position_tolerance : float
-        Residual position error [m] above which the target counts as not followed.
+        [m] Residual position error above which the target counts as not followed.
     orientation_tolerance : float
-        Residual orientation error [rad] above which the target counts as not followed.
+        [rad] Residual orientation error above which the target counts as not followed.
     unreachable_timeout : float
-        Time [s] the target may stay not followed before :meth:`CartesianIK.step` raises
-        :class:`TargetUnreachable`. Passing close to a wrist singularity under the velocity limits
-        leaves a residual for more than 1 s (UR5e pouring: up to 15 deg for over a second, then
-        caught up), hence the default of 2 s.
+        [s] Time the target may stay not followed before :meth:`CartesianIK.step` raises
+        :class:`TargetUnreachable`. Passing close to a wrist singularity under the velocity
+        limits leaves a residual for more than 1 s (UR5e pouring: up to 15 deg for over a
+        second, then caught up), hence the default of 2 s.
     """
 
-    damping: float = setting(1e-4, "DLS damping added to J J^T", "m^2", 0.0, 1.0)
-    posture_gain: float | None = setting(
-        None,
-        "Null-space posture rate; -1 = 2 on redundant arms, 0 otherwise",
-        "1/s",
-        0.0,
-        100.0,
-        none=-1.0,
-        type=float,
-    )
-    position_margin: float = setting(0.02, "Distance kept from joint limits", "rad", 0.0, 0.5)
-    position_tolerance: float = setting(
-        0.005, "Residual position error counted as not followed", "m", 1e-5, 1.0
-    )
-    orientation_tolerance: float = setting(
-        0.03, "Residual orientation error counted as not followed", "rad", 1e-5, 3.2
-    )
-    unreachable_timeout: float = setting(
-        2.0, "Time a target may stay not followed", "s", 0.0, 10.0
-    )
+    damping: float = setting(1e-4, 0.0, 1.0)
+    posture_gain: float | None = setting(None, 0.0, 100.0, none=-1.0, type=float)
+    position_margin: float = setting(0.02, 0.0, 0.5)
+    position_tolerance: float = setting(0.005, 1e-5, 1.0)
+    orientation_tolerance: float = setting(0.03, 1e-5, 3.2)
+    unreachable_timeout: float = setting(2.0, 0.0, 10.0)
 
 
 @dataclass

@@ -74,62 +74,46 @@ __all__ = ["DEMONSTRATION_LIMIT_NAMES", "LearningLimits", "SegmentationParameter
 class LearningLimits:
     """Bounds on one learning request (see the module docstring for the defaults).
 
-    ``model_directories``: the directories a robot description file may be in (links and ``..``
-    resolved); ``None`` allows any readable path (a local user's tools), an empty tuple none
-    (built-in robot names and URDF/MJCF text only, the service's default).
+    Attributes
+    ----------
+    max_samples : int
+        [samples] Largest demonstration accepted (default 200 s at 1 kHz, 400 s at 500 Hz).
+    max_message_samples : int
+        [samples] Largest demonstration accepted in the message-per-sample forms
+        (``joint_trajectory.points``, ``end_effector_poses``): rclpy makes Python objects of
+        every point and pose before the node sees the request; longer ones use the compact form
+        (``sample_times``, ``joint_positions``).
+    min_sample_spacing : float
+        [s] Smallest time between two consecutive samples accepted.
+    max_duration : float
+        [s] Longest demonstration accepted (first to last sample).
+    max_joints : int
+        [joints] Most joint names accepted in one demonstration.
+    max_objects : int
+        [objects] Most objects accepted in one demonstration.
+    max_gripper_width : float
+        [m] Widest gripper opening accepted; openings outside 0 .. this are refused.
+    max_description_size : int
+        [bytes] Largest ``robot_description`` accepted, as text or as a file (checked before
+        reading it).
+    max_description_joints : int
+        [joints] Most joints a URDF/MJCF ``robot_description`` may declare (Pinocchio's MJCF
+        parser needs memory growing with the cube of the joint count).
+    model_directories : tuple of str or None
+        The directories a robot description file may be in (links and ``..`` resolved); None
+        allows any readable path (a local user's tools), an empty tuple none (built-in robot
+        names and URDF/MJCF text only, the service's default).
     """
 
-    max_samples: int = setting(
-        200_000,
-        "Largest demonstration accepted (default 200 s at 1 kHz, 400 s at 500 Hz).",
-        "samples",
-        2,
-        100_000_000,
-    )
-    max_message_samples: int = setting(
-        25_000,
-        "Largest demonstration accepted in the message-per-sample forms "
-        "(joint_trajectory.points, end_effector_poses): rclpy makes Python objects of every "
-        "point and pose before the node sees the request; longer ones use the compact form "
-        "(sample_times, joint_positions).",
-        "samples",
-        2,
-        100_000_000,
-    )
-    min_sample_spacing: float = setting(
-        1e-4, "Smallest time between two consecutive samples accepted.", "s", 1e-6, 1.0
-    )
-    max_duration: float = setting(
-        3600.0, "Longest demonstration accepted (first to last sample).", "s", 1.0, 86_400.0
-    )
-    max_joints: int = setting(
-        16, "Most joint names accepted in one demonstration.", "joints", 1, 1000
-    )
-    max_objects: int = setting(
-        32, "Most objects accepted in one demonstration.", "objects", 1, 1000
-    )
-    max_gripper_width: float = setting(
-        0.5,
-        "Widest gripper opening accepted; openings outside 0 .. this are refused.",
-        "m",
-        1e-3,
-        10.0,
-    )
-    max_description_size: int = setting(
-        1_048_576,
-        "Largest robot_description accepted, as text or as a file (checked before reading it).",
-        "bytes",
-        1024,
-        67_108_864,
-    )
-    max_description_joints: int = setting(
-        128,
-        "Most joints a URDF/MJCF robot_description may declare (Pinocchio's MJCF parser needs "
-        "memory growing with the cube of the joint count).",
-        "joints",
-        1,
-        256,
-    )
+    max_samples: int = setting(200_000, 2, 100_000_000)
+    max_message_samples: int = setting(25_000, 2, 100_000_000)
+    min_sample_spacing: float = setting(1e-4, 1e-6, 1.0)
+    max_duration: float = setting(3600.0, 1.0, 86_400.0)
+    max_joints: int = setting(16, 1, 1000)
+    max_objects: int = setting(32, 1, 1000)
+    max_gripper_width: float = setting(0.5, 1e-3, 10.0)
+    max_description_size: int = setting(1_048_576, 1024, 67_108_864)
+    max_description_joints: int = setting(128, 1, 256)
     model_directories: tuple | None = None
 
 
@@ -144,113 +128,65 @@ DEMONSTRATION_LIMIT_NAMES = (
 )
 
 
-def _live(default, description: str, unit: str = "", low=None, high=None, **spec_options):
+def _live(default, low=None, high=None, **spec_options):
     """A setting ``learn_node`` reads at each request (its parameter is not read-only)."""
-    return setting(default, description, unit, low, high, read_only=False, **spec_options)
+    return setting(default, low, high, read_only=False, **spec_options)
 
 
 @dataclass
 class SegmentationParameters:
     """Segmentation parameters (thesis Table 4.1), durations in seconds; see the module docstring.
 
-    ``roll_axis`` (0, 1 or 2: x, y or z of the end-effector frame) is the axis whose rotation is
-    the roll; z is the approach axis of the usual tool frames (Franka hand, UR tool0).
-
-    ``put_back_reference``: a release within ``put_back_radius`` of the place the released object
-    was grasped from refers to that place; False is the thesis rule (held object excluded).
+    Attributes
+    ----------
+    min_segment_duration : float
+        [s] Minimum duration of one DMP segment; a proximity candidate nearer than this to
+        another event (or the demonstration's start or end) is rejected (thesis 1.0 s).
+    gripper_change_threshold : float
+        [m/s] Half-width of the noise band of the smoothed gripper-width velocity; samples
+        outside it are gripper motion (thesis 5e-5 per 1 ms sample of the Katana finger).
+    gripper_change_min_duration : float
+        [s] Minimum time the gripper velocity stays outside the band for a grasp or release
+        (thesis 1.0 s for the slow Katana gripper).
+    gripper_change_distance_duration : float
+        [s] Single-linkage cut distance: minimum time between two gripper events (thesis 1.5 s).
+    roll_angle_change_threshold : float
+        [rad/s] Half-width of the noise band of the smoothed end-effector roll velocity (thesis
+        2e-4 rad per 1 ms sample = 0.2 rad/s).
+    roll_angle_change_min_duration : float
+        [s] Minimum time the roll velocity stays outside the band for a rotation event (thesis
+        1.0 s).
+    roll_angle_change_distance_duration : float
+        [s] Single-linkage cut distance: minimum time between two rotation events (thesis 1.0 s).
+    object_distance_threshold : float
+        [m] Maximum end-effector to object distance of a proximity candidate (thesis 0.13 m).
+    put_back_radius : float
+        [m] A release that sets the held object down this close to where it was grasped puts it
+        back: its goal refers to that place (``put_back_reference``; not in the thesis).
+    smoothing_sigma : float
+        [s] Standard deviation of the Gaussian smoothing of velocities and of the end-effector
+        path before the proximity test (not given in the thesis).
+    roll_axis : int
+        [1] End-effector axis whose rotation is the roll: 0 = x, 1 = y, 2 = z (the approach axis
+        of the usual tool frames: Franka hand, UR tool0).
+    put_back_reference : bool
+        A release within ``put_back_radius`` of the place the released object was grasped from
+        may refer to that place; false: the thesis's rule, the nearest other object (the held
+        object excluded).
     """
 
-    min_segment_duration: float = _live(
-        1.0,
-        "Minimum duration of one DMP segment; a proximity candidate nearer than this to another "
-        "event (or the demonstration's start or end) is rejected (thesis 1.0 s).",
-        "s",
-        0.0,
-        60.0,
-    )
-    gripper_change_threshold: float = _live(
-        0.01,
-        "Half-width of the noise band of the smoothed gripper-width velocity; samples outside "
-        "it are gripper motion (thesis 5e-5 per 1 ms sample of the Katana finger).",
-        "m/s",
-        1e-6,
-        10.0,
-    )
-    gripper_change_min_duration: float = _live(
-        0.1,
-        "Minimum time the gripper velocity stays outside the band for a grasp or release "
-        "(thesis 1.0 s for the slow Katana gripper).",
-        "s",
-        0.0,
-        60.0,
-    )
-    gripper_change_distance_duration: float = _live(
-        1.5,
-        "Single-linkage cut distance: minimum time between two gripper events (thesis 1.5 s).",
-        "s",
-        0.0,
-        60.0,
-    )
-    roll_angle_change_threshold: float = _live(
-        0.2,
-        "Half-width of the noise band of the smoothed end-effector roll velocity "
-        "(thesis 2e-4 rad per 1 ms sample = 0.2 rad/s).",
-        "rad/s",
-        1e-6,
-        100.0,
-    )
-    roll_angle_change_min_duration: float = _live(
-        0.5,
-        "Minimum time the roll velocity stays outside the band for a rotation event "
-        "(thesis 1.0 s).",
-        "s",
-        0.0,
-        60.0,
-    )
-    roll_angle_change_distance_duration: float = _live(
-        1.0,
-        "Single-linkage cut distance: minimum time between two rotation events (thesis 1.0 s).",
-        "s",
-        0.0,
-        60.0,
-    )
-    object_distance_threshold: float = _live(
-        0.13,
-        "Maximum end-effector to object distance of a proximity candidate (thesis 0.13 m).",
-        "m",
-        0.0,
-        10.0,
-    )
-    put_back_radius: float = _live(
-        0.05,
-        "A release that sets the held object down this close to where it was grasped puts it "
-        "back: its goal refers to that place (put_back_reference; not in the thesis).",
-        "m",
-        0.0,
-        1.0,
-    )
-    smoothing_sigma: float = _live(
-        0.05,
-        "Standard deviation of the Gaussian smoothing of velocities and of the end-effector "
-        "path before the proximity test (not given in the thesis).",
-        "s",
-        0.0,
-        10.0,
-    )
-    roll_axis: int = _live(
-        2,
-        "End-effector axis whose rotation is the roll: 0 = x, 1 = y, 2 = z (the approach axis "
-        "of the usual tool frames)",
-        "1",
-        0,
-        2,
-        choices=(0, 1, 2),
-    )
-    put_back_reference: bool = _live(
-        True,
-        "A release may also refer to the place the released object was grasped from (false: "
-        "the thesis's rule, the nearest other object)",
-    )
+    min_segment_duration: float = _live(1.0, 0.0, 60.0)
+    gripper_change_threshold: float = _live(0.01, 1e-6, 10.0)
+    gripper_change_min_duration: float = _live(0.1, 0.0, 60.0)
+    gripper_change_distance_duration: float = _live(1.5, 0.0, 60.0)
+    roll_angle_change_threshold: float = _live(0.2, 1e-6, 100.0)
+    roll_angle_change_min_duration: float = _live(0.5, 0.0, 60.0)
+    roll_angle_change_distance_duration: float = _live(1.0, 0.0, 60.0)
+    object_distance_threshold: float = _live(0.13, 0.0, 10.0)
+    put_back_radius: float = _live(0.05, 0.0, 1.0)
+    smoothing_sigma: float = _live(0.05, 0.0, 10.0)
+    roll_axis: int = _live(2, 0, 2, choices=(0, 1, 2))
+    put_back_reference: bool = _live(True)
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first parameter outside its range."""
@@ -263,11 +199,15 @@ class SegmentationParameters:
 
 @dataclass
 class DmpSettings:
-    """How each segment's Cartesian DMP is learned (dmp_core ``CartesianDMP``)."""
+    """How each segment's Cartesian DMP is learned (dmp_core ``CartesianDMP``).
 
-    n_basis: int = _live(30, "Basis functions per DMP dimension", "1", 2, 1000)
-    formulation: str = _live(
-        "modified",
-        "DMP transformation system: 'modified' (thesis eq. 2.5) or 'original' (eq. 2.1)",
-        choices=("modified", "original"),
-    )
+    Attributes
+    ----------
+    n_basis : int
+        [1] Basis functions per DMP dimension.
+    formulation : str
+        DMP transformation system: ``modified`` (thesis eq. 2.5) or ``original`` (eq. 2.1).
+    """
+
+    n_basis: int = _live(30, 2, 1000)
+    formulation: str = _live("modified", choices=("modified", "original"))

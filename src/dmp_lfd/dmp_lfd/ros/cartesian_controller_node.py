@@ -87,31 +87,31 @@ def default_velocity_limits(description: str, n: int) -> list[float]:
 @dataclass
 class ControllerSettings:
     """The node's own parameters (besides :class:`~dmp_lfd.ros.parameters.ArmSettings` and
-    :class:`~dmp_lfd.kinematics.ik.IKSettings`)."""
+    :class:`~dmp_lfd.kinematics.ik.IKSettings`).
 
-    joint_names: tuple = setting(
-        (), "Arm joints in command order (empty: the chain to the frame)", type=tuple[str, ...]
-    )
-    controller_name: str = setting("arm_controller", "Commands go to /<controller_name>/commands")
-    target_topic: str = setting(
-        "/cartesian_controller/target", "geometry_msgs/PoseStamped targets"
-    )
-    reseed_after: float = setting(
-        0.5,
-        "Pause between targets after which IK restarts from the measured joints",
-        "s",
-        0.001,
-        10.0,
-    )
-    velocity_scale: float = setting(
-        1.0, "Fraction of the joint velocity limits to use", "1", 0.01, 1.0
-    )
-    posture: tuple = setting(
-        (0.0,),
-        "Null-space posture of a redundant arm, in joint_names order (default: the built-in "
-        "robot's home; [0.0]: the middle of each joint's range)",
-        "rad",
-    )
+    Attributes
+    ----------
+    joint_names : tuple of str
+        Arm joints in command order (empty: the chain to the end-effector frame).
+    controller_name : str
+        Commands go to ``/<controller_name>/commands``.
+    target_topic : str
+        Topic of the ``geometry_msgs/PoseStamped`` targets.
+    reseed_after : float
+        [s] Pause between targets after which IK restarts from the measured joints.
+    velocity_scale : float
+        [1] Fraction of the joint velocity limits to use.
+    posture : tuple of float
+        [rad] Null-space posture of a redundant arm, in ``joint_names`` order (default: the
+        built-in robot's home; [0.0]: the middle of each joint's range).
+    """
+
+    joint_names: tuple = setting((), type=tuple[str, ...])
+    controller_name: str = setting("arm_controller")
+    target_topic: str = setting("/cartesian_controller/target")
+    reseed_after: float = setting(0.5, 0.001, 10.0)
+    velocity_scale: float = setting(1.0, 0.01, 1.0)
+    posture: tuple = setting((0.0,))
 
 
 def _robot_defaults(arm: ArmSettings) -> dict:

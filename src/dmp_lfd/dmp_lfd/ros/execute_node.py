@@ -103,44 +103,42 @@ FIRST_JOINT_STATE_TIMEOUT = 2.0  # [s] a goal right after start-up waits for joi
 @dataclass
 class ExecuteNodeSettings:
     """The node's own parameters (besides :class:`~dmp_lfd.ros.parameters.ArmSettings`,
-    :class:`LoopSettings` and :class:`ExecutionSettings`); see the module docstring."""
+    :class:`LoopSettings` and :class:`ExecutionSettings`); see the module docstring.
 
-    joint_names: tuple = setting(
-        (), "Arm joints (empty: the chain to the frame)", type=tuple[str, ...]
-    )
-    frame_id: str = setting("world", "Frame of targets and tracked objects")
-    target_topic: str = setting(
-        "/cartesian_controller/target", "Where end-effector targets go (PoseStamped)"
-    )
-    gripper_controller: str = setting(
-        "gripper_controller", "Gripper commands go to /<gripper_controller>/commands"
-    )
-    goal_policy: str = setting(
-        "preempt",
-        "A new goal while one runs: 'preempt' the old one or 'reject' the new",
-        choices=("preempt", "reject"),
-    )
-    task_directories: tuple = setting(
-        ("~/.ros/dmp_lfd/tasks",),
-        "Directories task_bag_path may point into (links and '..' resolved); the default is "
-        "where learn_node saves",
-    )
-    gripper_open_width: float = setting(
-        0.08, "Opening commanded to release (default: the built-in robot's)", "m", 0.0, 0.5
-    )
-    gripper_closed_width: float = setting(
-        0.0, "Opening commanded to grasp (default: the built-in robot's)", "m", 0.0, 0.5
-    )
-    reach_radius: float | None = setting(
-        None,
-        "Goals derived from objects farther than this from the arm's first joint are "
-        "implausible: OBJECT_IMPLAUSIBLE; -1 = the kinematic chain's bound, 0 = off",
-        "m",
-        0.0,
-        100.0,
-        none=-1.0,
-        type=float,
-    )
+    Attributes
+    ----------
+    joint_names : tuple of str
+        Arm joints (empty: the chain to the end-effector frame).
+    frame_id : str
+        Frame of the targets and the tracked objects.
+    target_topic : str
+        Where end-effector targets go (``geometry_msgs/PoseStamped``).
+    gripper_controller : str
+        Gripper commands go to ``/<gripper_controller>/commands``.
+    goal_policy : str
+        A new goal while one runs: ``preempt`` the old one or ``reject`` the new.
+    task_directories : tuple of str
+        Directories ``task_bag_path`` may point into (links and ``..`` resolved); the default is
+        where ``learn_node`` saves.
+    gripper_open_width : float
+        [m] Opening commanded to release (default: the built-in robot's).
+    gripper_closed_width : float
+        [m] Opening commanded to grasp (default: the built-in robot's).
+    reach_radius : float or None
+        [m] Goals derived from objects farther than this from the arm's first joint are
+        implausible: ``OBJECT_IMPLAUSIBLE``; None (parameter -1, the default) = the kinematic
+        chain's bound, 0 = off.
+    """
+
+    joint_names: tuple = setting((), type=tuple[str, ...])
+    frame_id: str = setting("world")
+    target_topic: str = setting("/cartesian_controller/target")
+    gripper_controller: str = setting("gripper_controller")
+    goal_policy: str = setting("preempt", choices=("preempt", "reject"))
+    task_directories: tuple = setting(("~/.ros/dmp_lfd/tasks",))
+    gripper_open_width: float = setting(0.08, 0.0, 0.5)
+    gripper_closed_width: float = setting(0.0, 0.0, 0.5)
+    reach_radius: float | None = setting(None, 0.0, 100.0, none=-1.0, type=float)
 
 
 def load_task(goal, task_directories=None) -> object:

@@ -68,36 +68,32 @@ SERVICE_NAME = "learn_dmp_lfd"
 
 @dataclass
 class LearnNodeSettings:
-    """The node's own parameters (besides the segmentation, DMP and limit settings)."""
+    """The node's own parameters (besides the segmentation, DMP and limit settings).
 
-    output_directory: str = setting(
-        "~/.ros/dmp_lfd/tasks",
-        "Directory the task bags are saved in (created when needed)",
-        read_only=False,
-    )
-    robot_description: str = setting(
-        "",
-        "Robot of bag requests that name none: a built-in name, URDF/MJCF text or a file "
-        "under model_directories",
-        read_only=False,
-    )
-    end_effector_frame: str = setting(
-        "tcp", "End-effector frame of bag requests that name no robot", read_only=False
-    )
-    demonstration_directories: tuple = setting(
-        ("~",),
-        "Directories a demonstration_bag_path may be in (links and '..' resolved)",
-        type=tuple[str, ...],
-    )
-    max_bag_size: int = setting(
-        4_000_000_000, "Largest demonstration bag read (all its files)", "bytes", 1, 10**12
-    )
-    model_directories: tuple | None = setting(
-        None,
-        "Directories a robot_description file may be in (links and '..' resolved); empty: "
-        "only built-in robot names and URDF/MJCF text",
-        type=tuple[str, ...],
-    )
+    Attributes
+    ----------
+    output_directory : str
+        Directory the task bags are saved in (created when needed).
+    robot_description : str
+        Robot of bag requests that name none: a built-in name, URDF/MJCF text or a file under
+        ``model_directories``.
+    end_effector_frame : str
+        End-effector frame of bag requests that name no robot.
+    demonstration_directories : tuple of str
+        Directories a ``demonstration_bag_path`` may be in (links and ``..`` resolved).
+    max_bag_size : int
+        [bytes] Largest demonstration bag read (all its files).
+    model_directories : tuple of str or None
+        Directories a ``robot_description`` file may be in (links and ``..`` resolved); empty:
+        only built-in robot names and URDF/MJCF text.
+    """
+
+    output_directory: str = setting("~/.ros/dmp_lfd/tasks", read_only=False)
+    robot_description: str = setting("", read_only=False)
+    end_effector_frame: str = setting("tcp", read_only=False)
+    demonstration_directories: tuple = setting(("~",), type=tuple[str, ...])
+    max_bag_size: int = setting(4_000_000_000, 1, 10**12)
+    model_directories: tuple | None = setting(None, type=tuple[str, ...])
 
 
 #: The settings read at each request (their parameters are not read-only).

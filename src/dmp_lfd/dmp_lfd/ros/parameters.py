@@ -44,12 +44,18 @@ _TYPES = {
 @dataclass
 class ArmSettings:
     """The arm a node works on (``execute_node``, ``cartesian_controller``); declared first, as
-    the node's other defaults (joints, posture, gripper widths) depend on it."""
+    the node's other defaults (joints, posture, gripper widths) depend on it.
 
-    robot_description: str = setting(
-        "panda", "URDF/MJCF path or built-in robot name ('panda', 'ur5e') of the arm"
-    )
-    end_effector_frame: str = setting("tcp", "End-effector frame (the controlled frame)")
+    Attributes
+    ----------
+    robot_description : str
+        URDF/MJCF path or built-in robot name (``panda``, ``ur5e``) of the arm.
+    end_effector_frame : str
+        End-effector frame (the controlled frame).
+    """
+
+    robot_description: str = setting("panda")
+    end_effector_frame: str = setting("tcp")
 
 
 def parameter_type(s: Spec) -> Parameter.Type:
