@@ -175,7 +175,7 @@ def reset_scene(client, reset, scene, rng, displacement: float) -> None:
 
     types = RclpyTypes()
     request = ResetScene.Request()
-    for name, (x, y) in (("can", scene.can_position), ("cup", scene.cup_position)):
+    for name, (x, y, _) in ((n, scene.placements[n]) for n in ("can", "cup")):
         dx, dy = rng.uniform(-displacement, displacement, 2)
         request.objects.append(
             SceneObject(

@@ -1,13 +1,15 @@
 #!/usr/bin/env python3
-"""The thesis end to end in simulation (``make demo``; ``DEMO_ARGS="--task pouring"`` for pouring).
+"""One task end to end in simulation (``make demo``; ``DEMO_ARGS="--task pouring"`` for another
+task kind: coke_in_cup, pouring, stack, box, side_grasp, sequence).
 
 1. A scripted teacher demonstrates the task on the UR5e and records a rosbag2 bag: the project's
    three topics, or with ``--recording cell`` what a real cell records (the gripper's finger
    joint from a second /joint_states publisher, camera tags on /tf, ...).
 2. ``/learn_dmp_lfd`` learns the task from the bag (``roll_axis`` of the teacher's grasp from
    above, :data:`sim_bridge.teacher.ROLL_AXIS`).
-3. ``/execute_task`` runs it on the Panda in ``sim_node``; the cup is pushed 10 cm aside while the
-   arm is on its way to it, and the task adapts.
+3. ``/execute_task`` runs it on the Panda in ``sim_node`` (the kind's scene); the object the arm
+   is on its way to (the cup, the box, the lower block, the tray) is pushed 10 cm aside, and
+   turned 20 deg if its orientation matters, and the task adapts.
 4. The simulator judges the outcome; the run is replayed from the recorded states into a GIF, and
    the segmentation figures are written, all under ``output/``.
 """
@@ -30,6 +32,8 @@ isolate_ros_environment()
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 #: The name of dmp_lfd.ros.execute_node's node, for its parameters in the pipeline's.
 EXECUTE_NODE = "execute_dmp_lfd"
+#: [rad] turn of a pushed object whose orientation matters.
+PUSH_TURN = np.radians(20.0)
 
 
 def parse_args(argv=None):
@@ -41,7 +45,10 @@ def parse_args(argv=None):
         "--seed", type=int, default=0, help="teacher seed (placements, speed, tremor)"
     )
     parser.add_argument(
-        "--push", type=float, default=0.10, help="how far the cup is pushed [m] (0 = not)"
+        "--push",
+        type=float,
+        default=0.10,
+        help="how far the object the arm goes to is pushed [m] (0 = not)",
     )
     parser.add_argument(
         "--real-time-factor",
@@ -77,6 +84,7 @@ def main(argv=None) -> int:
     from dmp_lfd.ros.processes import stop_processes
     from sim_bridge.cell_recording import cell_sources
     from sim_bridge.scene import SceneConfig
+    from sim_bridge.tasks import task_kind
     from sim_bridge.teacher import TeacherConfig, record_demonstration
 
     # 1. Demonstration on the UR5e.
@@ -88,18 +96,15 @@ def main(argv=None) -> int:
     sources = cell_sources("ur5e", truth["initial_objects"]) if args.recording == "cell" else None
     say(f"recorded {bag} ({truth['duration']:.1f} s, teacher succeeded: {truth['success']})")
 
-    scene = (
-        SceneConfig()
-        if args.task == "coke_in_cup"
-        else SceneConfig(can_position=(0.45, -0.12), cup_position=(0.42, 0.14))
-    )
-    procs = _start_graph(scene, args.real_time_factor, logs, os.path.dirname(bag))
+    kind = task_kind(args.task)
+    scene = SceneConfig(objects=dict(kind.objects), placements=dict(kind.placements))
+    procs = _start_graph(kind, args.real_time_factor, logs, os.path.dirname(bag))
     rclpy.init()
     client = None
     states = []
     try:
         client = LfdClient()
-        watch = _Watch(client, args.task)
+        watch = _Watch(client, kind)
         if not client.wait_for_servers(60.0):
             say("the nodes did not come up; see output/logs")
             return 1
@@ -129,9 +134,10 @@ def main(argv=None) -> int:
         stop_processes(procs)
 
 
-def _start_graph(scene, real_time_factor: float, logs: str, demos: str) -> list:
-    """sim_node (Panda), track_object and the pipeline as processes, logging under ``logs``; the
-    learning node reads demonstration bags from ``demos``."""
+def _start_graph(kind, real_time_factor: float, logs: str, demos: str) -> list:
+    """sim_node (Panda, the scene of task kind ``kind``), track_object and the pipeline as
+    processes, logging under ``logs``; the learning node reads demonstration bags from
+    ``demos``."""
     from dmp_lfd.ros.learn_node import NODE_NAME as LEARN_NODE
     from dmp_lfd.ros.pipeline import ros_args, start_pipeline
     from dmp_lfd.ros.processes import start_process
@@ -144,12 +150,7 @@ def _start_graph(scene, real_time_factor: float, logs: str, demos: str) -> list:
                 "-m",
                 "sim_bridge.sim_node",
                 *ros_args(
-                    {
-                        "robot": "panda",
-                        "real_time_factor": real_time_factor,
-                        "can_position": list(scene.can_position),
-                        "cup_position": list(scene.cup_position),
-                    }
+                    {"robot": "panda", "real_time_factor": real_time_factor, "scene": kind.name}
                 ),
             ],
             os.path.join(logs, "sim_node.log"),
@@ -166,7 +167,8 @@ def _start_graph(scene, real_time_factor: float, logs: str, demos: str) -> list:
         *start_pipeline(
             {  # every node process gets these: a parameter of one node is named with its node
                 "use_sim_time": True,
-                f"{EXECUTE_NODE}:symmetric_objects": ["can", "cup"],
+                f"{EXECUTE_NODE}:symmetric_objects": list(kind.symmetric_objects) or [""],
+                f"{EXECUTE_NODE}:half_turn_objects": list(kind.half_turn_objects) or [""],
                 f"{LEARN_NODE}:roll_axis": ROLL_AXIS,
                 f"{LEARN_NODE}:demonstration_directories": [demos],
             },
@@ -176,22 +178,23 @@ def _start_graph(scene, real_time_factor: float, logs: str, demos: str) -> list:
 
 
 class _Watch:
-    """What the demo observes on the client's node, and the cup pusher.
+    """What the demo observes on the client's node, and the pusher.
 
     ``latest`` holds the newest ``"q"`` (joint states) and ``"objects"`` (simulator object
     poses), ``judge`` sees every object message (100 Hz, the simulator's ground truth), and
     ``mover`` is the ``/move_object`` client.
     """
 
-    def __init__(self, client, task_name: str):
+    def __init__(self, client, kind):
         from sensor_msgs.msg import JointState
 
         from lfd_msgs.msg import TrackedObjects
         from lfd_msgs.srv import MoveObject
-        from sim_bridge.judge import TaskJudge
+        from sim_bridge.tasks import TaskJudge
 
         self.latest = {}
-        self.judge = TaskJudge(task_name)
+        self.kind = kind
+        self.judge = TaskJudge(kind)
         node = client.node
         node.create_subscription(
             JointState, "/joint_states", lambda m: self.latest.__setitem__("q", m), 10
@@ -203,16 +206,24 @@ class _Watch:
         self.latest["objects"] = msg
         self.judge.observe(_object_poses(msg))
 
-    def push_cup(self, distance: float) -> None:
-        """Ask sim_node to move the cup ``distance`` [m] along +y within 1 s."""
+    def push(self, name: str, distance: float) -> None:
+        """Ask sim_node to move ``name`` ``distance`` [m] along +y within 1 s, turned by
+        :data:`PUSH_TURN` if its orientation matters."""
         from dmp_lfd.io.conversions import RclpyTypes, arrays_from_poses, pose_msg_from_pose
+        from dmp_lfd.transforms import quaternion_multiply
         from lfd_msgs.srv import MoveObject
+        from sim_bridge.scene import yaw_quaternion
 
-        cup = next(o for o in self.latest["objects"].objects if o.name == "cup")
-        p, q = arrays_from_poses([cup.pose])
+        pushed = next(o for o in self.latest["objects"].objects if o.name == name)
+        p, q = arrays_from_poses([pushed.pose])
+        turn = 0.0 if self.kind.objects[name].symmetric else PUSH_TURN
         request = MoveObject.Request()
-        request.name = "cup"
-        request.pose = pose_msg_from_pose(RclpyTypes(), p[0] + [0.0, distance, 0.0], q[0])
+        request.name = name
+        request.pose = pose_msg_from_pose(
+            RclpyTypes(),
+            p[0] + [0.0, distance, 0.0],
+            quaternion_multiply(yaw_quaternion(turn), q[0]),
+        )
         request.duration = 1.0
         self.mover.call_async(request)
 
@@ -236,23 +247,29 @@ def _learn(client, bag: str, task_name: str, sources=None):
     return task_msg, task_bag, task
 
 
-def _execute(client, watch: _Watch, task_msg, task_bag, task, push: float, states: list) -> bool:
-    """3. Execution on the Panda through ``/execute_task``, the cup pushed ``push`` [m] on the way.
+def push_target(task) -> tuple:
+    """``(segment index, object)``: the last segment that carries an object, and the object it
+    goes to (a put-back goes to the grasp place: then the first object never grasped), or
+    ``(None, None)``."""
+    grasped = {s.reference_object for s in task.segments if s.gripper_action.name == "GRASP"}
+    free = [n for n in task.object_names if n not in grasped]
+    carrying = [i for i, s in enumerate(task.segments) if s.held_object]
+    if not carrying or not free:
+        return None, None
+    i = carrying[-1]
+    target = task.segments[i].reference_object
+    return i, target if target in free else free[0]
 
-    Appends ``(joint states, object poses)`` to ``states`` while it runs; returns whether the cup
-    was pushed.
+
+def _execute(client, watch: _Watch, task_msg, task_bag, task, push: float, states: list) -> bool:
+    """3. Execution on the Panda through ``/execute_task``, the object the arm carries something
+    to pushed ``push`` [m] on the way (:func:`push_target`).
+
+    Appends ``(joint states, object poses)`` to ``states`` while it runs; returns whether the
+    object was pushed.
     """
     latest = watch.latest
-    # The last segment that refers to the cup or holds the can (a pouring put-back refers to
-    # the can's place while the cup may still be moved).
-    push_segment = max(
-        (
-            i
-            for i, s in enumerate(task.segments)
-            if s.reference_object == "cup" or s.held_object == "can"
-        ),
-        default=None,
-    )
+    push_segment, pushed_object = push_target(task)
     say("executing on the Panda through /execute_task ...")
     client.execute(task=task_msg) if not task_bag else client.execute(task_bag_path=task_bag)
     pushed = False
@@ -276,9 +293,9 @@ def _execute(client, watch: _Watch, task_msg, task_bag, task, push: float, state
             and fb.segment_index == push_segment
             and fb.phase < 0.8
         ):
-            watch.push_cup(push)
+            watch.push(pushed_object, push)
             pushed = True
-            say(f"pushing the cup {push * 100:.0f} cm aside (+y) while the arm approaches it")
+            say(f"pushing the {pushed_object} {push * 100:.0f} cm aside (+y) on the arm's way")
         if time.monotonic() - t_start > 300:
             client.cancel()
             say("took too long: canceled")

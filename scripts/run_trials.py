@@ -1,33 +1,38 @@
 #!/usr/bin/env python3
 """Randomised trials of the adaptive reproduction, judged by the simulator.
 
-One demonstration per task by the scripted teacher on the UR5e, learned once (the thesis learns
-from a single demonstration); then N trials per (task, executing arm), each with
-
-* the can and the cup placed up to +-10 cm (x and y) from the nominal scene,
+One demonstration per task kind (:mod:`sim_bridge.tasks`) by the scripted teacher on the UR5e,
+learned once (the thesis learns from a single demonstration); then N trials per (task, executing
+arm), each with
+* every object placed up to +-10 cm (x and y) from the nominal scene, at least the kind's
+  separation apart, and an object whose orientation matters turned within its start range
+  (the box +-45 deg, the blocks, the bar and the tray any way),
 * the arm's start configuration varied by up to +-0.15 rad a joint around home,
-* one object pushed 5-15 cm (over 1 s) in a random horizontal direction at a random moment of a
-  randomly chosen segment (for the cup, one whose demonstrated hand path gets more than 15 cm
-  from it somewhere; a cup push the hand is too close for all through that segment waits for the
-  next segment it may happen in): the cup during a segment that refers to it or holds the can (a
-  pouring put-back refers to the can's place, and the cup may still be moved meanwhile), or the
-  can while it is approached for its first grasp; only while the tool is more than 15 cm from the
-  object's axis, base to rim (a person does not reach into the gripper), at the latest when the
-  tool comes within 18 cm of it, and along a path that keeps 12 cm from the other object and,
-  for the cup in pouring, from the place the can is put back to (a person moves the cup to a
-  free spot, not onto the spot the robot is about to set the can down on; that collision would
-  not test the method; while no such path exists the push is tried again every 0.1 s),
+* one object pushed 5-15 cm (over 1 s) in a random horizontal direction, and turned up to
+  +-30 deg if its orientation matters, at a random moment of a randomly chosen segment (one whose
+  demonstrated hand path gets more than 15 cm from it somewhere; a push the hand is too close for
+  all through that segment waits for the next segment it may happen in): an object that is never
+  grasped during a segment that refers to it or carries another object, or a grasped object
+  while it is approached for its first grasp; only while the tool is more than 15 cm from it
+  (a person does not reach into the gripper), at the latest when the tool comes within 18 cm of
+  it, and along a path that keeps 12 cm from the other objects and from the place an object is
+  put back to (a person moves the cup to a free spot, not onto the spot the robot is about to set
+  the can down on; that collision would not test the method; while no such path exists the push
+  is tried again every 0.1 s),
 * tracking with 1 mm noise, 30 ms latency and 5 % dropouts at 30 Hz (``--noise``, ``--latency``,
   ``--dropout``: a camera gives 5 mm, 100 ms and 20 %).
-
-Success (from the simulator state, ``sim_bridge.judge``): coke_in_cup - the can ends inside the
-cup; pouring - the can poured into the cup (tilted past 60 deg with its mouth above the rim, within
-3 cm of the opening) and ends upright on the table. The scenarios are :mod:`sim_bridge.trials`.
-By default a trial runs in this process (:func:`sim_bridge.in_process.run_in_simulation`, which
-drives the :class:`~dmp_lfd.execution.control_loop.ControlLoop` that ``execute_node`` drives), so
-hundreds of trials are feasible on two cores; ``--through-ros`` runs the same scenarios through
-the real processes and the ``/execute_task`` action (:mod:`sim_bridge.graph_trials`), about one
-trial per 30 s of wall time.
+Success is judged from the simulator state (``sim_bridge.judge``, the facts each kind names):
+coke_in_cup - the can ends inside the cup; pouring - the can poured into the cup (tilted past
+60 deg with its mouth above the rim, within 3 cm of the opening) and ends upright on the table;
+stack - the block rests on the other block; box - the can stands inside the box; side_grasp - the
+bar lies inside the tray; sequence - the can poured into the cup and ends upright on the tray.
+A failure is reported by its execution error code, or by the judged facts that are false.
+The scenarios are :mod:`sim_bridge.trials`. By default a trial runs in this process
+(:func:`sim_bridge.in_process.run_in_simulation`, which drives the
+:class:`~dmp_lfd.execution.control_loop.ControlLoop` that ``execute_node`` drives), so hundreds of
+trials are feasible on two cores; ``--through-ros`` runs the same scenarios through the real
+processes and the ``/execute_task`` action (:mod:`sim_bridge.graph_trials`), about one trial per
+30 s of wall time.
 
     python scripts/run_trials.py --trials 100            # writes output/trials/summary.json + plot
     python scripts/run_trials.py --trials 20 --ur5e-trials 20 --through-ros   # summary_ros.json
@@ -42,6 +47,8 @@ import sys
 import time
 
 import numpy as np
+
+from sim_bridge.tasks import TASKS
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -65,16 +72,21 @@ def learn(task: str, out_dir: str, seed: int = 0):
 
 def run_trial(args):
     """One in-process trial: (task, robot, index, seed) -> result dict."""
+    from sim_bridge.scene import SceneConfig
     from sim_bridge.simulation import Simulation
+    from sim_bridge.tasks import task_kind
     from sim_bridge.trials import run_in_process, sample_scenario
 
     task_name, robot, index, seed = args
-    if robot not in _worker:
-        _worker[robot] = Simulation(robot)
+    if (robot, task_name) not in _worker:
+        kind = task_kind(task_name)
+        scene = SceneConfig(objects=dict(kind.objects), placements=dict(kind.placements))
+        _worker[(robot, task_name)] = Simulation(robot, scene=scene)
     task = _worker["tasks"][task_name]
     scenario = sample_scenario(task, task_name, robot, seed)
+    sim = _worker[(robot, task_name)]
     return run_in_process(
-        task, scenario, _worker[robot], _worker["tracking"], index, frames=_worker.get("frames")
+        task, scenario, sim, _worker["tracking"], index, frames=_worker.get("frames")
     )
 
 
@@ -90,11 +102,12 @@ def run_graph_trials(jobs, tasks, tracking, output):
     task_dir = tempfile.mkdtemp(prefix="trial_tasks_")
     bags = {name: write_task(task, os.path.join(task_dir, name)) for name, task in tasks.items()}
     results = []
-    for robot in ("panda", "ur5e"):
-        mine = [job for job in jobs if job[1] == robot]
+    for robot, task_name in ((r, t) for r in ("panda", "ur5e") for t in tasks):
+        mine = [job for job in jobs if job[1] == robot and job[0] == task_name]
         if not mine:
             continue
-        graph = GraphTrials(robot, task_dir, tracking, os.path.join(output, "graph_logs"))
+        logs = os.path.join(output, "graph_logs", task_name)
+        graph = GraphTrials(robot, task_name, task_dir, tracking, logs)
         try:
             for k, (name, _, index, seed) in enumerate(mine):
                 scenario = sample_scenario(tasks[name], name, robot, seed)
@@ -134,7 +147,7 @@ def _parse_args(argv):
         default=20,
         help="trials per task on the UR5e (same-arm reproduction)",
     )
-    parser.add_argument("--tasks", nargs="+", default=["coke_in_cup", "pouring"])
+    parser.add_argument("--tasks", nargs="+", choices=TASKS, default=list(TASKS))
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=1000)
     parser.add_argument("--output", default=os.path.join(ROOT, "output", "trials"))
@@ -224,7 +237,7 @@ def main(argv=None) -> int:
     for k, v in summary.items():
         print(
             f"{k:32s} {v['successes']:4d}/{v['trials']:<4d} = {100 * v['success_rate']:5.1f} %  "
-            f"failures {v['failures_by_code']}"
+            f"failures {v['failures']}"
         )
     print(f"wrote {path} ({out['wall_time_s']:.0f} s)")
     if not args.through_ros:
@@ -233,7 +246,7 @@ def main(argv=None) -> int:
 
 
 def _summarise(results, task_names) -> dict:
-    """Success rate, failure codes and goal updates per (task, executing arm)."""
+    """Success rate, failure reasons and goal updates per (task, executing arm)."""
     summary = {}
     for name in task_names:
         for robot in ("panda", "ur5e"):
@@ -244,12 +257,12 @@ def _summarise(results, task_names) -> dict:
             failures = {}
             for r in rs:
                 if not r["success"]:
-                    failures[r["error_code"]] = failures.get(r["error_code"], 0) + 1
+                    failures[r["failure"]] = failures.get(r["failure"], 0) + 1
             summary[f"{name}/ur5e_demo->{robot}"] = dict(
                 trials=len(rs),
                 successes=ok,
                 success_rate=round(ok / len(rs), 4),
-                failures_by_code=failures,
+                failures=failures,
                 mean_goal_updates=round(float(np.mean([r["goal_updates"] for r in rs])), 1),
             )
     return summary
@@ -263,7 +276,7 @@ def _plot(summary, path):
 
     names = list(summary)
     rates = [100 * summary[n]["success_rate"] for n in names]
-    fig, ax = plt.subplots(figsize=(7, 3.2))
+    fig, ax = plt.subplots(figsize=(7, 1.2 + 0.3 * len(names)))
     bars = ax.barh(names, rates, color="tab:green")
     for bar, n in zip(bars, names):
         ax.text(

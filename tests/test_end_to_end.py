@@ -16,6 +16,7 @@ from dmp_lfd.io.demonstration_reader import read_demonstration  # noqa: E402
 from dmp_lfd.kinematics.robots import ROBOTS  # noqa: E402
 from dmp_lfd.learning.parameters import SegmentationParameters  # noqa: E402
 from dmp_lfd.learning.task_learning import learn_task  # noqa: E402
+from sim_bridge import judge  # noqa: E402
 from sim_bridge.in_process import SimulatedTracker, run_in_simulation  # noqa: E402
 from sim_bridge.simulation import Simulation  # noqa: E402
 
@@ -51,7 +52,7 @@ def test_ur5e_demo_to_panda_with_the_cup_pushed(tmp_path):
     assert run.result.goal_updates > 0
     cup = sim.object_poses()["cup"][0]
     assert cup[1] == pytest.approx(0.25, abs=0.02)  # it really moved 10 cm
-    assert sim.can_in_cup()
+    assert judge.can_in_cup(*(sim.object_poses()[n] for n in ("can", "cup")))
 
 
 @pytest.mark.slow

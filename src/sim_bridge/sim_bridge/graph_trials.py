@@ -1,6 +1,7 @@
 """Trials through the ROS graph: the processes a user runs, driven by the action.
 
-One :class:`GraphTrials` starts ``sim_node`` (the executing arm), ``track_object`` (the trial's
+One :class:`GraphTrials` starts ``sim_node`` (the executing arm and the task kind's scene),
+``track_object`` (the trial's
 tracking noise, latency and drop-outs), the Cartesian controller and ``execute_node``, one process
 each, on a ROS domain of their own. Each trial of a :class:`sim_bridge.trials.Scenario` then
 
@@ -9,8 +10,8 @@ each, on a ROS domain of their own. Each trial of a :class:`sim_bridge.trials.Sc
 3. pushes the object through ``/move_object`` when :meth:`PushPlan.due` says so, from the goal's
    feedback (segment, phase, target pose as the tool position) and the simulator's true object
    poses on ``/sim/object_poses``,
-4. judges the true poses with :class:`sim_bridge.judge.TaskJudge` as they arrive, and after 1 s
-   of settling at the end.
+4. judges the true poses with the kind's :class:`sim_bridge.tasks.TaskJudge` as they arrive, and
+   after 1 s of settling at the end.
 
 The record of a trial has the fields of :func:`sim_bridge.trials.trial_record`, so the in-process
 and the graph rates come from the same scenarios and the same judge.
@@ -33,6 +34,7 @@ from dmp_lfd.io.conversions import (
     seconds_from_time,
 )
 from dmp_lfd.ros.pipeline import ros_args, start_pipeline
+from sim_bridge.tasks import TaskJudge, task_kind
 from sim_bridge.trials import Scenario, trial_record
 
 __all__ = ["GraphTrials"]
@@ -42,12 +44,14 @@ GOAL_TIMEOUT = 150.0
 
 
 class GraphTrials:
-    """The node processes for one executing arm, and trials run through them.
+    """The node processes for one executing arm and task kind, and trials run through them.
 
     Parameters
     ----------
     robot : str
         Executing arm (``"panda"`` or ``"ur5e"``).
+    task_name : str
+        The task kind (:mod:`sim_bridge.tasks`): ``sim_node``'s scene and judge.
     task_directory : str
         Where the task bags are (``execute_node``'s ``task_directories``).
     tracking : dict
@@ -61,6 +65,7 @@ class GraphTrials:
     def __init__(
         self,
         robot: str,
+        task_name: str,
         task_directory: str,
         tracking: dict,
         log_directory: str,
@@ -68,6 +73,7 @@ class GraphTrials:
     ):
         os.makedirs(log_directory, exist_ok=True)
         self.robot = robot
+        kind = task_kind(task_name)
         log = os.path.join(log_directory, robot)
         self._logs = [open(f"{log}.sim", "w"), open(f"{log}.track", "w")]
         self.procs = [
@@ -76,7 +82,9 @@ class GraphTrials:
                     sys.executable,
                     "-m",
                     "sim_bridge.sim_node",
-                    *ros_args({"robot": robot, "real_time_factor": real_time_factor}),
+                    *ros_args(
+                        {"robot": robot, "scene": task_name, "real_time_factor": real_time_factor}
+                    ),
                 ],
                 stdout=self._logs[0],
                 stderr=subprocess.STDOUT,
@@ -103,7 +111,8 @@ class GraphTrials:
                 {
                     "use_sim_time": True,
                     "robot_description": robot,
-                    "execute_dmp_lfd:symmetric_objects": ["can", "cup"],
+                    "execute_dmp_lfd:symmetric_objects": list(kind.symmetric_objects) or [""],
+                    "execute_dmp_lfd:half_turn_objects": list(kind.half_turn_objects) or [""],
                     "execute_dmp_lfd:task_directories": [task_directory],
                 },
                 flags=["--no-learn"],
@@ -186,10 +195,9 @@ class GraphTrials:
     def run(self, scenario: Scenario, task_bag_path: str, index: int = 0) -> dict:
         """One trial through the graph; returns :func:`sim_bridge.trials.trial_record`."""
         from dmp_lfd.ros.client import TaskResult
-        from sim_bridge.judge import TaskJudge
 
         self._reset_scene(scenario)
-        self._judge = TaskJudge(scenario.task_name)
+        self._judge = TaskJudge(task_kind(scenario.task_name))
         t0 = time.monotonic()
         if not self.client.execute(task_bag_path=task_bag_path):
             raise RuntimeError("the goal was rejected")
@@ -208,7 +216,7 @@ class GraphTrials:
             if time.monotonic() - t0 > GOAL_TIMEOUT:
                 self.client.cancel()
         sim_end = self._latest.get("time", sim_start or 0.0)
-        self._spin_for(1.0)  # the released can settles
+        self._spin_for(1.0)  # the released object settles
         judge, self._judge = self._judge, None
         final = self._latest["poses"]
         success, judged = judge.verdict(final)

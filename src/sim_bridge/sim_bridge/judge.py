@@ -1,7 +1,10 @@
-"""How the simulator judges a task: the can in the cup, the can pouring into the cup.
+"""How the simulator judges a task: predicates of the objects' true poses.
 
-Pure functions of object poses (position [m], quaternion **wxyz**), so the in-process trials and
-the ROS demo (ground-truth poses from ``/sim/object_poses``) judge alike.
+The can in the cup, the can pouring into the cup, an object inside an open box, on a tray, or
+resting on another; upright on the table. Pure functions of object poses (position [m],
+quaternion **wxyz**; object frames at the centre of the base, ``sim_bridge.scene``) and the
+objects' sizes, so the in-process trials and the ROS demo (ground-truth poses from
+``/sim/object_poses``) judge alike; each task kind (:mod:`sim_bridge.tasks`) names its facts.
 """
 
 from __future__ import annotations
@@ -9,9 +12,18 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from .scene import CAN, CUP, ObjectSpec
+from .scene import CAN, CUP, BoxSpec, ObjectSpec
 
-__all__ = ["TaskJudge", "can_in_cup", "can_pours_into_cup", "can_upright_on_table", "up_axis"]
+__all__ = [
+    "can_in_cup",
+    "can_pours_into_cup",
+    "can_upright_on_table",
+    "inside_box",
+    "resting_on",
+    "on_tray",
+    "upright",
+    "up_axis",
+]
 
 #: A can counts as pouring when its axis is tilted more than this from vertical [deg].
 POUR_TILT_DEG = 60.0
@@ -65,29 +77,64 @@ def can_upright_on_table(can_pose) -> bool:
     return bool(up_axis(can_q)[2] > 0.95 and abs(can_p[2]) < 0.01)
 
 
-class TaskJudge:
-    """The simulator's verdict on one run of ``task`` (``coke_in_cup`` or ``pouring``).
+def upright(pose, tilt: float = 0.95) -> bool:
+    """Whether the object's axis is within ~18 deg of vertical (its z axis's z above ``tilt``)."""
+    return bool(up_axis(pose[1])[2] > tilt)
 
-    Feed it the ground-truth poses (name -> (position, quaternion wxyz)) while the run goes
-    (:meth:`observe`), then ask with the final poses (:meth:`verdict`). coke_in_cup: the can ends
-    inside the cup. pouring: the can poured into the cup at some moment and ends upright on the
-    table.
-    """
 
-    def __init__(self, task: str):
-        if task not in ("coke_in_cup", "pouring"):
-            raise ValueError(f"no verdict for task {task!r}")
-        self.task = task
-        self.poured = False
+def _local(point, frame_pose) -> np.ndarray:
+    return _in_cup_frame(point, np.asarray(frame_pose[0], float), frame_pose[1])
 
-    def observe(self, poses: dict) -> None:
-        if self.task == "pouring" and not self.poured:
-            self.poured = can_pours_into_cup(poses["can"], poses["cup"])
 
-    def verdict(self, final_poses: dict) -> tuple[bool, dict]:
-        """(success, the judged facts by name)."""
-        if self.task == "coke_in_cup":
-            inside = can_in_cup(final_poses["can"], final_poses["cup"])
-            return inside, {"can_in_cup": inside}
-        upright = can_upright_on_table(final_poses["can"])
-        return self.poured and upright, {"tilted_over_cup": self.poured, "upright_at_end": upright}
+def _base_corners(pose, spec) -> np.ndarray:
+    """The corners (4, 3) of a box's base, or 8 points round a cylinder's base, in the world."""
+    if isinstance(spec, BoxSpec):
+        hx, hy = spec.length / 2, spec.width / 2
+        local = np.array([[hx, hy, 0], [hx, -hy, 0], [-hx, hy, 0], [-hx, -hy, 0]])
+    else:
+        a = np.linspace(0, 2 * np.pi, 8, endpoint=False)
+        local = np.stack([spec.radius * np.cos(a), spec.radius * np.sin(a), 0 * a], axis=1)
+    return np.asarray(pose[0], float) + local @ _rotation_wxyz(pose[1]).T
+
+
+def inside_box(item_pose, box_pose, item, box: BoxSpec) -> bool:
+    """Whether the item stands upright inside the open box: its centre within the inside walls
+    and below the rim, its base on the box's bottom (within 1.5 cm)."""
+    centre = np.asarray(item_pose[0], float) + up_axis(item_pose[1]) * item.height / 2
+    local = _local(centre, box_pose)
+    base = _local(item_pose[0], box_pose)
+    return bool(
+        np.all(np.abs(local[:2]) < box.inner_half_size)
+        and 0.0 < local[2] < box.height
+        and abs(base[2] - box.wall) < 0.015
+        and upright(item_pose)
+    )
+
+
+def on_tray(item_pose, tray_pose, item, tray: BoxSpec) -> bool:
+    """Whether the item stands upright on the tray's floor (within 1.5 cm), every corner of its
+    base inside the tray's rim."""
+    corners = np.array([_local(c, tray_pose) for c in _base_corners(item_pose, item)])
+    return bool(
+        np.all(np.abs(corners[:, :2]) < tray.inner_half_size)
+        and np.all(np.abs(corners[:, 2] - tray.wall) < 0.015)
+        and upright(item_pose)
+    )
+
+
+def resting_on(upper_pose, lower_pose, upper, lower, tolerance: float = 0.01) -> bool:
+    """Whether ``upper`` rests on top of ``lower``: its base within ``tolerance`` [m] of the
+    lower's top face and its base centre above that face, both upright."""
+    base = _local(upper_pose[0], lower_pose)
+    half = np.array([lower.length, lower.width]) / 2 if isinstance(lower, BoxSpec) else None
+    over = (
+        np.all(np.abs(base[:2]) < half)
+        if half is not None
+        else np.hypot(base[0], base[1]) < lower.radius
+    )
+    return bool(
+        over
+        and abs(base[2] - lower.height) < tolerance
+        and upright(upper_pose)
+        and upright(lower_pose)
+    )

@@ -1,10 +1,14 @@
-"""The scene of the thesis's experiments: a table, a can and a cup, and one arm.
+"""The scene of the experiments: a table, the task's objects, and one arm.
 
 World frame: the robot's base frame; x points away from the robot over the table, z up.
 The table top is the plane z = 0; the robot stands on it at the origin.
 
-Object frames: the centre of the object's base (its bottom face), z along the object's axis.
-A can standing on the table has its frame at (x, y, 0).
+Object frames: the centre of the object's base (its bottom face), z along the object's axis; a
+box's x along its long side. An object standing on the table has its frame at (x, y, 0).
+
+Objects: :class:`ObjectSpec` is a cylinder (a can) or a cup (a hollow cylinder), symmetric about
+its axis; :class:`BoxSpec` is a solid block or, with walls, an open box or a tray, which looks the
+same turned half a turn about its axis, but not turned by less.
 """
 
 from __future__ import annotations
@@ -13,12 +17,26 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["ObjectSpec", "SceneConfig", "CAN", "CUP", "build_scene_spec"]
+__all__ = [
+    "ObjectSpec",
+    "BoxSpec",
+    "SceneConfig",
+    "CAN",
+    "CUP",
+    "THESIS_OBJECTS",
+    "BLOCK",
+    "BASE_BLOCK",
+    "BAR",
+    "BOX",
+    "TRAY",
+    "build_scene_spec",
+    "yaw_quaternion",
+]
 
 
 @dataclass(frozen=True)
 class ObjectSpec:
-    """Geometry and mass of a scene object.
+    """Geometry and mass of a cylinder (``inner_radius`` 0) or a cup.
 
     Attributes
     ----------
@@ -32,6 +50,8 @@ class ObjectSpec:
         Sliding friction coefficient.
     inner_radius : float
         Inner radius [m] of a container (0 for a solid object).
+    rgba : tuple of float
+        Colour.
     """
 
     radius: float
@@ -39,55 +59,154 @@ class ObjectSpec:
     mass: float
     friction: float = 1.0
     inner_radius: float = 0.0
+    rgba: tuple = (0.8, 0.05, 0.05, 1.0)
+
+    #: Symmetric about its axis: its tracked orientation says nothing.
+    symmetric = True
+    #: Looks the same turned half a turn about its axis.
+    half_turn_symmetric = True
+
+    @property
+    def footprint(self) -> float:
+        """Radius [m] of the smallest circle about the axis that holds its base."""
+        return self.radius
+
+
+@dataclass(frozen=True)
+class BoxSpec:
+    """Geometry and mass of a box: a solid block (``wall`` 0) or an open box or tray.
+
+    Attributes
+    ----------
+    length, width, height : float
+        Outer size [m] along the object's x (the long side), y and z.
+    mass : float
+        Mass [kg].
+    friction : float
+        Sliding friction coefficient.
+    wall : float
+        Thickness [m] of the walls and the bottom of an open box; 0 for a solid block.
+    rgba : tuple of float
+        Colour.
+    """
+
+    length: float
+    width: float
+    height: float
+    mass: float
+    friction: float = 1.0
+    wall: float = 0.0
+    rgba: tuple = (0.85, 0.65, 0.1, 1.0)
+
+    symmetric = False
+    half_turn_symmetric = True
+
+    @property
+    def footprint(self) -> float:
+        """Radius [m] of the smallest circle about the axis that holds its base."""
+        return float(np.hypot(self.length, self.width) / 2)
+
+    @property
+    def inner_half_size(self) -> np.ndarray:
+        """Half the inside length and width [m] of an open box (the outside of a block)."""
+        return np.array([self.length, self.width]) / 2 - self.wall
 
 
 #: A slim 250 ml drink can (full), graspable by the 2F-140 and by the Panda hand (opens to 8 cm).
 CAN = ObjectSpec(radius=0.03, height=0.12, mass=0.27, friction=0.5)
 #: A wide mug: 10 cm inside, so a can released above it drops in.
-CUP = ObjectSpec(radius=0.056, height=0.10, mass=0.35, friction=0.8, inner_radius=0.05)
+CUP = ObjectSpec(
+    radius=0.056,
+    height=0.10,
+    mass=0.35,
+    friction=0.8,
+    inner_radius=0.05,
+    rgba=(0.15, 0.3, 0.85, 1),
+)
+#: The objects of the thesis's two experiments.
+THESIS_OBJECTS = {"can": CAN, "cup": CUP}
+#: A 6 x 4 x 4 cm wooden brick (two of them make the stacking task), grasped across its 4 cm.
+BLOCK = BoxSpec(length=0.06, width=0.04, height=0.04, mass=0.07, friction=0.9)
+#: The lower brick of the stack, blue.
+BASE_BLOCK = BoxSpec(
+    length=0.06, width=0.04, height=0.04, mass=0.07, friction=0.9, rgba=(0.15, 0.3, 0.85, 1)
+)
+#: A 15 x 4 x 4 cm bar: 4 cm across fits both grippers, 15 cm fits neither (the Panda hand opens
+#: to 8 cm, the 2F-140 to 14 cm), so it is grasped across its narrow side only.
+BAR = BoxSpec(
+    length=0.15, width=0.04, height=0.04, mass=0.12, friction=0.9, rgba=(0.1, 0.6, 0.2, 1)
+)
+#: An open box, 18.4 x 11.4 cm inside and 8 cm high: a can fits anywhere inside.
+BOX = BoxSpec(
+    length=0.20,
+    width=0.13,
+    height=0.08,
+    mass=0.3,
+    friction=0.8,
+    wall=0.008,
+    rgba=(0.55, 0.4, 0.25, 1),
+)
+#: A tray, 19 x 13 cm inside with a 2 cm rim: the bar fits inside along its length only.
+TRAY = BoxSpec(
+    length=0.20,
+    width=0.14,
+    height=0.02,
+    mass=0.25,
+    friction=0.8,
+    wall=0.005,
+    rgba=(0.3, 0.3, 0.35, 1),
+)
+
+
+def yaw_quaternion(yaw: float) -> np.ndarray:
+    """Unit quaternion (w, x, y, z) of a rotation by ``yaw`` [rad] about the world z axis."""
+    return np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
 
 
 @dataclass
 class SceneConfig:
-    """Where things are at the start (a scene description).
+    """Which objects stand where at the start (a scene description).
 
     Attributes
     ----------
-    can_position : tuple of float
-        (x, y) [m] of the can's base centre on the table.
-    cup_position : tuple of float
-        (x, y) [m] of the cup's base centre on the table.
-    can_yaw, cup_yaw : float
-        Rotation [rad] about the vertical axis.
+    objects : dict
+        name -> :class:`ObjectSpec` or :class:`BoxSpec`; default: the can and the cup.
+    placements : dict
+        name -> (x, y) or (x, y, yaw): the base centre [m] on the table and the rotation [rad]
+        about the vertical axis; every object needs one.
     timestep : float
         Physics timestep [s].
     """
 
-    can_position: tuple = (0.45, -0.15)
-    cup_position: tuple = (0.40, 0.15)
-    can_yaw: float = 0.0
-    cup_yaw: float = 0.0
+    objects: dict = field(default_factory=lambda: dict(THESIS_OBJECTS))
+    placements: dict = field(
+        default_factory=lambda: {"can": (0.45, -0.15, 0.0), "cup": (0.40, 0.15, 0.0)}
+    )
     timestep: float = 0.001
-    objects: dict = field(default_factory=lambda: {"can": CAN, "cup": CUP})
 
     def initial_poses(self) -> dict:
-        """Initial object poses: name -> (position (3,) [m], quaternion wxyz (4,))."""
+        """Initial object poses: name -> (position (3,) [m], quaternion wxyz (4,)).
+
+        Raises
+        ------
+        ValueError
+            An object without a placement, or a placement without 2 or 3 numbers.
+        """
         out = {}
-        for name, xy, yaw in (
-            ("can", self.can_position, self.can_yaw),
-            ("cup", self.cup_position, self.cup_yaw),
-        ):
-            xy = np.asarray(xy, dtype=float).reshape(-1)
-            if xy.shape not in ((2,), (3,)):
-                raise ValueError(f"{name}_position must have 2 or 3 entries, got {xy.shape}")
-            pos = np.zeros(3)
-            pos[: xy.size] = xy
-            quat = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
-            out[name] = (pos, quat)
+        for name in self.objects:
+            if name not in self.placements:
+                raise ValueError(
+                    f"object {name!r} has no placement; placed: {list(self.placements)}"
+                )
+            value = np.asarray(self.placements[name], dtype=float).reshape(-1)
+            if value.shape not in ((2,), (3,)) or not np.isfinite(value).all():
+                raise ValueError(f"the placement of {name!r} must be (x, y[, yaw]), got {value}")
+            yaw = value[2] if value.size == 3 else 0.0
+            out[name] = (np.r_[value[:2], 0.0], yaw_quaternion(yaw))
         return out
 
 
-def _add_can(world, spec: ObjectSpec, name: str):
+def _add_cylinder(world, spec: ObjectSpec, name: str):
     body = world.add_body(name=name)
     body.add_freejoint(name=f"{name}_joint")
     body.add_geom(
@@ -98,7 +217,7 @@ def _add_can(world, spec: ObjectSpec, name: str):
         mass=spec.mass,
         friction=[spec.friction, 0.01, 0.0001],
         condim=4,
-        rgba=[0.8, 0.05, 0.05, 1],
+        rgba=list(spec.rgba),
         contype=1,
         conaffinity=3,
     )
@@ -115,7 +234,7 @@ def _add_cup(world, spec: ObjectSpec, name: str, n_walls: int = 16):
     density = spec.mass / (wall_volume + bottom_volume)
     common = dict(
         friction=[spec.friction, 0.01, 0.0001],
-        rgba=[0.15, 0.3, 0.85, 1],
+        rgba=list(spec.rgba),
         contype=1,
         conaffinity=3,
         density=density,
@@ -142,8 +261,57 @@ def _add_cup(world, spec: ObjectSpec, name: str, n_walls: int = 16):
     return body
 
 
+def _add_box(world, spec: BoxSpec, name: str):
+    """A block, or an open box (bottom and four walls of thickness ``wall``) of uniform density."""
+    body = world.add_body(name=name)
+    body.add_freejoint(name=f"{name}_joint")
+    half = np.array([spec.length, spec.width, spec.height]) / 2
+    if spec.wall <= 0.0:
+        parts = [(half, np.array([0.0, 0.0, half[2]]))]
+    else:
+        w = spec.wall / 2
+        wall_half_height = half[2] - w
+        wall_z = spec.wall + wall_half_height
+        parts = [
+            (np.array([half[0], half[1], w]), np.array([0.0, 0.0, w])),
+            (np.array([w, half[1], wall_half_height]), np.array([half[0] - w, 0.0, wall_z])),
+            (np.array([w, half[1], wall_half_height]), np.array([w - half[0], 0.0, wall_z])),
+            (
+                np.array([half[0] - 2 * w, w, wall_half_height]),
+                np.array([0.0, half[1] - w, wall_z]),
+            ),
+            (
+                np.array([half[0] - 2 * w, w, wall_half_height]),
+                np.array([0.0, w - half[1], wall_z]),
+            ),
+        ]
+    volume = sum(8 * np.prod(size) for size, _ in parts)
+    for i, (size, pos) in enumerate(parts):
+        body.add_geom(
+            name=f"{name}_geom{i}",
+            type=6,  # mjGEOM_BOX
+            size=list(size),
+            pos=list(pos),
+            density=spec.mass / volume,
+            friction=[spec.friction, 0.01, 0.0001],
+            condim=4,
+            rgba=list(spec.rgba),
+            contype=1,
+            conaffinity=3,
+        )
+    return body
+
+
+def _add_object(world, spec, name: str):
+    if isinstance(spec, BoxSpec):
+        return _add_box(world, spec, name)
+    if spec.inner_radius > 0.0:
+        return _add_cup(world, spec, name)
+    return _add_cylinder(world, spec, name)
+
+
 def build_scene_spec(robot: str, scene: SceneConfig | None = None):
-    """Compose the world: floor, table, lights, cameras, the robot at the origin, can and cup.
+    """Compose the world: floor, table, lights, cameras, the robot at the origin, the objects.
 
     Parameters
     ----------
@@ -199,6 +367,6 @@ def build_scene_spec(robot: str, scene: SceneConfig | None = None):
     robot_spec = mujoco.MjSpec.from_file(model_path(robot))
     spec.attach(robot_spec, prefix="robot/", frame=world.add_frame(pos=[0, 0, 0]))
 
-    _add_can(world, scene.objects["can"], "can")
-    _add_cup(world, scene.objects["cup"], "cup")
+    for name, object_spec in scene.objects.items():
+        _add_object(world, object_spec, name)
     return spec

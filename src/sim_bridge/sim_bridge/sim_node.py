@@ -49,6 +49,7 @@ from lfd_msgs.srv import MoveObject, ResetScene
 from .scene import SceneConfig
 from .serialized import SerializedMessage, marker_doubles
 from .simulation import Simulation
+from .tasks import TASKS, task_kind
 
 __all__ = ["SimNode", "SimNodeSettings", "main"]
 
@@ -60,43 +61,43 @@ MAX_LAG = 0.25  # [s] of wall time behind which the backlog is dropped (times th
 
 @dataclass
 class SimNodeSettings:
-    """The parameters of ``sim_node`` (see the module docstring)."""
+    """The parameters of ``sim_node`` (see the module docstring).
 
-    robot: str = setting(
-        "panda", "Arm + gripper: 'ur5e' (2F-140) or 'panda' (Franka hand)", choices=tuple(ROBOTS)
-    )
-    arm_controller: str = setting(
-        "arm_controller", "Arm commands arrive on /<arm_controller>/commands"
-    )
-    can_position: tuple = setting(
-        (0.45, -0.15), "Can base centre (x, y) on the table, world frame", "m"
-    )
-    cup_position: tuple = setting(
-        (0.40, 0.15), "Cup base centre (x, y) on the table, world frame", "m"
-    )
-    joint_state_rate: float = setting(
-        500.0,
-        "Rate of /joint_states, /gripper_width and /clock in simulated time",
-        "Hz",
-        1.0,
-        1000.0,
-    )
-    object_pose_rate: float = setting(
-        100.0, "Rate of /sim/object_poses in simulated time", "Hz", 1.0, 1000.0
-    )
-    real_time_factor: float = setting(
-        1.0, "Simulated seconds per wall-clock second; 0 = as fast as possible", "1", 0.0, 100.0
-    )
-    timestep: float = setting(0.001, "Physics timestep", "s", 0.0002, 0.005)
-    pacing_period: float = setting(
-        0.0,
-        "Wall-clock period of the pacing timer; 0 = one /joint_states period at the real-time "
-        "factor (at least 1 ms), so /clock arrives sample by sample, not in bursts",
-        "s",
-        0.0,
-        0.05,
-    )
-    seed: int = setting(0, "Seed of the simulation's random generator", "1", 0, 2**31 - 1)
+    Attributes
+    ----------
+    robot : str
+        Arm + gripper: ``ur5e`` (Robotiq 2F-140) or ``panda`` (Franka hand).
+    arm_controller : str
+        Arm commands arrive on ``/<arm_controller>/commands``.
+    scene : str
+        The task kind (``sim_bridge.tasks``) whose objects stand on the table, at its nominal
+        placements (``/reset_scene`` moves them): ``coke_in_cup`` and ``pouring`` the can and
+        the cup, ``stack`` two blocks, ``box`` the can and an open box, ``side_grasp`` a bar and
+        a tray, ``sequence`` the can, the cup and a tray.
+    joint_state_rate : float
+        [Hz] Rate of ``/joint_states``, ``/gripper_width`` and ``/clock`` in simulated time.
+    object_pose_rate : float
+        [Hz] Rate of ``/sim/object_poses`` in simulated time.
+    real_time_factor : float
+        [1] Simulated seconds per wall-clock second; 0 = as fast as possible.
+    timestep : float
+        [s] Physics timestep.
+    pacing_period : float
+        [s] Wall-clock period of the pacing timer; 0 = one ``/joint_states`` period at the
+        real-time factor (at least 1 ms), so ``/clock`` arrives sample by sample, not in bursts.
+    seed : int
+        [1] Seed of the simulation's random generator.
+    """
+
+    robot: str = setting("panda", choices=tuple(ROBOTS))
+    arm_controller: str = setting("arm_controller")
+    scene: str = setting("coke_in_cup", choices=TASKS)
+    joint_state_rate: float = setting(500.0, 1.0, 1000.0)
+    object_pose_rate: float = setting(100.0, 1.0, 1000.0)
+    real_time_factor: float = setting(1.0, 0.0, 100.0)
+    timestep: float = setting(0.001, 0.0002, 0.005)
+    pacing_period: float = setting(0.0, 0.0, 0.05)
+    seed: int = setting(0, 0, 2**31 - 1)
 
 
 def _pacing_period(settings: SimNodeSettings) -> float:
@@ -147,8 +148,9 @@ class SimNode(Node):
         self.joint_state_rate = own.joint_state_rate
         self.object_pose_rate = own.object_pose_rate
         self.real_time_factor = own.real_time_factor
+        kind = task_kind(own.scene)
         scene = SceneConfig(
-            can_position=own.can_position, cup_position=own.cup_position, timestep=own.timestep
+            objects=dict(kind.objects), placements=dict(kind.placements), timestep=own.timestep
         )
         self.sim = Simulation(own.robot, scene=scene, seed=own.seed)
         self.n_arm = len(self.sim.info.arm_joint_names)

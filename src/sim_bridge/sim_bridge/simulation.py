@@ -1,4 +1,4 @@
-"""MuJoCo simulation of the scene with one arm: joint position control, gripper, object moves.
+"""MuJoCo simulation of a scene with one arm: joint position control, gripper, object moves.
 
 Quaternions in this module are MuJoCo's order, w x y z (scalar first).
 """
@@ -9,7 +9,6 @@ import numpy as np
 
 from dmp_lfd.kinematics.robots import ROBOTS, RobotInfo
 
-from . import judge
 from .scene import SceneConfig, build_scene_spec
 
 __all__ = ["Simulation", "ROBOT_PREFIX"]
@@ -66,14 +65,15 @@ class _Move:
 
 
 class Simulation:
-    """The table, the can, the cup and one arm with its gripper, simulated by MuJoCo.
+    """The table, the scene's objects and one arm with its gripper, simulated by MuJoCo.
 
     Parameters
     ----------
     robot : str
         ``"ur5e"`` (UR5e + Robotiq 2F-140) or ``"panda"`` (Franka Panda + hand).
     scene : SceneConfig, optional
-        Initial object placement and timestep. Defaults to ``SceneConfig()``.
+        The objects, their initial placement and the timestep. Defaults to ``SceneConfig()``
+        (the can and the cup).
     seed : int
         Seed of :attr:`rng`; the physics itself is deterministic.
     position_jitter : float
@@ -132,7 +132,7 @@ class Simulation:
         self._arm_actuators = _index(self._arm_act)  # ctrl and actuator_force of the arm
         self._tcp = m.body(p + info.end_effector_frame).id
         self._pads = [m.geom(p + g).id for g in info.finger_pads]
-        self.object_names = ["can", "cup"]
+        self.object_names = list(self.scene.objects)
         self._obj_body = {n: m.body(n).id for n in self.object_names}
         self._obj_qadr = {n: m.jnt_qposadr[m.joint(f"{n}_joint").id] for n in self.object_names}
         self._obj_vadr = {n: m.jnt_dofadr[m.joint(f"{n}_joint").id] for n in self.object_names}
@@ -255,21 +255,6 @@ class Simulation:
             out[name] = (q[:3].copy(), q[3:7].copy())
         return out
 
-    def can_in_cup(self) -> bool:
-        """Whether the can's centre is inside the cup: within its inner radius, below its rim."""
-        poses = self.object_poses()
-        return judge.can_in_cup(
-            poses["can"], poses["cup"], self.scene.objects["can"], self.scene.objects["cup"]
-        )
-
-    def can_pours_into_cup(self) -> bool:
-        """Whether the can is tilted over the cup with its mouth above the opening, now."""
-        poses = self.object_poses()
-        return judge.can_pours_into_cup(
-            poses["can"], poses["cup"], self.scene.objects["can"], self.scene.objects["cup"]
-        )
-
-    # --------------------------------------------------------------- commands
     def set_arm_command(self, q) -> None:
         """Set the arm's joint position targets [rad], shape (n_arm,).
 
@@ -319,7 +304,7 @@ class Simulation:
         Parameters
         ----------
         name : str
-            ``"can"`` or ``"cup"``.
+            One of :attr:`object_names`.
         position : array_like
             (3,) target position [m] of the object frame in the world.
         quaternion_wxyz : array_like, optional

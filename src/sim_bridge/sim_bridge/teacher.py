@@ -1,26 +1,21 @@
-"""A scripted kinesthetic teacher: the thesis's two tasks performed on the UR5e in simulation.
+"""A scripted kinesthetic teacher: each task kind performed on the UR5e in simulation.
 
 There is no person to move the arm, so this module plays one: minimum-jerk motions between
 Cartesian via-points (IK on Pinocchio), pauses at grasp and release, a small hand tremor, a
-speed that varies from run to run and object placements varied by the seed. What it records is
-what ``ros2 bag record`` of ``/joint_states``, ``/gripper_width`` and ``/tracked_objects`` would
-store (rosbag2, MCAP) -- or, with ``TeacherConfig(recording="cell")``, what a real cell's
-recorder stores (:mod:`sim_bridge.cell_recording`) -- plus the true event times in
-``ground_truth.json`` beside the bag.
+speed that varies from run to run and object placements (and yaws of objects that are not round)
+varied by the seed. What it records is what ``ros2 bag record`` of ``/joint_states``,
+``/gripper_width`` and ``/tracked_objects`` would store (rosbag2, MCAP) -- or, with
+``TeacherConfig(recording="cell")``, what a real cell's recorder stores
+(:mod:`sim_bridge.cell_recording`) -- plus the true event times in ``ground_truth.json`` beside
+the bag.
 
-Tasks (thesis section 4.2):
-
-``coke_in_cup``
-    grasp the can, put it near the cup, release, grasp it again, release it over the cup, go home.
-``pouring``
-    grasp the can, move it over the cup, roll to pour, roll back, put the can back, release, go
-    home.
-
-Grasps are from above (tool z down, fingers closing along the world y axis); the pouring roll is
-a rotation about the tool's x axis (horizontal, perpendicular to the fingers' closing direction).
-So its demonstrations are learned with ``roll_axis`` :data:`ROLL_AXIS`
-(``learn_cli --roll-axis 0``, the learning node's ``roll_axis`` parameter), not the default z (the
-approach axis of a side grasp).
+The tasks and their moves are the task kinds of :mod:`sim_bridge.tasks` (the thesis's
+``coke_in_cup`` and ``pouring``, section 4.2, and ``stack``, ``box``, ``side_grasp``,
+``sequence``); :class:`TeacherScript` is what their scripts move with. Grasps are from above
+(tool z down); a pour rolls about the tool's x axis (horizontal, perpendicular to the fingers'
+closing direction), so demonstrations are learned with ``roll_axis`` :data:`ROLL_AXIS`
+(``learn_cli --roll-axis 0``, the learning node's ``roll_axis`` parameter), not the default z
+(the approach axis of a side grasp).
 """
 
 from __future__ import annotations
@@ -32,17 +27,16 @@ import shutil
 import sys
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from dmp_lfd.io.bags import DemonstrationBagWriter
 from dmp_lfd.kinematics.robots import TOOL_DOWN
 from dmp_lfd.transforms import quaternion_from_matrix
 
-from . import judge
 from .cell_recording import write_cell_recording
 from .motion import CartesianDriver
 from .scene import SceneConfig
 from .simulation import Simulation
+from .tasks import TASK_KINDS, TASKS, TaskJudge, TaskKind, task_kind
 from .tracking import ObjectTracker, TrackerConfig
 
 __all__ = [
@@ -50,12 +44,13 @@ __all__ = [
     "RECORDINGS",
     "ROLL_AXIS",
     "TeacherConfig",
+    "TeacherScript",
+    "demonstration_scene",
     "record_demonstration",
     "perform",
     "main",
 ]
 
-TASKS = ("coke_in_cup", "pouring")
 #: Bag layouts of :attr:`TeacherConfig.recording`.
 RECORDINGS = ("lfd", "cell", "both")
 
@@ -72,7 +67,9 @@ class TeacherConfig:
     robot : str
         Demonstrator arm (``"ur5e"``).
     placement_std : float
-        Standard deviation [m] of the random (x, y) offset of the can and the cup.
+        Standard deviation [m] of the random (x, y) offset of each object.
+    yaw_std : float
+        Standard deviation [rad] of the random yaw offset of each object that is not round.
     speed_range : tuple of float
         Range of the speed factor drawn per run (1 = nominal durations).
     tremor : float
@@ -96,6 +93,7 @@ class TeacherConfig:
     def __init__(self, **kwargs):
         self.robot = "ur5e"
         self.placement_std = 0.02
+        self.yaw_std = 0.1
         self.speed_range = (0.85, 1.2)
         self.tremor = 0.0005
         self.joint_state_rate = 500.0
@@ -112,8 +110,11 @@ class TeacherConfig:
 class _Recorder:
     """Collects samples during the run (written to the bag afterwards)."""
 
-    def __init__(self, sim: Simulation, config: TeacherConfig, rng: np.random.Generator):
+    def __init__(
+        self, sim: Simulation, config: TeacherConfig, rng: np.random.Generator, judge: TaskJudge
+    ):
         self.sim = sim
+        self.judge = judge
         self.joint_period = 1.0 / config.joint_state_rate
         self.tracking_period = 1.0 / config.tracking_rate
         self.tracker = ObjectTracker(
@@ -130,6 +131,7 @@ class _Recorder:
                 (t, sim.joint_positions(), sim.joint_velocities(), sim.joint_efforts())
             )
             self.widths.append((t, sim.gripper_width()))
+            self.judge.observe(sim.object_poses())
             self._next_joint += self.joint_period
         self.tracker.observe(t, sim.object_poses())
         if t + 1e-9 >= self._next_track:
@@ -139,8 +141,9 @@ class _Recorder:
             self._next_track += self.tracking_period
 
 
-class _Script:
-    """The teacher's moves, with event bookkeeping."""
+class TeacherScript:
+    """What a task kind's script moves with: Cartesian moves, pauses, grasps and releases, with
+    event bookkeeping (:attr:`events`)."""
 
     def __init__(self, sim, driver, config, speed, recorder):
         self.sim, self.drv, self.cfg, self.speed = sim, driver, config, speed
@@ -162,14 +165,14 @@ class _Script:
     def pause(self, duration):
         self.drv.wait(duration * self.speed)
 
-    def grasp(self, obj="can"):
+    def grasp(self, obj: str):
         self.pause(0.6)
         t0 = self.t()
         self.drv.gripper_to(0.0, 0.8 * self.speed)
         self.event("grasp", obj, t=t0, t_end_sim=self.t())
         self.pause(0.5)
 
-    def release(self, obj="can", width=0.1):
+    def release(self, obj: str, width=0.1):
         self.pause(0.5)
         t0 = self.t()
         self.drv.gripper_to(width, 0.7 * self.speed)
@@ -180,65 +183,23 @@ class _Script:
         return np.array([xy[0], xy[1], height])
 
 
-def _coke_in_cup(s: _Script, home: np.ndarray) -> None:
-    poses = s.sim.object_poses()
-    can, cup = poses["can"][0], poses["cup"][0]
-    gh = s.cfg.grasp_height
-    cup_spec = s.sim.scene.objects["cup"]
-    # Put-down spot near the cup: 14 cm from it on the can's side.
-    direction = (can[:2] - cup[:2]) / max(np.linalg.norm(can[:2] - cup[:2]), 1e-6)
-    near = cup[:2] + 0.14 * direction
-    s.move(s.above(can, gh + 0.12), 2.0)
-    s.move(s.above(can, gh), 1.2)
-    s.grasp()
-    s.move(s.above(can, gh + 0.10), 1.0)
-    s.move(s.above(near, gh + 0.10), 1.6)
-    s.move(s.above(near, gh + 0.005), 1.0)
-    s.release()
-    s.move(s.above(near, gh + 0.06), 0.8)
-    s.pause(0.4)
-    s.move(s.above(near, gh), 0.8)
-    s.grasp()
-    drop = cup_spec.height + 0.03 + gh  # the can's bottom 3 cm above the rim
-    s.move(s.above(near, drop + 0.03), 1.0)
-    s.move(s.above(cup, drop), 1.6)
-    s.release()
-    s.move(s.above(cup, drop + 0.08), 0.8)
-    s.move(home, 2.0)
-    s.pause(0.8)
-
-
-def _pouring(s: _Script, home: np.ndarray) -> None:
-    poses = s.sim.object_poses()
-    can, cup = poses["can"][0], poses["cup"][0]
-    gh = s.cfg.grasp_height
-    cup_spec = s.sim.scene.objects["cup"]
-    # Hold the can beside the cup (on the can's side) and roll its top over the cup.
-    side = np.sign(can[1] - cup[1]) or -1.0
-    pour_xy = cup[:2] + np.array([0.0, 0.07 * side])
-    pour_z = cup_spec.height + 0.14
-    angle = np.deg2rad(100.0) * side  # rotation about +x moves the can's top towards -y*sign
-    tilted = Rotation.from_euler("x", angle).as_matrix() @ TOOL_DOWN
-    s.move(s.above(can, gh + 0.12), 2.0)
-    s.move(s.above(can, gh), 1.2)
-    s.grasp()
-    s.move(s.above(can, gh + 0.12), 1.0)
-    s.move(s.above(pour_xy, pour_z), 1.8)
-    s.pause(0.5)
-    t0 = s.t()
-    s.move(s.above(pour_xy, pour_z), 1.5, rotation=tilted)
-    s.event("rotation_start", "can", t=t0, t_end_sim=s.t(), angle=float(abs(angle)))
-    s.pause(1.0)
-    t0 = s.t()
-    s.move(s.above(pour_xy, pour_z), 1.5)
-    s.event("rotation_end", "can", t=t0, t_end_sim=s.t(), angle=float(abs(angle)))
-    s.pause(0.3)
-    s.move(s.above(can, gh + 0.12), 1.8)
-    s.move(s.above(can, gh + 0.005), 1.2)
-    s.release()
-    s.move(s.above(can, gh + 0.12), 0.8)
-    s.move(home, 1.8)
-    s.pause(0.8)
+def demonstration_scene(kind: TaskKind, rng: np.random.Generator, config: TeacherConfig):
+    """The scene of one demonstration: the kind's nominal placements jittered by
+    ``config.placement_std`` (and the yaws of objects that are not round by ``config.yaw_std``),
+    and the run's speed factor drawn from ``config.speed_range``."""
+    names = list(kind.objects)
+    jitter = rng.normal(0.0, config.placement_std, (len(names), 2))
+    speed = float(rng.uniform(*config.speed_range))
+    turned = [n for n in names if not kind.objects[n].symmetric]
+    yaw_jitter = dict(zip(turned, rng.normal(0.0, config.yaw_std, len(turned))))
+    placements = {
+        n: (
+            *np.add(kind.placements[n][:2], jitter[k]),
+            kind.placements[n][2] + yaw_jitter.get(n, 0),
+        )
+        for k, n in enumerate(names)
+    }
+    return SceneConfig(objects=dict(kind.objects), placements=placements), speed
 
 
 def perform(
@@ -258,30 +219,26 @@ def perform(
     sim : Simulation
         The simulation at the end of the run.
     recorder : object
-        Holds ``joints`` (t, q, dq, effort), ``widths`` (t, width), ``objects`` (t, stamp, poses).
+        Holds ``joints`` (t, q, dq, effort), ``widths`` (t, width), ``objects`` (t, stamp, poses)
+        and ``judge`` (the kind's :class:`~sim_bridge.tasks.TaskJudge`, fed every joint sample).
     events : list of dict
         Events with ``t_sim``: simulated time [s].
     speed : float
         The speed factor of this run (durations multiplied by it).
     """
-    if task not in TASKS:
-        raise ValueError(f"task must be one of {TASKS}, got {task!r}")
+    kind = task_kind(task)
     config = config or TeacherConfig()
     rng = np.random.default_rng(seed)
-    base = SceneConfig()
-    if task == "pouring":
-        base = SceneConfig(can_position=(0.45, -0.12), cup_position=(0.42, 0.14))
-    jitter = rng.normal(0.0, config.placement_std, 4)
-    scene = SceneConfig(
-        can_position=tuple(np.add(base.can_position, jitter[:2])),
-        cup_position=tuple(np.add(base.cup_position, jitter[2:])),
-    )
-    speed = float(rng.uniform(*config.speed_range))
+    scene, speed = demonstration_scene(kind, rng, config)
     if sim is None:
         sim = Simulation(config.robot, scene=scene, seed=seed)
+    elif sorted(sim.object_names) != sorted(scene.objects):
+        raise ValueError(
+            f"the simulation holds {sim.object_names}, {task} needs {list(scene.objects)}"
+        )
     else:
         sim.reset(object_poses=scene.initial_poses(), seed=seed)
-    recorder = _Recorder(sim, config, rng)
+    recorder = _Recorder(sim, config, rng, TaskJudge(kind))
     if frame_callback is None:
         on_step = recorder
     else:
@@ -293,9 +250,9 @@ def perform(
     driver = CartesianDriver(sim, on_step=on_step, tremor=config.tremor, rng=rng)
     recorder(sim)
     home = driver.position.copy()
-    script = _Script(sim, driver, config, speed, recorder)
+    script = TeacherScript(sim, driver, config, speed, recorder)
     script.pause(0.5)
-    (_coke_in_cup if task == "coke_in_cup" else _pouring)(script, home)
+    kind.script(script, home)
     return sim, recorder, script.events, speed
 
 
@@ -308,7 +265,7 @@ def record_demonstration(task: str, seed: int, out_dir: str, config: TeacherConf
     Parameters
     ----------
     task : str
-        ``"coke_in_cup"`` or ``"pouring"``.
+        One of :data:`TASKS`.
     seed : int
         Seeds placements, speed, tremor and tracking noise.
     out_dir : str
@@ -322,8 +279,9 @@ def record_demonstration(task: str, seed: int, out_dir: str, config: TeacherConf
         The bag directory.
     ground_truth : dict
         ``events``: list of {kind, object, t, t_end} with times [s] from the first joint-state
-        sample; ``success``, ``task``, ``seed``, ``robot``, ``speed``, ``initial_objects``,
-        ``final_objects``, ``duration``; ``cell_bag`` (its directory name) with ``"both"``.
+        sample; ``success`` and ``judged`` (the kind's judge on the run), ``task``, ``seed``,
+        ``robot``, ``speed``, ``initial_objects``, ``final_objects``, ``duration``; ``cell_bag``
+        (its directory name) with ``"both"``.
     """
     config = config or TeacherConfig()
     if config.recording not in RECORDINGS:
@@ -346,15 +304,16 @@ def record_demonstration(task: str, seed: int, out_dir: str, config: TeacherConf
     def rel(t):
         return round(float(t) - t0, 6)
 
+    success, judged = rec.judge.verdict(sim.object_poses())
+
     ground_truth = dict(
         task=task,
         seed=int(seed),
         robot=sim.robot,
         end_effector_frame=sim.info.end_effector_frame,
         speed=speed,
-        success=bool(sim.can_in_cup())
-        if task == "coke_in_cup"
-        else judge.can_upright_on_table(sim.object_poses()["can"]),
+        success=success,
+        judged=judged,
         duration=rel(rec.joints[-1][0]),
         time_origin="first /joint_states sample",
         bag=os.path.basename(bag_path),
@@ -407,7 +366,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
         prog="record_demo",
         description=(
-            "Perform one of the thesis's tasks with a scripted kinesthetic teacher on the "
+            "Perform a task with a scripted kinesthetic teacher on the "
             "simulated UR5e and record it: a rosbag2 MCAP bag of /joint_states (500 Hz), "
             "/gripper_width and /tracked_objects (30 Hz), as `ros2 bag record` would, plus "
             "OUT/<task>_seed<N>.json with the true event times [s] from the first joint-state "
@@ -422,7 +381,10 @@ def main(argv=None) -> int:
         ),
     )
     parser.add_argument(
-        "--task", choices=TASKS, required=True, help="coke_in_cup or pouring (thesis 4.2)"
+        "--task",
+        choices=TASKS,
+        required=True,
+        help="; ".join(f"{k.name}: {k.summary}" for k in TASK_KINDS.values()),
     )
     parser.add_argument(
         "--seed", type=int, default=0, help="seeds placement, speed, tremor, noise (default 0)"

@@ -19,6 +19,7 @@ from dmp_lfd.execution import (
     TaskExecution,
 )
 from dmp_lfd.learning.segmentation import GripperAction  # noqa: E402
+from sim_bridge import judge  # noqa: E402
 from sim_bridge.in_process import SimulatedTracker, run_in_simulation  # noqa: E402
 
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z down, fingers closing along world y (wxyz)
@@ -114,7 +115,7 @@ def test_can_ends_in_the_cup_after_the_cup_is_pushed_mid_run(sim):
     assert run.result.success, run.result.error_msg
     assert run.result.segments_completed == 3
     assert run.result.goal_updates > 3
-    assert sim.can_in_cup()
+    assert judge.can_in_cup(*(sim.object_poses()[n] for n in ("can", "cup")))
     assert sim.object_poses()["cup"][0][1] == pytest.approx(0.25, abs=0.01)
 
 
@@ -135,7 +136,7 @@ def test_short_tracking_dropout_holds_the_goal(sim):
     settings = ExecutionSettings(object_timeout=1.0)
     run = run_in_simulation(sim, segments, tracker=tracker, settings=settings)
     assert run.result.success, run.result.error_msg
-    assert sim.can_in_cup()
+    assert judge.can_in_cup(*(sim.object_poses()[n] for n in ("can", "cup")))
 
 
 def test_tracking_loss_past_the_timeout_aborts_and_holds_the_arm(sim):

@@ -41,13 +41,13 @@ def test_upright_on_the_table():
 def test_task_judge_remembers_a_pour_and_needs_the_can_back_upright():
     import pytest
 
-    from sim_bridge.judge import TaskJudge
+    from sim_bridge.tasks import TaskJudge, task_kind
 
     q = tilted_about_x(100.0)
     mouth_offset = -CAN.height * np.array([0.0, -np.sin(np.radians(100)), np.cos(np.radians(100))])
     pouring = (np.array([0.4, 0.15, CUP.height + 0.04]) + mouth_offset, q)
     back_on_table = (np.array([0.45, -0.12, 0.0]), UPRIGHT)
-    judge = TaskJudge("pouring")
+    judge = TaskJudge(task_kind("pouring"))
     judge.observe({"can": back_on_table, "cup": CUP_POSE})
     assert judge.verdict({"can": back_on_table, "cup": CUP_POSE})[0] is False  # never poured
     judge.observe({"can": pouring, "cup": CUP_POSE})
@@ -58,10 +58,10 @@ def test_task_judge_remembers_a_pour_and_needs_the_can_back_upright():
     )
     fallen = (back_on_table[0], tilted_about_x(90.0))
     assert judge.verdict({"can": fallen, "cup": CUP_POSE})[0] is False
-    coke = TaskJudge("coke_in_cup")
+    coke = TaskJudge(task_kind("coke_in_cup"))
     assert coke.verdict({"can": (np.array([0.4, 0.15, 0.01]), UPRIGHT), "cup": CUP_POSE}) == (
         True,
         {"can_in_cup": True},
     )
-    with pytest.raises(ValueError, match="no verdict"):
-        TaskJudge("stacking")
+    with pytest.raises(ValueError, match="task must be one of"):
+        task_kind("stacking")

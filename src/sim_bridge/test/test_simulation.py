@@ -73,15 +73,6 @@ def test_move_object_teleports_and_pushes_to_the_target():
         sim.move_object("table", [0, 0, 0])
 
 
-def test_can_in_cup_judges_inside_and_outside():
-    sim = Simulation("panda")
-    assert not sim.can_in_cup()
-    cup = sim.object_poses()["cup"][0]
-    sim.move_object("can", cup + [0, 0, 0.03])  # dropped from 2 cm above the cup's floor
-    sim.step(1000)
-    assert sim.can_in_cup()
-
-
 def test_simulation_is_deterministic_for_a_fixed_seed():
     def run(seed):
         sim = Simulation("panda", seed=seed, position_jitter=0.01)

@@ -1,5 +1,6 @@
 """Goal geometry of a segment (thesis section 3.2.2): object frame composition, the departure
-and descent profiles of a demonstrated motion, the turned grasp. Quaternions are wxyz."""
+and descent profiles of a demonstrated motion, the turned grasp, the reading of an object that
+looks the same turned half a turn. Quaternions are wxyz."""
 
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ __all__ = [
     "compose",
     "grasp_turn",
     "rotation_angle",
+    "nearest_half_turn",
 ]
 
 
@@ -147,3 +149,42 @@ def rotation_angle(q1: np.ndarray, q2: np.ndarray) -> float:
     """Angle [rad] of the rotation between two unit quaternions (wxyz); q and -q are the same."""
     d = abs(float(np.dot(q1, q2)))
     return 2.0 * math.acos(min(1.0, d))
+
+
+def nearest_half_turn(tracked_quaternion, reference_quaternion, offset_quaternion=None):
+    """The reading of an object that looks the same turned half a turn about its own z axis (a
+    box, a brick, a tray) whose goal orientation is nearest a reference.
+
+    The tracked orientation and the same turned by half a turn describe one and the same scene,
+    so either reading is as right as the other for a goal in the object's frame (thesis 3.2.2):
+    ``goal = reading (x) offset``. The one whose goal is nearer ``reference_quaternion`` (the
+    hand now, or the previous goal) turns the gripper least; the other may turn it by up to half a
+    turn more and into a wrist limit.
+
+    Parameters
+    ----------
+    tracked_quaternion : array_like, shape (4,)
+        The tracked orientation (wxyz), object to task frame.
+    reference_quaternion : array_like, shape (4,)
+        Orientation (wxyz) the goal should stay nearest.
+    offset_quaternion : array_like, shape (4,), optional
+        The goal's orientation in the object's frame; default: none (compare the readings
+        themselves).
+
+    Returns
+    -------
+    numpy.ndarray, shape (4,)
+        ``tracked_quaternion`` or ``tracked_quaternion (x) (0, 0, 0, 1)`` (turned by pi about the
+        object's z).
+    """
+    w, x, y, z = (float(v) for v in tracked_quaternion)
+    tracked = np.array([w, x, y, z])
+    turned = np.array([-z, y, -x, w])  # q (x) (0, 0, 0, 1)
+    reference = np.asarray(reference_quaternion, dtype=float)
+    if offset_quaternion is None:
+        goals = tracked, turned
+    else:
+        origin = np.zeros(3)
+        goals = (compose(origin, r, origin, offset_quaternion)[1] for r in (tracked, turned))
+    near_tracked, near_turned = (rotation_angle(g, reference) for g in goals)
+    return turned if near_turned < near_tracked else tracked

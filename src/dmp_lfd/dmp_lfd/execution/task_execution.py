@@ -64,6 +64,7 @@ from dmp_lfd.execution.goals import (
     departure_profile,
     descent_profile,
     grasp_turn,
+    nearest_half_turn,
     rotation_angle,
 )
 from dmp_lfd.execution.guards import observation_fault
@@ -168,6 +169,9 @@ class TaskExecution:
         self._carry_start: tuple[float, float] | None = None
         # name -> pose (as in ``objects``) where the object was when a grasp of it closed
         self.grasp_places: dict[str, tuple[np.ndarray, np.ndarray, float]] = {}
+        # Goal orientation (wxyz) last derived from a half-turn symmetric object in the running
+        # segment (:func:`nearest_half_turn`)
+        self._half_turn_goal: np.ndarray | None = None
         self._goal = (np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
         self._goal_stamp = -math.inf
         self._target = None
@@ -355,12 +359,24 @@ class TaskExecution:
         return p, q, math.inf
 
     def _object_orientation(self, seg: ExecutionSegment, tracked_quaternion):
-        """The tracked orientation, or the demonstration's for a symmetric object."""
-        if (
-            seg.reference_object in self.settings.symmetric_objects
-            and seg.reference_demo_quaternion is not None
-        ):
-            return seg.reference_demo_quaternion
+        """The tracked orientation; the demonstration's for a symmetric object; of the two
+        readings of a half-turn symmetric one, the one that turns the hand least."""
+        demonstrated = seg.reference_demo_quaternion
+        if demonstrated is None:
+            return tracked_quaternion
+        if seg.reference_object in self.settings.symmetric_objects:
+            return demonstrated
+        if seg.reference_object in self.settings.half_turn_objects:
+            # The reading whose goal turns the hand least: nearest the previous goal of the
+            # segment, or the hand's orientation at its start.
+            reference = (
+                self._half_turn_goal if self._half_turn_goal is not None else self._target[1]
+            )
+            reading = nearest_half_turn(tracked_quaternion, reference, seg.goal_offset_quaternion)
+            self._half_turn_goal = compose(
+                np.zeros(3), reading, np.zeros(3), seg.goal_offset_quaternion
+            )[1]
+            return reading
         return tracked_quaternion
 
     def _fail(self, error: ExecutionError) -> ExecutionError:
@@ -400,6 +416,7 @@ class TaskExecution:
 
     def _begin_segment(self, now, p, q, v, w):
         self._carry_start = None
+        self._half_turn_goal = None
         self._segment_start = now
         self._phase_start = now
         self._target = (p.copy(), q.copy(), v.copy(), w.copy())
