@@ -41,6 +41,10 @@ REFUSED = {
         [PYTHON, "-m", "sim_bridge.sim_node", "--ros-args", "-p", "rtf:=2.0"],
         ["/sim_node has no parameter 'rtf'", "real_time_factor"],
     ),
+    "a value not among the choices": (
+        [PYTHON, "-m", "sim_bridge.sim_node", "--ros-args", "-p", "scene:=kitchen"],
+        ["bad parameter override", "sim_node", "scene = 'kitchen' is not one of", "side_grasp"],
+    ),
 }
 
 

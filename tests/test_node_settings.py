@@ -7,7 +7,7 @@ type or range fails here.
 """
 
 import array
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import pytest
 
@@ -44,7 +44,7 @@ from dmp_lfd.ros.parameters import (
     parameter_type,
     read_settings,
 )
-from dmp_lfd.settings import spec, specs  # noqa: E402
+from dmp_lfd.settings import setting, specs  # noqa: E402
 from sim_bridge.sim_node import SimNode, SimNodeSettings  # noqa: E402
 from sim_bridge.track_object_node import TrackObjectNode, TrackObjectSettings  # noqa: E402
 from sim_bridge.tracking import TrackerConfig  # noqa: E402
@@ -338,14 +338,30 @@ def test_controller_posture_gain_minus_one_is_the_automatic_gain(context):
 
 @dataclass
 class _Toy:
-    rate: float = field(default=2.0, metadata=spec("Rate", "Hz", 1.0, 10.0, read_only=False))
-    count: int = field(default=3, metadata=spec("Count", "1", 0, 5))
-    mode: str = field(default="a", metadata=spec("Mode", choices=("a", "b"), read_only=False))
-    names: tuple = field(default=(), metadata=spec("Names", type=tuple[str, ...]))
-    gain: float | None = field(
-        default=None, metadata=spec("Gain; -1 = automatic", "1/s", 0.0, 1.0, none=-1.0, type=float)
-    )
-    paths: tuple | None = field(default=None, metadata=spec("Paths", type=tuple[str, ...]))
+    """A settings class of the tests.
+
+    Attributes
+    ----------
+    rate : float
+        [Hz] Rate.
+    count : int
+        [1] Count.
+    mode : str
+        Mode.
+    names : tuple of str
+        Names.
+    gain : float or None
+        [1/s] Gain; -1 = automatic.
+    paths : tuple of str or None
+        Paths.
+    """
+
+    rate: float = setting(2.0, 1.0, 10.0, read_only=False)
+    count: int = setting(3, 0, 5)
+    mode: str = setting("a", choices=("a", "b"), read_only=False)
+    names: tuple = setting((), type=tuple[str, ...])
+    gain: float | None = setting(None, 0.0, 1.0, none=-1.0, type=float)
+    paths: tuple | None = setting(None, type=tuple[str, ...])
     internal: int = 7
 
 

@@ -49,9 +49,7 @@ class (:func:`same_as`, :func:`shared_setting`) keeps the other class's text.
 
 A field without an entry, a number without a unit, a unit on anything else and a unit list of the
 wrong length raise ``ValueError`` naming the class and the field (when :func:`specs` first reads
-the class). A dataclass whose docstring does not describe its fields may instead give the text in
-the declaration, ``setting(default, description, unit, low, high, ...)`` (the same for
-:func:`spec`); the schema's settings classes do not.
+the class).
 
 Types
 -----
@@ -216,7 +214,7 @@ class Spec:
 def spec(
     low: float | None = None,
     high: float | None = None,
-    *explicit_range,
+    *,
     choices=None,
     read_only: bool = True,
     none: float | None = None,
@@ -230,10 +228,6 @@ def spec(
     ----------
     low, high : float, optional
         Inclusive range of a number (of each element of a float array).
-    *explicit_range
-        Only in the explicit form ``spec(description, unit, low, high, ...)`` of a dataclass
-        whose docstring does not describe its fields: ``low`` and ``high`` are then the
-        description and the unit, and these the range.
     choices : sequence, optional
         The allowed values of a string.
     read_only : bool
@@ -254,25 +248,24 @@ def spec(
     ValueError
         One of ``low``, ``high`` without the other, or ``none`` not below ``low``.
     TypeError
-        More than two numbers before the keywords.
+        A string for ``low`` or ``high``: a description or unit, which belong in the class
+        docstring.
     """
-    description = unit = None
-    if isinstance(low, str):
-        description, unit = low, high or ""
-        low, high = (*explicit_range, None, None)[:2]
-    elif explicit_range:
-        raise TypeError(f"spec() takes low and high, then keywords; got {explicit_range}")
+    if isinstance(low, str) or isinstance(high, str):
+        raise TypeError(
+            f"spec() takes the range low .. high, not {low!r}, {high!r}: a field's description "
+            "and unit are its Attributes entry in the class docstring"
+        )
     if (low is None) != (high is None):
         raise ValueError(f"range {low} .. {high}: give both low and high, or neither")
     if none is not None and (low is None or not none < low):
         raise ValueError(f"none = {none} must lie below low = {low}")
     choices = tuple(choices) if choices is not None else None
-    return {_KEY: Spec("", None, type, description, unit, low, high, choices, read_only, none)}
+    # No description yet (None): specs() reads it from the class docstring.
+    return {_KEY: Spec("", None, type, None, "", low, high, choices, read_only, none)}
 
 
-def setting(
-    default: Any, low: float | None = None, high: float | None = None, *explicit_range, **options
-):
+def setting(default: Any, low: float | None = None, high: float | None = None, **options):
     """A dataclass field with a default and a spec: the one way a settings field is declared,
     ``field(default=default, metadata=spec(low, high, **options))``; its description and unit
     are its entry in the class docstring's ``Attributes`` section.
@@ -281,7 +274,7 @@ def setting(
     ----------
     default : object
         The field's default: an immutable value (a number, string, tuple or None).
-    low, high, *explicit_range, **options
+    low, high, **options
         As in :func:`spec`: the range, then ``choices``, ``read_only``, ``none``, ``type``.
 
     Returns
@@ -305,7 +298,7 @@ def setting(
     >>> spec_of(Gains, "stiffness").text
     'Spring constant of the goal attractor [1/s^2]'
     """
-    metadata = spec(low, high, *explicit_range, **options)
+    metadata = spec(low, high, **options)
     return dataclasses.field(default=default, metadata=metadata)
 
 
@@ -444,8 +437,9 @@ def _attribute_texts(cls: type) -> dict[str, tuple[str, str]]:
 
 
 def _unit_and_description(cls: type, name: str, partial: Spec) -> tuple[str, str]:
-    """The unit and description of field ``name``: given in its spec, or its Attributes entry
-    in the docstring of ``cls`` or of a base class."""
+    """The unit and description of field ``name``: those of the other class's spec for a field
+    made by :func:`same_as`, or its Attributes entry in the docstring of ``cls`` or of a base
+    class."""
     if partial.description is not None:
         return partial.unit, partial.description
     for owner in cls.__mro__:

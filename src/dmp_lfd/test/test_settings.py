@@ -11,6 +11,7 @@ import pytest
 
 from dmp_lfd.execution import TIME_SCALE_RANGE, ExecuteErrorCode, ExecutionError, ExecutionSettings
 from dmp_lfd.execution.control_loop import LoopSettings
+from dmp_lfd.io.sources import DemonstrationSources
 from dmp_lfd.kinematics.ik import IKSettings
 from dmp_lfd.learn_cli import _parser
 from dmp_lfd.learning.parameters import (
@@ -38,11 +39,10 @@ SETTINGS = (
     SegmentationParameters,
     LearningLimits,
     DmpSettings,
+    DemonstrationSources,
 )
 #: Fields that are no number, bool or string (nor an array of them) and need no spec.
 WITHOUT_SPEC = {"LearningLimits.model_directories"}
-#: Settings classes that still give their texts in the declarations, not in their docstring.
-EXPLICIT_TEXTS = {"DemonstrationSources"}
 
 
 @pytest.mark.parametrize("cls", SETTINGS, ids=lambda c: c.__name__)
@@ -190,7 +190,7 @@ def test_a_spec_needs_its_type_when_the_default_does_not_tell():
         spec(0.0)
     with pytest.raises(ValueError, match="below low"):
         spec(0.0, 1.0, none=0.5)
-    with pytest.raises(TypeError, match="low and high"):
+    with pytest.raises(TypeError):
         spec(0.0, 1.0, 2.0)
 
 
@@ -285,15 +285,14 @@ def test_a_docstring_that_does_not_describe_a_field_is_refused(entry, gap, messa
         specs(_described_class(entry, gap))
 
 
-def test_a_dataclass_without_a_docstring_may_give_its_texts_in_the_declaration():
-    @dataclass
-    class Explicit:
-        rate: float = setting(2.0, "Rate", "Hz", 1.0, 10.0, read_only=False)
-        mode: str = field(default="a", metadata=spec("Mode", choices=("a", "b")))
-
-    rate, mode = specs(Explicit)
-    assert (rate.text, rate.low, rate.high, rate.read_only) == ("Rate [Hz]", 1.0, 10.0, False)
-    assert (mode.text, mode.choices) == ("Mode", ("a", "b"))
+def test_a_description_or_unit_in_the_declaration_is_refused():
+    """The docstring is the one place of a field's text: the declaration holds only its range."""
+    with pytest.raises(TypeError, match="Attributes entry"):
+        setting(2.0, "Rate", "Hz")
+    with pytest.raises(TypeError, match="Attributes entry"):
+        spec("Mode", choices=("a", "b"))
+    with pytest.raises(TypeError):
+        setting(2.0, "Rate", "Hz", 1.0, 10.0, read_only=False)
 
 
 def _settings_modules():
@@ -333,7 +332,7 @@ def test_every_settings_class_in_the_tree_describes_every_field():
     assert set(SETTINGS) <= set(classes)
     for cls in classes:
         described = specs(cls)  # ValueError naming the class and field when an entry is missing
-        for s in () if cls.__name__ in EXPLICIT_TEXTS else described:
+        for s in described:
             assert s.description and s.description[0].isupper(), s
             assert not s.description.endswith("."), s
             is_number = s.is_number or s.type == tuple[float, ...]

@@ -12,6 +12,8 @@ import sys
 
 import numpy as np
 
+from .tasks import TASKS
+
 __all__ = ["FrameRecorder", "save_gif", "save_pngs", "view", "main"]
 
 
@@ -94,7 +96,7 @@ def main(argv=None) -> int:
             "Film a scripted demonstration offscreen (MUJOCO_GL=egl) to PNG frames and a GIF."
         ),
     )
-    parser.add_argument("--task", choices=("coke_in_cup", "pouring"), default="coke_in_cup")
+    parser.add_argument("--task", choices=TASKS, default="coke_in_cup")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True, help="output directory (frames/ and <task>.gif)")
     parser.add_argument(

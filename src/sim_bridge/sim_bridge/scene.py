@@ -34,76 +34,79 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
-class ObjectSpec:
-    """Geometry and mass of a cylinder (``inner_radius`` 0) or a cup.
+@dataclass(frozen=True, kw_only=True)
+class _Body:
+    """What every scene object has besides its shape.
 
     Attributes
     ----------
-    radius : float
-        Outer radius [m].
     height : float
         Height [m].
     mass : float
         Mass [kg].
     friction : float
         Sliding friction coefficient.
-    inner_radius : float
-        Inner radius [m] of a container (0 for a solid object).
     rgba : tuple of float
         Colour.
     """
 
-    radius: float
     height: float
     mass: float
     friction: float = 1.0
-    inner_radius: float = 0.0
     rgba: tuple = (0.8, 0.05, 0.05, 1.0)
 
-    #: Symmetric about its axis: its tracked orientation says nothing.
-    symmetric = True
-    #: Looks the same turned half a turn about its axis.
+    #: Symmetric about its axis: its tracked orientation says nothing (a can, a cup).
+    symmetric = False
+    #: Looks the same turned half a turn about its axis (round objects and boxes do).
     half_turn_symmetric = True
 
-    @property
-    def footprint(self) -> float:
-        """Radius [m] of the smallest circle about the axis that holds its base."""
-        return self.radius
 
-
-@dataclass(frozen=True)
-class BoxSpec:
-    """Geometry and mass of a box: a solid block (``wall`` 0) or an open box or tray.
+@dataclass(frozen=True, kw_only=True)
+class ObjectSpec(_Body):
+    """A cylinder (``inner_radius`` 0) or a cup, symmetric about its axis: its tracked orientation
+    says nothing. Besides ``height``, ``mass``, ``friction`` and ``rgba``:
 
     Attributes
     ----------
-    length, width, height : float
-        Outer size [m] along the object's x (the long side), y and z.
-    mass : float
-        Mass [kg].
-    friction : float
-        Sliding friction coefficient.
+    radius : float
+        Outer radius [m].
+    inner_radius : float
+        Inner radius [m] of a container (0 for a solid object).
+    """
+
+    radius: float
+    inner_radius: float = 0.0
+
+    symmetric = True
+
+    @property
+    def footprint(self) -> float:
+        """Its radius [m]: the circle about its axis that holds its base."""
+        return self.radius
+
+
+@dataclass(frozen=True, kw_only=True)
+class BoxSpec(_Body):
+    """A box: a solid block (``wall`` 0), or an open box or tray; it looks the same turned half a
+    turn about its axis. Besides ``height``, ``mass``, ``friction`` and ``rgba``:
+
+    Attributes
+    ----------
+    length, width : float
+        Outer size [m] along the object's x (the long side) and y.
     wall : float
         Thickness [m] of the walls and the bottom of an open box; 0 for a solid block.
-    rgba : tuple of float
-        Colour.
     """
 
     length: float
     width: float
-    height: float
-    mass: float
-    friction: float = 1.0
     wall: float = 0.0
-    rgba: tuple = (0.85, 0.65, 0.1, 1.0)
 
     symmetric = False
-    half_turn_symmetric = True
 
     @property
     def footprint(self) -> float:
-        """Radius [m] of the smallest circle about the axis that holds its base."""
+        """Half the diagonal [m] of its base: the smallest circle about its axis that holds it."""
         return float(np.hypot(self.length, self.width) / 2)
 
     @property
@@ -112,50 +115,26 @@ class BoxSpec:
         return np.array([self.length, self.width]) / 2 - self.wall
 
 
+#: Colours (rgba) of the objects; red is the default.
+BLUE, GREEN = (0.15, 0.3, 0.85, 1), (0.1, 0.6, 0.2, 1)
+BROWN, GREY = (0.55, 0.4, 0.25, 1), (0.3, 0.3, 0.35, 1)
 #: A slim 250 ml drink can (full), graspable by the 2F-140 and by the Panda hand (opens to 8 cm).
 CAN = ObjectSpec(radius=0.03, height=0.12, mass=0.27, friction=0.5)
 #: A wide mug: 10 cm inside, so a can released above it drops in.
-CUP = ObjectSpec(
-    radius=0.056,
-    height=0.10,
-    mass=0.35,
-    friction=0.8,
-    inner_radius=0.05,
-    rgba=(0.15, 0.3, 0.85, 1),
-)
+CUP = ObjectSpec(radius=0.056, height=0.10, mass=0.35, friction=0.8, inner_radius=0.05, rgba=BLUE)
 #: The objects of the thesis's two experiments.
 THESIS_OBJECTS = {"can": CAN, "cup": CUP}
 #: A 6 x 4 x 4 cm wooden brick (two of them make the stacking task), grasped across its 4 cm.
 BLOCK = BoxSpec(length=0.06, width=0.04, height=0.04, mass=0.07, friction=0.9)
 #: The lower brick of the stack, blue.
-BASE_BLOCK = BoxSpec(
-    length=0.06, width=0.04, height=0.04, mass=0.07, friction=0.9, rgba=(0.15, 0.3, 0.85, 1)
-)
+BASE_BLOCK = BoxSpec(length=0.06, width=0.04, height=0.04, mass=0.07, friction=0.9, rgba=BLUE)
 #: A 15 x 4 x 4 cm bar: 4 cm across fits both grippers, 15 cm fits neither (the Panda hand opens
 #: to 8 cm, the 2F-140 to 14 cm), so it is grasped across its narrow side only.
-BAR = BoxSpec(
-    length=0.15, width=0.04, height=0.04, mass=0.12, friction=0.9, rgba=(0.1, 0.6, 0.2, 1)
-)
+BAR = BoxSpec(length=0.15, width=0.04, height=0.04, mass=0.12, friction=0.9, rgba=GREEN)
 #: An open box, 18.4 x 11.4 cm inside and 8 cm high: a can fits anywhere inside.
-BOX = BoxSpec(
-    length=0.20,
-    width=0.13,
-    height=0.08,
-    mass=0.3,
-    friction=0.8,
-    wall=0.008,
-    rgba=(0.55, 0.4, 0.25, 1),
-)
+BOX = BoxSpec(length=0.2, width=0.13, height=0.08, mass=0.3, friction=0.8, wall=0.008, rgba=BROWN)
 #: A tray, 19 x 13 cm inside with a 2 cm rim: the bar fits inside along its length only.
-TRAY = BoxSpec(
-    length=0.20,
-    width=0.14,
-    height=0.02,
-    mass=0.25,
-    friction=0.8,
-    wall=0.005,
-    rgba=(0.3, 0.3, 0.35, 1),
-)
+TRAY = BoxSpec(length=0.2, width=0.14, height=0.02, mass=0.25, friction=0.8, wall=0.005, rgba=GREY)
 
 
 def yaw_quaternion(yaw: float) -> np.ndarray:
@@ -206,6 +185,14 @@ class SceneConfig:
         return out
 
 
+def _surface(spec) -> dict:
+    """Geom attributes of an object's surface: its friction (sliding; torsional and rolling
+    small), its colour, and contacts with the table, the robot and the other objects."""
+    return dict(
+        friction=[spec.friction, 0.01, 0.0001], rgba=list(spec.rgba), contype=1, conaffinity=3
+    )
+
+
 def _add_cylinder(world, spec: ObjectSpec, name: str):
     body = world.add_body(name=name)
     body.add_freejoint(name=f"{name}_joint")
@@ -215,11 +202,8 @@ def _add_cylinder(world, spec: ObjectSpec, name: str):
         size=[spec.radius, spec.height / 2, 0],
         pos=[0, 0, spec.height / 2],
         mass=spec.mass,
-        friction=[spec.friction, 0.01, 0.0001],
         condim=4,
-        rgba=list(spec.rgba),
-        contype=1,
-        conaffinity=3,
+        **_surface(spec),
     )
     return body
 
@@ -232,13 +216,7 @@ def _add_cup(world, spec: ObjectSpec, name: str, n_walls: int = 16):
     wall_volume = 2 * np.pi * (spec.radius + spec.inner_radius) / 2 * thickness * spec.height
     bottom_volume = np.pi * spec.radius**2 * bottom
     density = spec.mass / (wall_volume + bottom_volume)
-    common = dict(
-        friction=[spec.friction, 0.01, 0.0001],
-        rgba=list(spec.rgba),
-        contype=1,
-        conaffinity=3,
-        density=density,
-    )
+    common = dict(density=density, **_surface(spec))
     body.add_geom(
         name=f"{name}_bottom",
         type=5,
@@ -293,11 +271,8 @@ def _add_box(world, spec: BoxSpec, name: str):
             size=list(size),
             pos=list(pos),
             density=spec.mass / volume,
-            friction=[spec.friction, 0.01, 0.0001],
             condim=4,
-            rgba=list(spec.rgba),
-            contype=1,
-            conaffinity=3,
+            **_surface(spec),
         )
     return body
 

@@ -41,68 +41,68 @@ OBJECT_SOURCES = ("tracked_objects", "tf", "pose_stamped")
 GRIPPER_MAPPINGS = ("auto", "robotiq_2f140", "panda_hand", "linear")
 
 
-def _live(default, description: str, unit: str = "", low=None, high=None, **spec_options):
+def _live(default, low=None, high=None, **options):
     """A source setting: a node reads it at each request (its parameter is not read-only)."""
-    return setting(default, description, unit, low, high, read_only=False, **spec_options)
+    return setting(default, low, high, read_only=False, **options)
 
 
 @dataclass
 class DemonstrationSources:
-    """The topics of a demonstration bag and how they become a demonstration."""
+    """The topics of a demonstration bag and how they become a demonstration.
 
-    joint_states_topic: str = _live(
-        "/joint_states", "sensor_msgs/JointState topic of the arm (any number of publishers)"
-    )
-    arm_joints: tuple = _live(
-        (),
-        "Arm joints to learn, in order; empty: the robot description's chain to the "
-        "end-effector frame",
-        type=tuple[str, ...],
-    )
-    gripper_topic: str = _live(
-        "/gripper_width",
-        "Gripper opening topic (a one-joint sensor_msgs/JointState, position in m); "
-        "unused when gripper_joint is set",
-    )
-    gripper_joint: str = _live(
-        "",
-        "A joint in the joint states that measures the gripper (e.g. finger_joint); "
-        "empty: use gripper_topic",
-    )
-    gripper_mapping: str = _live(
-        "auto",
-        "How gripper_joint becomes an opening: a built-in gripper, auto (the built-in "
-        "gripper of that joint), or linear (gripper_scale * q + gripper_offset)",
-        choices=GRIPPER_MAPPINGS,
-    )
-    gripper_scale: float = _live(
-        1.0, "a of the linear gripper mapping (opening per joint unit)", "1", -100, 100
-    )
-    gripper_offset: float = _live(0.0, "b of the linear gripper mapping", "m", -10.0, 10.0)
-    objects_source: str = _live(
-        "tracked_objects", "How the objects were recorded", choices=OBJECT_SOURCES
-    )
-    objects_topic: str = _live(
-        "/tracked_objects", "lfd_msgs/TrackedObjects topic (objects_source tracked_objects)"
-    )
-    object_frames: tuple = _live(
-        (),
-        "objects_source tf: the objects as name=frame (or a frame, named by itself)",
-        type=tuple[str, ...],
-    )
-    object_topics: tuple = _live(
-        (),
-        "objects_source pose_stamped: the objects as name=topic (or a topic, named by its "
-        "last part)",
-        type=tuple[str, ...],
-    )
-    base_frame: str = _live(
-        "",
-        "Frame the object poses are expressed in; empty: the frame of the recorded poses "
-        "(tracked_objects, pose_stamped) or the root of the tf tree (tf)",
-    )
-    tf_topic: str = _live("/tf", "tf2_msgs/TFMessage topic")
-    tf_static_topic: str = _live("/tf_static", "tf2_msgs/TFMessage topic of the static transforms")
+    Attributes
+    ----------
+    joint_states_topic : str
+        The ``sensor_msgs/JointState`` topic of the arm (any number of publishers).
+    arm_joints : tuple of str
+        Arm joints to learn, in order; empty: the robot description's chain to the end-effector
+        frame.
+    gripper_topic : str
+        Gripper opening topic (a one-joint ``sensor_msgs/JointState``, position in m); unused
+        when ``gripper_joint`` is set.
+    gripper_joint : str
+        A joint in the joint states that measures the gripper (e.g. ``finger_joint``); empty:
+        use ``gripper_topic``.
+    gripper_mapping : str
+        How ``gripper_joint`` becomes an opening: a built-in gripper, ``auto`` (the built-in
+        gripper of that joint), or ``linear`` (``gripper_scale * q + gripper_offset``).
+    gripper_scale : float
+        [1] Factor a of the linear gripper mapping (opening per joint unit).
+    gripper_offset : float
+        [m] Offset b of the linear gripper mapping.
+    objects_source : str
+        How the objects were recorded.
+    objects_topic : str
+        The ``lfd_msgs/TrackedObjects`` topic (``objects_source`` ``tracked_objects``).
+    object_frames : tuple of str
+        For ``objects_source`` ``tf``: the objects as ``name=frame`` (or a frame, named by
+        itself).
+    object_topics : tuple of str
+        For ``objects_source`` ``pose_stamped``: the objects as ``name=topic`` (or a topic,
+        named by its last part).
+    base_frame : str
+        Frame the object poses are expressed in; empty: the frame of the recorded poses
+        (``tracked_objects``, ``pose_stamped``) or the root of the tf tree (``tf``).
+    tf_topic : str
+        The ``tf2_msgs/TFMessage`` topic.
+    tf_static_topic : str
+        The ``tf2_msgs/TFMessage`` topic of the static transforms.
+    """
+
+    joint_states_topic: str = _live("/joint_states")
+    arm_joints: tuple = _live((), type=tuple[str, ...])
+    gripper_topic: str = _live("/gripper_width")
+    gripper_joint: str = _live("")
+    gripper_mapping: str = _live("auto", choices=GRIPPER_MAPPINGS)
+    gripper_scale: float = _live(1.0, -100, 100)
+    gripper_offset: float = _live(0.0, -10.0, 10.0)
+    objects_source: str = _live("tracked_objects", choices=OBJECT_SOURCES)
+    objects_topic: str = _live("/tracked_objects")
+    object_frames: tuple = _live((), type=tuple[str, ...])
+    object_topics: tuple = _live((), type=tuple[str, ...])
+    base_frame: str = _live("")
+    tf_topic: str = _live("/tf")
+    tf_static_topic: str = _live("/tf_static")
 
 
 def named_pairs(entries, what: str, default_name) -> dict[str, str]:

@@ -2,9 +2,10 @@
 defaults.
 
 Durations are in seconds and velocities per second, so any sampling rate works; the thesis assumed
-1 kHz and gave thresholds per 1 ms sample. Each field carries its description, unit and range
-(:func:`dmp_lfd.settings.spec`): the single source ``learn_node`` declares its ROS parameters from
-and ``learn_cli`` builds its options from.
+1 kHz and gave thresholds per 1 ms sample. Each field declares its default and range
+(:func:`dmp_lfd.settings.setting`) and takes its description and unit from its class docstring's
+``Attributes`` entry: the single source ``learn_node`` declares its ROS parameters from and
+``learn_cli`` builds its options from.
 
 Defaults, and where they differ from Table 4.1
 ----------------------------------------------

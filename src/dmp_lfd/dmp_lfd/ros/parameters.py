@@ -23,6 +23,7 @@ from rclpy.parameter import Parameter
 from dmp_lfd.settings import Spec, setting, specs, validate
 
 __all__ = [
+    "ParameterValueError",
     "ArmSettings",
     "declare_settings",
     "declare_arm_settings",
@@ -80,6 +81,11 @@ def descriptor(s: Spec) -> ParameterDescriptor:
     return d
 
 
+class ParameterValueError(ValueError):
+    """A parameter's value is outside its spec (a choice ROS does not check); the message names
+    the parameter. :func:`dmp_lfd.ros.run.run_node` reports it on one line and exits."""
+
+
 def declare_settings(
     node: Node, settings: type, defaults: Mapping | None = None, exclude=(), prefix: str = ""
 ):
@@ -105,9 +111,10 @@ def declare_settings(
 
     Raises
     ------
+    ParameterValueError
+        A value outside its spec (a choice ROS does not check).
     ValueError
-        A value outside its spec (a choice ROS does not check), or an unknown name in
-        ``defaults``.
+        An unknown name in ``defaults``.
     rclpy.exceptions.InvalidParameterValueException
         An override outside the parameter's range.
 
@@ -158,7 +165,7 @@ def read_settings(node: Node, settings: type, exclude=(), prefix: str = ""):
 
     Raises
     ------
-    ValueError
+    ParameterValueError
         A value outside its spec (see :func:`dmp_lfd.settings.validate`).
     """
     values = {}
@@ -167,5 +174,8 @@ def read_settings(node: Node, settings: type, exclude=(), prefix: str = ""):
             name = prefix + s.name
             values[s.name] = s.field_value(node.get_parameter_or(name, Parameter(name)).value)
     result = settings(**values)
-    validate(result, exclude=exclude)
+    try:
+        validate(result, exclude=exclude)
+    except ValueError as err:
+        raise ParameterValueError(f"{node.get_name()}: {err}") from None
     return result

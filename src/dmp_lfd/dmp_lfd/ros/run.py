@@ -72,7 +72,8 @@ def run_node(
     ------
     SystemExit
         With :data:`EXIT_USAGE` after printing the error, for a command line the nodes do not
-        take (:func:`command_line_errors`) or an override of the wrong type or out of range.
+        take (:func:`command_line_errors`) or an override of the wrong type, out of range or not
+        among the parameter's choices.
 
     Notes
     -----
@@ -179,12 +180,18 @@ def undeclared_overrides(nodes: Iterable[Node]) -> dict[Node, list[str]]:
 
 
 def _built(node_factory) -> list[Node]:
-    """The factory's node(s) as a list; an override of the wrong type or range exits."""
+    """The factory's node(s) as a list; an override of the wrong type, range or choice exits."""
     from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+
+    from dmp_lfd.ros.parameters import ParameterValueError
 
     try:
         made = node_factory()
-    except (InvalidParameterTypeException, InvalidParameterValueException) as err:
+    except (
+        InvalidParameterTypeException,
+        InvalidParameterValueException,
+        ParameterValueError,
+    ) as err:
         _exit_usage(f"bad parameter override: {err}")
     return list(made) if isinstance(made, (list, tuple)) else [made]
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable
 
-__all__ = ["TaskKind", "TaskJudge"]
+__all__ = ["TaskKind", "TaskJudge", "fact"]
 
 
 @dataclass(frozen=True)
@@ -72,6 +72,18 @@ class TaskKind:
             for n, spec in self.objects.items()
             if spec.half_turn_symmetric and not spec.symmetric
         )
+
+
+def fact(predicate, *names, sizes: bool = True):
+    """A judged fact of :attr:`TaskKind.ever` or :attr:`TaskKind.at_end`: ``predicate`` of the
+    named objects' poses, then (``sizes``) their specs, e.g. ``fact(judge.can_in_cup, "can",
+    "cup")`` calls ``can_in_cup(can pose, cup pose, can spec, cup spec)``."""
+
+    def judged(poses: dict, objects: dict) -> bool:
+        specs = [objects[n] for n in names] if sizes else []
+        return bool(predicate(*(poses[n] for n in names), *specs))
+
+    return judged
 
 
 class TaskJudge:

@@ -25,7 +25,7 @@ from dmp_lfd.kinematics.robots import TOOL_DOWN
 
 from .. import judge
 from ..scene import BAR, BASE_BLOCK, BLOCK, BOX, CAN, CUP, TRAY
-from .kind import TaskKind
+from .kind import TaskKind, fact
 from .thesis import pour
 
 __all__ = ["STACK", "BOX_TASK", "SIDE_GRASP", "SEQUENCE", "turned_tool", "yaw_of"]
@@ -78,40 +78,29 @@ def _place(s, name: str, xy, yaw: float, height: float, release_width: float = 0
 
 def _grasp_height(spec) -> float:
     """Tool frame height [m] above an object's base for a grasp from above: 3 cm below its top,
-    at most at its middle."""
+    at most at its middle (9 cm on the can, as the thesis's teacher grasps it)."""
     return max(spec.height - 0.03, spec.height / 2)
 
 
-def _stack(s, home):
-    gh = _grasp_height(BLOCK)
-    _pick(s, "block", gh)
-    base, yaw = _object(s, "base")
-    _place(s, "block", base, yaw, BLOCK.height + gh + 0.004)
-    s.move(home, 2.0)
-    s.pause(0.8)
+def _put(item: str, target: str, clearance: float, along: float = 0.0):
+    """The script that picks ``item`` and sets it down on or into ``target``, its base
+    ``clearance`` [m] above the target's base, ``along`` [m] from the target's centre along its
+    x axis, then goes home."""
 
+    def script(s, home):
+        gh = _grasp_height(s.sim.scene.objects[item])
+        _pick(s, item, gh)
+        p, yaw = _object(s, target)
+        spot = p[:2] + along * np.array([np.cos(yaw), np.sin(yaw)])
+        _place(s, item, spot, yaw, clearance + gh)
+        s.move(home, 2.0)
+        s.pause(0.8)
 
-def _box(s, home):
-    gh = s.cfg.grasp_height
-    _pick(s, "can", gh)
-    box, yaw = _object(s, "box")
-    spot = box[:2] + 0.05 * np.array([np.cos(yaw), np.sin(yaw)])
-    _place(s, "can", spot, yaw, BOX.height + 0.03 + gh)
-    s.move(home, 2.0)
-    s.pause(0.8)
-
-
-def _side_grasp(s, home):
-    gh = _grasp_height(BAR)
-    _pick(s, "bar", gh)
-    tray, yaw = _object(s, "tray")
-    _place(s, "bar", tray, yaw, TRAY.wall + gh + 0.006)
-    s.move(home, 2.0)
-    s.pause(0.8)
+    return script
 
 
 def _sequence(s, home):
-    gh = s.cfg.grasp_height
+    gh = _grasp_height(CAN)
     can, _ = _pick(s, "can", gh)
     cup, _ = _object(s, "cup")
     pour(s, cup, np.sign(can[1] - cup[1]) or -1.0)
@@ -121,32 +110,13 @@ def _sequence(s, home):
     s.pause(0.8)
 
 
-def _block_on_base(poses, objects) -> bool:
-    return judge.resting_on(poses["block"], poses["base"], objects["block"], objects["base"])
-
-
-def _can_in_box(poses, objects) -> bool:
-    return judge.inside_box(poses["can"], poses["box"], objects["can"], objects["box"])
-
-
-def _on_tray(item: str):
-    def on_tray(poses, objects) -> bool:
-        return judge.on_tray(poses[item], poses["tray"], objects[item], objects["tray"])
-
-    return on_tray
-
-
-def _pours(poses, objects) -> bool:
-    return judge.can_pours_into_cup(poses["can"], poses["cup"], objects["can"], objects["cup"])
-
-
 STACK = TaskKind(
     name="stack",
     summary="set a block on another block",
     objects={"block": BLOCK, "base": BASE_BLOCK},
     placements={"block": (0.45, -0.15, 0.2), "base": (0.42, 0.14, -0.3)},
-    script=_stack,
-    at_end={"block_on_base": _block_on_base},
+    script=_put("block", "base", BASE_BLOCK.height + 0.004),
+    at_end={"block_on_base": fact(judge.resting_on, "block", "base")},
     start_yaw={"block": ANY_YAW, "base": ANY_YAW},
     turn={"block": TURN, "base": TURN},
 )
@@ -156,8 +126,8 @@ BOX_TASK = TaskKind(
     summary="put the can into an open box, 5 cm off its centre along its length",
     objects={"can": CAN, "box": BOX},
     placements={"can": (0.45, -0.17, 0.0), "box": (0.42, 0.14, 0.3)},
-    script=_box,
-    at_end={"can_in_box": _can_in_box},
+    script=_put("can", "box", BOX.height + 0.03, along=0.05),
+    at_end={"can_in_box": fact(judge.inside_box, "can", "box")},
     start_yaw={"box": np.radians(45.0)},
     turn={"box": TURN},
     separation=0.2,
@@ -168,8 +138,8 @@ SIDE_GRASP = TaskKind(
     summary="grasp a bar across its narrow side and lay it into a tray along its length",
     objects={"bar": BAR, "tray": TRAY},
     placements={"bar": (0.45, -0.16, 0.5), "tray": (0.42, 0.15, -0.2)},
-    script=_side_grasp,
-    at_end={"bar_on_tray": _on_tray("bar")},
+    script=_put("bar", "tray", TRAY.wall + 0.006),
+    at_end={"bar_on_tray": fact(judge.on_tray, "bar", "tray")},
     start_yaw={"bar": ANY_YAW, "tray": ANY_YAW},
     turn={"bar": TURN, "tray": TURN},
     separation=0.22,
@@ -181,8 +151,8 @@ SEQUENCE = TaskKind(
     objects={"can": CAN, "cup": CUP, "tray": TRAY},
     placements={"can": (0.40, -0.20, 0.0), "cup": (0.42, 0.18, 0.0), "tray": (0.55, -0.02, 0.2)},
     script=_sequence,
-    ever={"tilted_over_cup": _pours},
-    at_end={"can_on_tray": _on_tray("can")},
+    ever={"tilted_over_cup": fact(judge.can_pours_into_cup, "can", "cup")},
+    at_end={"can_on_tray": fact(judge.on_tray, "can", "tray")},
     start_yaw={"tray": ANY_YAW},
     turn={"tray": TURN},
     separation=0.18,

@@ -19,7 +19,7 @@ from dmp_lfd.kinematics.robots import TOOL_DOWN
 
 from .. import judge
 from ..scene import THESIS_OBJECTS
-from .kind import TaskKind
+from .kind import TaskKind, fact
 
 __all__ = ["COKE_IN_CUP", "POURING"]
 
@@ -88,25 +88,13 @@ def _pouring(s, home: np.ndarray) -> None:
     s.pause(0.8)
 
 
-def _can_in_cup(poses, objects) -> bool:
-    return judge.can_in_cup(poses["can"], poses["cup"], objects["can"], objects["cup"])
-
-
-def _pours(poses, objects) -> bool:
-    return judge.can_pours_into_cup(poses["can"], poses["cup"], objects["can"], objects["cup"])
-
-
-def _can_upright(poses, objects) -> bool:
-    return judge.can_upright_on_table(poses["can"])
-
-
 COKE_IN_CUP = TaskKind(
     name="coke_in_cup",
     summary="the can near the cup, then into it (thesis 4.2.1)",
     objects=dict(THESIS_OBJECTS),
     placements={"can": (0.45, -0.15, 0.0), "cup": (0.40, 0.15, 0.0)},
     script=_coke_in_cup,
-    at_end={"can_in_cup": _can_in_cup},
+    at_end={"can_in_cup": fact(judge.can_in_cup, "can", "cup")},
 )
 
 POURING = TaskKind(
@@ -115,6 +103,6 @@ POURING = TaskKind(
     objects=dict(THESIS_OBJECTS),
     placements={"can": (0.45, -0.12, 0.0), "cup": (0.42, 0.14, 0.0)},
     script=_pouring,
-    ever={"tilted_over_cup": _pours},
-    at_end={"upright_at_end": _can_upright},
+    ever={"tilted_over_cup": fact(judge.can_pours_into_cup, "can", "cup")},
+    at_end={"upright_at_end": fact(judge.can_upright_on_table, "can", sizes=False)},
 )
