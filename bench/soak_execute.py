@@ -7,7 +7,7 @@ the Cartesian controller and ``execute_node``, each goal sent as ``task_bag_path
 ``/execute_task``. Before each goal ``/reset_scene`` puts the arm home and the can and the cup up
 to ``--displacement`` from the demonstrated scene (the clock restarts at 0 each time, which the
 nodes must survive). The simulator's ground truth judges each run \
-(:class:`sim_bridge.judge.TaskJudge`).
+(:class:`sim_bridge.tasks.TaskJudge`).
 
 Prints the success count, the result codes, and each node's resident memory (``VmRSS``) after
 and after the first goal and after the last, and writes them to ``output/soak/summary.json``.
@@ -194,9 +194,9 @@ def run_goal(client, latest: dict, bag: str, k: int) -> dict:
     """Goal ``k``: execute the task bag (canceled after 120 s), judged by the simulator."""
     from dmp_lfd.io.conversions import arrays_from_poses
     from dmp_lfd.ros.client import TaskResult
-    from sim_bridge.judge import TaskJudge
+    from sim_bridge.tasks import TaskJudge, task_kind
 
-    judge = TaskJudge("coke_in_cup")
+    judge = TaskJudge(task_kind("coke_in_cup"))
     t0 = time.monotonic()
     assert client.execute(task_bag_path=bag)
     while not client.is_task_complete(spin_time=0.1):

@@ -86,7 +86,13 @@ def run_trial(args):
     scenario = sample_scenario(task, task_name, robot, seed)
     sim = _worker[(robot, task_name)]
     return run_in_process(
-        task, scenario, sim, _worker["tracking"], index, frames=_worker.get("frames")
+        task,
+        scenario,
+        sim,
+        _worker["tracking"],
+        index,
+        frames=_worker.get("frames"),
+        overrides=_worker.get("overrides"),
     )
 
 
@@ -123,9 +129,39 @@ def run_graph_trials(jobs, tasks, tracking, output):
     return results
 
 
-def _init_worker(tasks, tracking):
+def _init_worker(tasks, tracking, overrides=None):
     _worker["tasks"] = tasks
     _worker["tracking"] = tracking
+    _worker["overrides"] = overrides or {}
+
+
+def execution_overrides(assignments) -> dict:
+    """``--set NAME=VALUE`` as ExecutionSettings field values (a list field comma-separated,
+    empty for none; a boolean true or false); ``SystemExit`` naming the problem for an unknown
+    field or a value outside the field's spec."""
+    from dmp_lfd.execution import ExecutionSettings
+    from dmp_lfd.settings import specs
+
+    known = {s.name: s for s in specs(ExecutionSettings)}
+    out = {}
+    for assignment in assignments or ():
+        name, _, text = assignment.partition("=")
+        if name not in known:
+            raise SystemExit(f"--set: no execution setting {name!r}; known: {sorted(known)}")
+        s = known[name]
+        try:
+            if s.type in (tuple[str, ...], tuple[float, ...]):
+                item = str if s.type == tuple[str, ...] else float
+                value = tuple(item(v) for v in text.split(",") if v)
+            elif s.type is bool:
+                value = {"true": True, "false": False}[text.lower()]
+            else:
+                value = s.type(text)
+            s.check(value)
+        except (ValueError, KeyError) as err:
+            raise SystemExit(f"--set {assignment}: {err}") from None
+        out[name] = value
+    return out
 
 
 #: Options of the tracking imperfections: flag, default, help text.
@@ -154,6 +190,13 @@ def _parse_args(argv):
     for flag, default, meaning in TRACKING_OPTIONS:
         parser.add_argument(flag, type=float, default=default, help=meaning)
     parser.add_argument(
+        "--set",
+        action="append",
+        metavar="NAME=VALUE",
+        help="an execution setting for every in-process trial (repeatable), e.g. "
+        "half_turn_objects= (none) to measure without it",
+    )
+    parser.add_argument(
         "--through-ros",
         action="store_true",
         help="run the trials through the ROS graph (sim_node, track_object, the "
@@ -168,10 +211,10 @@ def _parse_args(argv):
     return parser.parse_args(argv)
 
 
-def _replay(args, tracking) -> int:
+def _replay(args, tracking, overrides) -> int:
     """Run one trial again (``--replay TASK ROBOT SEED``) and write a GIF of it."""
     name, robot, seed = args.replay[0], args.replay[1], int(args.replay[2])
-    _init_worker({name: learn(name, os.path.join(args.output, "demos"))}, tracking)
+    _init_worker({name: learn(name, os.path.join(args.output, "demos"))}, tracking, overrides)
     _worker["frames"] = []
     res = run_trial((name, robot, 0, seed))
     print(json.dumps(res, indent=1))
@@ -190,8 +233,11 @@ def _replay(args, tracking) -> int:
 def main(argv=None) -> int:
     args = _parse_args(argv)
     tracking = dict(noise=args.noise, latency=args.latency, dropout=args.dropout)
+    overrides = execution_overrides(args.set)
+    if args.through_ros and overrides:
+        raise SystemExit("--set applies to in-process trials; set the node's parameters instead")
     if args.replay:
-        return _replay(args, tracking)
+        return _replay(args, tracking, overrides)
     os.makedirs(args.output, exist_ok=True)
     t0 = time.perf_counter()
     tasks = {name: learn(name, os.path.join(args.output, "demos")) for name in args.tasks}
@@ -214,14 +260,14 @@ def main(argv=None) -> int:
         import multiprocessing as mp
 
         with mp.get_context("fork").Pool(
-            args.workers, initializer=_init_worker, initargs=(tasks, tracking)
+            args.workers, initializer=_init_worker, initargs=(tasks, tracking, overrides)
         ) as pool:
             for i, res in enumerate(pool.imap_unordered(run_trial, jobs)):
                 results.append(res)
                 if (i + 1) % 20 == 0:
                     print(f"{i + 1}/{len(jobs)} trials", flush=True)
     else:
-        _init_worker(tasks, tracking)
+        _init_worker(tasks, tracking, overrides)
         for job in jobs:
             results.append(run_trial(job))
     summary = _summarise(results, args.tasks)

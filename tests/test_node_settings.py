@@ -187,7 +187,7 @@ PARAMETERS = {
         "hidden_windows": (SA, [""], True, None),
         "latency": (D, 0.0, True, (0.0, 10.0)),
         "noise_std": (D, 0.0, True, (0.0, 1.0)),
-        "objects": (SA, ["can", "cup"], True, None),
+        "objects": (SA, [""], True, None),
         "rate": (D, 30.0, True, (0.1, 1000.0)),
         "seed": (INT, 0, True, (0, 2147483647)),
     },

@@ -3,6 +3,7 @@
 import time
 
 import numpy as np
+import pytest
 from geometry_msgs.msg import Pose
 from ros_testing import PYTHON, spin_until
 from rosgraph_msgs.msg import Clock
@@ -142,3 +143,20 @@ def test_sim_node_topics_commands_and_services(ros_node, start_process):
     after = [m for m in joints if _stamp(m) < 0.5]
     assert abs(after[-1].position[0]) < 0.01, "the arm is back home"
     assert sim.poll() is None and tracker.poll() is None
+
+
+def test_sim_node_builds_the_scene_it_is_given(ros_node, start_process):
+    """``scene:=side_grasp``: the bar and the tray, at their nominal places and yaws."""
+    sim = start_process(
+        PYTHON, "-m", "sim_bridge.sim_node", "--ros-args", "-p", "scene:=side_grasp"
+    )
+    truth = []
+    ros_node.create_subscription(TrackedObjects, "/sim/object_poses", truth.append, 10)
+    assert _spin_until_true(ros_node, lambda: truth, timeout=25.0), "no /sim/object_poses: " + (
+        sim.stdout.read() if sim.poll() is not None else ""
+    )
+    poses = {o.name: o.pose for o in truth[-1].objects}
+    assert sorted(poses) == ["bar", "tray"]
+    tray = poses["tray"]
+    yaw = 2 * np.arctan2(tray.orientation.z, tray.orientation.w)
+    assert (tray.position.x, tray.position.y, yaw) == pytest.approx((0.42, 0.15, -0.2), abs=1e-3)

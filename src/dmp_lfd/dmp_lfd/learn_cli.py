@@ -57,13 +57,14 @@ _DEMONSTRATION_LIMITS = [s for s in specs(LearningLimits) if s.name in DEMONSTRA
 def _add_option(p: argparse.ArgumentParser, s: Spec) -> None:
     """The option of one spec: ``--name-with-dashes`` (``--no-...`` for a true boolean)."""
     flag = "--" + s.name.replace("_", "-")
+    description = s.description.replace("%", "%%")  # argparse %-formats help texts
     if s.type in (tuple[str, ...], tuple[float, ...]):
         item = str if s.type == tuple[str, ...] else float
         p.add_argument(
             flag,
             type=lambda text: tuple(item(v) for v in text.split(",") if v.strip()),
             default=s.default,
-            help=f"{s.description} (comma-separated).",
+            help=f"{description} (comma-separated).",
         )
         return
     if s.type is bool:
@@ -71,11 +72,11 @@ def _add_option(p: argparse.ArgumentParser, s: Spec) -> None:
             ("--no-" + flag[2:]) if s.default else flag,
             dest=s.name,
             action="store_false" if s.default else "store_true",
-            help=f"{s.name} {str(not s.default).lower()}: {s.description}",
+            help=f"{s.name} {str(not s.default).lower()}: {description}",
         )
         return
     unit = "" if s.unit in ("", "1") else s.unit
-    text = s.description if s.description.endswith(".") else s.description + "."
+    text = description if description.endswith(".") else description + "."
     p.add_argument(
         flag,
         type=s.type,

@@ -339,6 +339,7 @@ def _type_of(name: str, value: Any, given):
 
 
 _UNIT = re.compile(r"\[([^\[\]]+)\]\s*")
+_NUMBER = re.compile(r"[-+]?[0-9.]+(e[-+]?[0-9]+)?")
 _MARKUP = re.compile(
     r":[\w.+-]+(?::[\w.+-]+)*:`(?P<role>[^`]+)`"
     r"|``(?P<literal>.+?)``"
@@ -390,10 +391,11 @@ def _leading_units(text: str) -> tuple[tuple[str, ...], str]:
 
 
 def _plain_markup(match: re.Match) -> str:
-    """The plain text of one piece of reST markup (a role shows its title, or the last dotted
-    part of a ``~`` target)."""
+    """The plain text of one piece of reST markup (a literal in single quotes unless it is a
+    number; a role shows its title, or the last dotted part of a ``~`` target)."""
     if match["literal"] is not None:
-        return match["literal"]
+        literal = match["literal"]
+        return literal if _NUMBER.fullmatch(literal) else f"'{literal}'"
     if match["emphasis"] is not None:
         return match["emphasis"]
     target = (match["role"] or match["reference"]).strip()
@@ -403,9 +405,10 @@ def _plain_markup(match: re.Match) -> str:
 
 
 def _description(text: str) -> str:
-    """``text`` as plain text, first letter capitalized, a final period dropped."""
+    """``text`` as plain text, first letter capitalized (not that of a literal), a final period
+    dropped (not that of an abbreviation)."""
     plain = _MARKUP.sub(_plain_markup, text).strip()
-    if plain.endswith(".") and not plain.endswith(".."):
+    if plain.endswith(".") and not plain.endswith(("..", "e.g.", "i.e.", "etc.")):
         plain = plain[:-1]
     return plain[:1].upper() + plain[1:]
 
@@ -421,7 +424,8 @@ def _attribute_texts(cls: type) -> dict[str, tuple[str, str]]:
     Raises
     ------
     ValueError
-        A grouped entry with a unit list whose length is neither 1 nor that of its names.
+        A grouped entry with a unit list whose length is neither 1 nor that of its names, or a
+        text that goes on after its units with something other than a word (``[m/s], the``).
     """
     texts = {}
     for names, text in _entries(_section(cls.__dict__.get("__doc__") or "", "Attributes")):
@@ -430,6 +434,11 @@ def _attribute_texts(cls: type) -> dict[str, tuple[str, str]]:
             raise ValueError(
                 f"{cls.__name__}.{', '.join(names)}: {len(units)} units {list(units)} for "
                 f"{len(names)} names in the Attributes entry"
+            )
+        if units and not rest[:1].isalnum() and not rest.startswith("``"):
+            raise ValueError(
+                f"{cls.__name__}.{', '.join(names)}: the text after the units {list(units)} "
+                f"starts with {rest[:1]!r}, not a word"
             )
         for i, name in enumerate(names):
             texts[name] = (units[i] if len(units) > 1 else "".join(units), _description(rest))

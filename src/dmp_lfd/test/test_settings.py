@@ -257,7 +257,7 @@ def test_the_attributes_section_gives_description_and_unit():
     assert width.description == (
         "Size of the Gripper box, see dmp_lfd.kinematics.ik.damped_step and the guide"
     )
-    assert (frame.unit, frame.description) == ("", "Frame of every pose, e.g. tool0")
+    assert (frame.unit, frame.description) == ("", "Frame of every pose, e.g. 'tool0'")
     assert speed.text == "Speed in [0, 1], 2 * x + 1 [m/s]"
     assert specs(_SubDescribed)[:6] == specs(_Described)
     assert spec_of(_SubDescribed, "extra").text == "One more [samples]"
@@ -375,3 +375,43 @@ def test_learn_cli_options_are_the_specs():
         12,
         7,
     )
+
+
+@dataclass
+class _Literals:
+    """Literals and abbreviations in descriptions.
+
+    Attributes
+    ----------
+    policy : str
+        ``preempt`` the old goal or ``reject`` the new one.
+    frame : str
+        Frame of the tool, e.g.
+    """
+
+    policy: str = setting("preempt")
+    frame: str = setting("tcp")
+
+
+def test_a_word_literal_is_quoted_and_not_capitalized_and_an_abbreviation_keeps_its_period():
+    policy, frame = specs(_Literals)
+    assert policy.description == "'preempt' the old goal or 'reject' the new one"
+    assert frame.description == "Frame of the tool, e.g."
+
+
+@dataclass
+class _StrayComma:
+    """A unit followed by a comma.
+
+    Attributes
+    ----------
+    speed : float
+        [m/s], the speed.
+    """
+
+    speed: float = setting(0.1, 0.0, 1.0)
+
+
+def test_a_text_that_goes_on_after_its_unit_with_a_comma_is_refused():
+    with pytest.raises(ValueError, match=r"_StrayComma.speed: the text after the units"):
+        specs(_StrayComma)

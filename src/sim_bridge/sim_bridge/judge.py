@@ -20,6 +20,7 @@ __all__ = [
     "can_upright_on_table",
     "inside_box",
     "resting_on",
+    "aligned",
     "on_tray",
     "upright",
     "up_axis",
@@ -120,6 +121,15 @@ def on_tray(item_pose, tray_pose, item, tray: BoxSpec) -> bool:
         and np.all(np.abs(corners[:, 2] - tray.wall) < 0.015)
         and upright(item_pose)
     )
+
+
+def aligned(pose_a, pose_b, tolerance_deg: float = 15.0) -> bool:
+    """Whether two objects that look the same turned half a turn (boxes, bricks) point the same
+    way about the vertical: their x axes within ``tolerance_deg`` of each other, modulo half a
+    turn."""
+    xa, xb = (_rotation_wxyz(pose[1])[:2, 0] for pose in (pose_a, pose_b))
+    angle = abs(np.arctan2(xa[0] * xb[1] - xa[1] * xb[0], xa @ xb))
+    return bool(min(angle, np.pi - angle) < np.radians(tolerance_deg))
 
 
 def resting_on(upper_pose, lower_pose, upper, lower, tolerance: float = 0.01) -> bool:

@@ -124,9 +124,11 @@ CAN = ObjectSpec(radius=0.03, height=0.12, mass=0.27, friction=0.5)
 CUP = ObjectSpec(radius=0.056, height=0.10, mass=0.35, friction=0.8, inner_radius=0.05, rgba=BLUE)
 #: The objects of the thesis's two experiments.
 THESIS_OBJECTS = {"can": CAN, "cup": CUP}
-#: A 6 x 4 x 4 cm wooden brick (two of them make the stacking task), grasped across its 4 cm.
-BLOCK = BoxSpec(length=0.06, width=0.04, height=0.04, mass=0.07, friction=0.9)
-#: The lower brick of the stack, blue.
+#: A 6 x 4 x 6 cm wooden brick, grasped across its 4 cm: the upper one of the stacking task, tall
+#: enough that the 2F-140's pads (6.6 cm long) end above its base when it is grasped 2 cm below
+#: its top, so they do not reach over the lower brick.
+BLOCK = BoxSpec(length=0.06, width=0.04, height=0.06, mass=0.1, friction=0.9)
+#: The lower brick of the stack, 6 x 4 x 4 cm, blue.
 BASE_BLOCK = BoxSpec(length=0.06, width=0.04, height=0.04, mass=0.07, friction=0.9, rgba=BLUE)
 #: A 15 x 4 x 4 cm bar: 4 cm across fits both grippers, 15 cm fits neither (the Panda hand opens
 #: to 8 cm, the 2F-140 to 14 cm), so it is grasped across its narrow side only.

@@ -417,9 +417,10 @@ class Simulation:
             self.seed = int(seed)
             self.rng = np.random.default_rng(self.seed)
         if object_poses:
+            unknown = sorted(set(object_poses) - set(self._obj_qadr))
+            if unknown:
+                raise ValueError(f"unknown object(s) {unknown}; known: {self.object_names}")
             for name, (p, q) in object_poses.items():
-                if name not in self._obj_qadr:
-                    raise ValueError(f"unknown object {name!r}; known: {self.object_names}")
                 p = np.asarray(p, dtype=float).reshape(3)
                 q = np.asarray(q, dtype=float).reshape(4)
                 self._initial_poses[name] = (p, q / np.linalg.norm(q))

@@ -51,7 +51,7 @@ class TrackObjectSettings:
         observation time.
     """
 
-    objects: tuple = setting(("can", "cup"))
+    objects: tuple = setting((), type=tuple[str, ...])
     rate: float = setting(30.0, 0.1, 1000.0)
     hidden_windows: tuple = setting((), type=tuple[str, ...])
 

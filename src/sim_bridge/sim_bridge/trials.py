@@ -42,8 +42,10 @@ __all__ = [
 
 #: A person moves an object only while the tool is this far from it [m].
 PUSH_CLEARANCE = 0.15
-#: A pushed object's path keeps this far from other objects and reserved places [m].
+#: A pushed object's path keeps at least this far from other objects and reserved places [m]...
 PATH_CLEARANCE = 0.12
+#: ... and this far beyond both footprints (a tray is larger than a can) [m].
+PATH_MARGIN = 0.02
 #: Largest placement offset per axis [m] and start-configuration offset per joint [rad].
 PLACEMENT_RANGE, START_RANGE = 0.10, 0.15
 
@@ -70,12 +72,18 @@ def _in_workspace(xy) -> bool:
     return 0.30 <= xy[0] <= 0.62 and abs(xy[1]) <= 0.32
 
 
-def _clear_path(a, b, others) -> bool:
-    """The straight path a -> b keeps PATH_CLEARANCE from every point of ``others``."""
+def path_clearance(moved, other) -> float:
+    """How far [m] the centre of the pushed object (spec ``moved``) keeps from the centre of
+    ``other`` (a spec): PATH_CLEARANCE, or both footprints and PATH_MARGIN if that is more."""
+    return max(PATH_CLEARANCE, moved.footprint + other.footprint + PATH_MARGIN)
+
+
+def _clear_path(a, b, obstacles) -> bool:
+    """The straight path a -> b keeps each ``(point, clearance)`` of ``obstacles`` clear."""
     d = b - a
-    for other in others:
+    for other, clearance in obstacles:
         u = np.clip(np.dot(other - a, d) / max(np.dot(d, d), 1e-12), 0.0, 1.0)
-        if np.linalg.norm(a + u * d - other) <= PATH_CLEARANCE:
+        if np.linalg.norm(a + u * d - other) <= clearance:
             return False
     return True
 
@@ -99,7 +107,7 @@ class PushPlan:
     at_phase: float
     reserved: list
     rng: np.random.Generator
-    spec: object = None
+    objects: dict = None
     turn: float = 0.0
     done: bool = False
     time: float | None = None
@@ -131,18 +139,24 @@ class PushPlan:
         if self.done or (segment_index != self.segment and segment_index not in self.later):
             return None
         p, q = poses[self.moved]
-        reach = tool_distance(tool, p, self.spec)
+        spec = self.objects[self.moved]
+        reach = tool_distance(tool, p, spec)
         # Due at the drawn moment, or before it when the tool is about to come too close.
         due = (
             segment_index != self.segment or phase < self.at_phase or reach < PUSH_CLEARANCE + 0.03
         )
         if not (due and reach > PUSH_CLEARANCE and now >= self.retry_at):
             return None
-        others = [pose[0][:2] for name, pose in poses.items() if name != self.moved]
+        others = [
+            (pose[0][:2], path_clearance(spec, self.objects[name]))
+            for name, pose in poses.items()
+            if name != self.moved
+        ]
+        reserved = [(xy, path_clearance(spec, self.objects[n])) for n, xy in self.reserved]
         for _ in range(50):
             angle = self.rng.uniform(0, 2 * math.pi)
             target = p[:2] + self.distance * np.array([math.cos(angle), math.sin(angle)])
-            if _in_workspace(target) and _clear_path(p[:2], target, others + self.reserved):
+            if _in_workspace(target) and _clear_path(p[:2], target, others + reserved):
                 self.done, self.time, self.direction = True, now, float(angle)
                 self.segment = segment_index
                 turned = quaternion_multiply(yaw_quaternion(self.turn), q)
@@ -239,8 +253,8 @@ def sample_scenario(task, task_name: str, robot: str, seed: int) -> Scenario:
         for s in task.segments
         if s.reference_object and s.reference_object == s.held_object
     }
-    reserved = [placements[n][:2] for n in puts_back if n != moved]
-    push = PushPlan(k, later, moved, distance, at_phase, reserved, rng, kind.objects[moved], turn)
+    reserved = [(n, placements[n][:2]) for n in sorted(puts_back) if n != moved]
+    push = PushPlan(k, later, moved, distance, at_phase, reserved, rng, kind.objects, turn)
     return Scenario(task_name, robot, seed, placements, start_q, push, home)
 
 
@@ -295,26 +309,35 @@ def trial_record(
     )
 
 
-def execution_settings(task_name: str):
+def execution_settings(task_name: str, overrides: dict | None = None):
     """The :class:`~dmp_lfd.execution.ExecutionSettings` a trial of ``task_name`` runs with:
-    the defaults, with the kind's round objects symmetric and its boxes half-turn symmetric."""
+    the defaults, with the kind's round objects symmetric and its boxes half-turn symmetric, then
+    ``overrides`` (field name -> value, e.g. ``{"half_turn_objects": ()}`` to measure without)."""
     from dmp_lfd.execution import ExecutionSettings
 
     kind = task_kind(task_name)
-    return ExecutionSettings(
+    values = dict(
         symmetric_objects=kind.symmetric_objects, half_turn_objects=kind.half_turn_objects
     )
+    return ExecutionSettings(**{**values, **(overrides or {})})
 
 
 def run_in_process(
-    task, scenario: Scenario, sim, tracking: dict, index: int = 0, frames: list | None = None
+    task,
+    scenario: Scenario,
+    sim,
+    tracking: dict,
+    index: int = 0,
+    frames: list | None = None,
+    overrides: dict | None = None,
 ) -> dict:
     """Run ``scenario`` on ``sim`` (a :class:`sim_bridge.simulation.Simulation` of
     ``scenario.robot`` holding the kind's objects) in this process; returns
     :func:`trial_record`.
 
     ``tracking`` holds :class:`sim_bridge.in_process.SimulatedTracker`'s ``noise``, ``latency``
-    and ``dropout``; ``frames`` (a list) collects rendered frames every 0.25 s.
+    and ``dropout``; ``frames`` (a list) collects rendered frames every 0.25 s; ``overrides``
+    change the execution settings (:func:`execution_settings`).
     """
     from dmp_lfd.execution import segments_from_task
     from sim_bridge.in_process import SimulatedTracker, run_in_simulation
@@ -344,7 +367,7 @@ def run_in_process(
         on_tick=on_tick,
         max_time=90.0,
         settle_after=1.0,
-        settings=execution_settings(scenario.task_name),
+        settings=execution_settings(scenario.task_name, overrides),
         frame_every=0.25 if frames is not None else 0.0,
     )
     if frames is not None:

@@ -34,7 +34,7 @@ def test_every_scene_stands_still_and_is_not_yet_done(name):
 DROPS = {
     "coke_in_cup": ("can", "cup", (0.0, 0.0), "can_in_cup"),
     "stack": ("block", "base", (0.0, 0.0), "block_on_base"),
-    "box": ("can", "box", (0.05, 0.0), "can_in_box"),
+    "box": ("can", "box", (0.04, 0.0), "can_in_box"),
     "side_grasp": ("bar", "tray", (0.0, 0.0), "bar_on_tray"),
 }
 
@@ -52,11 +52,13 @@ def test_judges_see_an_object_set_down_in_place_and_not_beside_it(name):
     top = kind.objects[target].height + 0.01
     sim.move_object(item, spot + [0, 0, top], yaw_quaternion(yaw))  # aligned, 1 cm above
     sim.step(1500)
-    assert TaskJudge(kind).verdict(sim.object_poses()) == (True, {fact: True})
+    success, facts = TaskJudge(kind).verdict(sim.object_poses())
+    assert success and facts[fact], facts
     beside = spot + [0.0, 0.0, 0.0] + 0.3 * np.array([np.sin(yaw), -np.cos(yaw), 0.0])
     sim.move_object(item, beside, yaw_quaternion(yaw))
     sim.step(500)
-    assert TaskJudge(kind).verdict(sim.object_poses()) == (False, {fact: False})
+    success, facts = TaskJudge(kind).verdict(sim.object_poses())
+    assert not success and not facts[fact], facts
 
 
 def test_the_bar_turned_across_the_tray_does_not_fit():
@@ -79,3 +81,16 @@ def test_the_half_turn_reading_nearest_the_hand_is_chosen():
     # Without an offset the readings themselves are compared.
     nearest = nearest_half_turn(tracked, yaw_quaternion(0.0))
     assert rotation_angle(nearest, yaw_quaternion(0.3)) < 1e-9
+
+
+def test_a_brick_set_down_across_the_lower_one_rests_on_it_but_is_not_aligned():
+    kind = task_kind("stack")
+    sim = Simulation("panda", scene=_scene(kind))
+    p, _ = sim.object_poses()["base"]
+    yaw = kind.placements["base"][2]
+    sim.move_object("block", p + [0, 0, 0.05], yaw_quaternion(yaw + np.radians(45)))
+    sim.step(1500)
+    assert TaskJudge(kind).verdict(sim.object_poses()) == (
+        False,
+        {"block_on_base": True, "block_aligned": False},
+    )

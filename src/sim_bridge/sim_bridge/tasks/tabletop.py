@@ -1,9 +1,10 @@
 """Task kinds beyond the thesis: objects whose orientation matters, and three objects at once.
 
 ``stack``
-    grasp a block and set it on another block, turned as the lower block is.
+    grasp a brick and set it on another brick, turned as the lower one is (judged: resting on
+    it and aligned with it within 15 deg).
 ``box``
-    put the can into an open box, released 5 cm from its centre along its long side, so the
+    put the can into an open box, released 4 cm from its centre along its long side, so the
     release point turns with the box.
 ``side_grasp``
     grasp a bar across its narrow side (the gripper turned with the bar) and lay it into a tray,
@@ -76,19 +77,19 @@ def _place(s, name: str, xy, yaw: float, height: float, release_width: float = 0
     s.move(s.above(xy, height + 0.08), 0.8, r)
 
 
-def _grasp_height(spec) -> float:
-    """Tool frame height [m] above an object's base for a grasp from above: 3 cm below its top,
-    at most at its middle (9 cm on the can, as the thesis's teacher grasps it)."""
-    return max(spec.height - 0.03, spec.height / 2)
+def _grasp_height(spec, below_top: float = 0.03) -> float:
+    """Tool frame height [m] above an object's base for a grasp from above: ``below_top`` below
+    its top, at most at its middle (9 cm on the can, as the thesis's teacher grasps it)."""
+    return max(spec.height - below_top, spec.height / 2)
 
 
-def _put(item: str, target: str, clearance: float, along: float = 0.0):
-    """The script that picks ``item`` and sets it down on or into ``target``, its base
-    ``clearance`` [m] above the target's base, ``along`` [m] from the target's centre along its
-    x axis, then goes home."""
+def _put(item: str, target: str, clearance: float, along: float = 0.0, below_top: float = 0.03):
+    """The script that picks ``item`` (``below_top`` [m] below its top) and sets it down on or
+    into ``target``, its base ``clearance`` [m] above the target's base, ``along`` [m] from the
+    target's centre along its x axis, then goes home."""
 
     def script(s, home):
-        gh = _grasp_height(s.sim.scene.objects[item])
+        gh = _grasp_height(s.sim.scene.objects[item], below_top)
         _pick(s, item, gh)
         p, yaw = _object(s, target)
         spot = p[:2] + along * np.array([np.cos(yaw), np.sin(yaw)])
@@ -115,18 +116,21 @@ STACK = TaskKind(
     summary="set a block on another block",
     objects={"block": BLOCK, "base": BASE_BLOCK},
     placements={"block": (0.45, -0.15, 0.2), "base": (0.42, 0.14, -0.3)},
-    script=_put("block", "base", BASE_BLOCK.height + 0.004),
-    at_end={"block_on_base": fact(judge.resting_on, "block", "base")},
+    script=_put("block", "base", BASE_BLOCK.height + 0.004, below_top=0.02),
+    at_end={
+        "block_on_base": fact(judge.resting_on, "block", "base"),
+        "block_aligned": fact(judge.aligned, "block", "base", sizes=False),
+    },
     start_yaw={"block": ANY_YAW, "base": ANY_YAW},
     turn={"block": TURN, "base": TURN},
 )
 
 BOX_TASK = TaskKind(
     name="box",
-    summary="put the can into an open box, 5 cm off its centre along its length",
+    summary="put the can into an open box, 4 cm off its centre along its length",
     objects={"can": CAN, "box": BOX},
     placements={"can": (0.45, -0.17, 0.0), "box": (0.42, 0.14, 0.3)},
-    script=_put("can", "box", BOX.height + 0.03, along=0.05),
+    script=_put("can", "box", BOX.height + 0.03, along=0.04),
     at_end={"can_in_box": fact(judge.inside_box, "can", "box")},
     start_yaw={"box": np.radians(45.0)},
     turn={"box": TURN},
