@@ -86,6 +86,7 @@ __all__ = [
     "Spec",
     "spec",
     "setting",
+    "live_setting",
     "same_as",
     "shared_setting",
     "specs",
@@ -300,6 +301,12 @@ def setting(default: Any, low: float | None = None, high: float | None = None, *
     """
     metadata = spec(low, high, **options)
     return dataclasses.field(default=default, metadata=metadata)
+
+
+def live_setting(default: Any, low: float | None = None, high: float | None = None, **options):
+    """:func:`setting` of a value a node reads at each use (a request's limits, a bag's
+    sources): its parameter is not read-only, so a change applies to the next request."""
+    return setting(default, low, high, read_only=False, **options)
 
 
 def same_as(settings, name: str) -> dict:

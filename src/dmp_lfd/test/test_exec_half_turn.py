@@ -22,15 +22,10 @@ def _yaw(angle):
 def _grasp_execution(settings):
     """A grasp of the bar from above, demonstrated with the bar (and the hand) at yaw 0."""
     t, path = minimum_jerk_path(BAR + GRASP + [0, 0, 0.2], [(BAR + GRASP, 2.0)])
-    seg = ExecutionSegment(
-        CartesianDMP(n_basis=10).fit(t, path, np.tile(DOWN, (t.size, 1))),
-        reference_object="bar",
-        goal_offset_position=GRASP,
-        goal_offset_quaternion=DOWN,
-        gripper_action=GripperAction.GRASP,
-        reference_demo_quaternion=_yaw(0.0),
-    )
-    return TaskExecution([seg], 0.08, settings=settings)
+    dmp = CartesianDMP(n_basis=10).fit(t, path, np.tile(DOWN, (t.size, 1)))
+    grasp = GripperAction.GRASP
+    segment = ExecutionSegment(dmp, "bar", GRASP, DOWN, grasp, reference_demo_quaternion=_yaw(0))
+    return TaskExecution([segment], 0.08, settings=settings)
 
 
 @pytest.mark.parametrize("half_turn, turn", [(True, 0.2), (False, np.pi - 0.2)])

@@ -25,7 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from dmp_lfd.errors import ErrorCode, LearningError
-from dmp_lfd.settings import setting
+from dmp_lfd.settings import live_setting
 
 __all__ = [
     "OBJECT_SOURCES",
@@ -39,11 +39,6 @@ __all__ = [
 OBJECT_SOURCES = ("tracked_objects", "tf", "pose_stamped")
 #: How a gripper joint becomes an opening width.
 GRIPPER_MAPPINGS = ("auto", "robotiq_2f140", "panda_hand", "linear")
-
-
-def _live(default, low=None, high=None, **options):
-    """A source setting: a node reads it at each request (its parameter is not read-only)."""
-    return setting(default, low, high, read_only=False, **options)
 
 
 @dataclass
@@ -89,20 +84,20 @@ class DemonstrationSources:
         The ``tf2_msgs/TFMessage`` topic of the static transforms.
     """
 
-    joint_states_topic: str = _live("/joint_states")
-    arm_joints: tuple = _live((), type=tuple[str, ...])
-    gripper_topic: str = _live("/gripper_width")
-    gripper_joint: str = _live("")
-    gripper_mapping: str = _live("auto", choices=GRIPPER_MAPPINGS)
-    gripper_scale: float = _live(1.0, -100, 100)
-    gripper_offset: float = _live(0.0, -10.0, 10.0)
-    objects_source: str = _live("tracked_objects", choices=OBJECT_SOURCES)
-    objects_topic: str = _live("/tracked_objects")
-    object_frames: tuple = _live((), type=tuple[str, ...])
-    object_topics: tuple = _live((), type=tuple[str, ...])
-    base_frame: str = _live("")
-    tf_topic: str = _live("/tf")
-    tf_static_topic: str = _live("/tf_static")
+    joint_states_topic: str = live_setting("/joint_states")
+    arm_joints: tuple = live_setting((), type=tuple[str, ...])
+    gripper_topic: str = live_setting("/gripper_width")
+    gripper_joint: str = live_setting("")
+    gripper_mapping: str = live_setting("auto", choices=GRIPPER_MAPPINGS)
+    gripper_scale: float = live_setting(1.0, -100, 100)
+    gripper_offset: float = live_setting(0.0, -10.0, 10.0)
+    objects_source: str = live_setting("tracked_objects", choices=OBJECT_SOURCES)
+    objects_topic: str = live_setting("/tracked_objects")
+    object_frames: tuple = live_setting((), type=tuple[str, ...])
+    object_topics: tuple = live_setting((), type=tuple[str, ...])
+    base_frame: str = live_setting("")
+    tf_topic: str = live_setting("/tf")
+    tf_static_topic: str = live_setting("/tf_static")
 
 
 def named_pairs(entries, what: str, default_name) -> dict[str, str]:

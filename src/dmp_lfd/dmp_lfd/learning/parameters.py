@@ -66,7 +66,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
-from dmp_lfd.settings import setting, validate
+from dmp_lfd.settings import live_setting, setting, validate
 
 __all__ = ["DEMONSTRATION_LIMIT_NAMES", "LearningLimits", "SegmentationParameters", "DmpSettings"]
 
@@ -129,11 +129,6 @@ DEMONSTRATION_LIMIT_NAMES = (
 )
 
 
-def _live(default, low=None, high=None, **spec_options):
-    """A setting ``learn_node`` reads at each request (its parameter is not read-only)."""
-    return setting(default, low, high, read_only=False, **spec_options)
-
-
 @dataclass
 class SegmentationParameters:
     """Segmentation parameters (thesis Table 4.1), durations in seconds; see the module docstring.
@@ -176,18 +171,18 @@ class SegmentationParameters:
         object excluded).
     """
 
-    min_segment_duration: float = _live(1.0, 0.0, 60.0)
-    gripper_change_threshold: float = _live(0.01, 1e-6, 10.0)
-    gripper_change_min_duration: float = _live(0.1, 0.0, 60.0)
-    gripper_change_distance_duration: float = _live(1.5, 0.0, 60.0)
-    roll_angle_change_threshold: float = _live(0.2, 1e-6, 100.0)
-    roll_angle_change_min_duration: float = _live(0.5, 0.0, 60.0)
-    roll_angle_change_distance_duration: float = _live(1.0, 0.0, 60.0)
-    object_distance_threshold: float = _live(0.13, 0.0, 10.0)
-    put_back_radius: float = _live(0.05, 0.0, 1.0)
-    smoothing_sigma: float = _live(0.05, 0.0, 10.0)
-    roll_axis: int = _live(2, 0, 2, choices=(0, 1, 2))
-    put_back_reference: bool = _live(True)
+    min_segment_duration: float = live_setting(1.0, 0.0, 60.0)
+    gripper_change_threshold: float = live_setting(0.01, 1e-6, 10.0)
+    gripper_change_min_duration: float = live_setting(0.1, 0.0, 60.0)
+    gripper_change_distance_duration: float = live_setting(1.5, 0.0, 60.0)
+    roll_angle_change_threshold: float = live_setting(0.2, 1e-6, 100.0)
+    roll_angle_change_min_duration: float = live_setting(0.5, 0.0, 60.0)
+    roll_angle_change_distance_duration: float = live_setting(1.0, 0.0, 60.0)
+    object_distance_threshold: float = live_setting(0.13, 0.0, 10.0)
+    put_back_radius: float = live_setting(0.05, 0.0, 1.0)
+    smoothing_sigma: float = live_setting(0.05, 0.0, 10.0)
+    roll_axis: int = live_setting(2, 0, 2, choices=(0, 1, 2))
+    put_back_reference: bool = live_setting(True)
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first parameter outside its range."""
@@ -210,5 +205,5 @@ class DmpSettings:
         DMP transformation system: ``modified`` (thesis eq. 2.5) or ``original`` (eq. 2.1).
     """
 
-    n_basis: int = _live(30, 2, 1000)
-    formulation: str = _live("modified", choices=("modified", "original"))
+    n_basis: int = live_setting(30, 2, 1000)
+    formulation: str = live_setting("modified", choices=("modified", "original"))
