@@ -150,15 +150,9 @@ def execution_overrides(assignments) -> dict:
             raise SystemExit(f"--set: no execution setting {name!r}; known: {sorted(known)}")
         s = known[name]
         try:
-            if s.type in (tuple[str, ...], tuple[float, ...]):
-                item = str if s.type == tuple[str, ...] else float
-                value = tuple(item(v) for v in text.split(",") if v)
-            elif s.type is bool:
-                value = {"true": True, "false": False}[text.lower()]
-            else:
-                value = s.type(text)
+            value = s.value_from_text(text)
             s.check(value)
-        except (ValueError, KeyError) as err:
+        except ValueError as err:
             raise SystemExit(f"--set {assignment}: {err}") from None
         out[name] = value
     return out

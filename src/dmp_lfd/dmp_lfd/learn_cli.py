@@ -59,10 +59,9 @@ def _add_option(p: argparse.ArgumentParser, s: Spec) -> None:
     flag = "--" + s.name.replace("_", "-")
     description = s.description.replace("%", "%%")  # argparse %-formats help texts
     if s.type in (tuple[str, ...], tuple[float, ...]):
-        item = str if s.type == tuple[str, ...] else float
         p.add_argument(
             flag,
-            type=lambda text: tuple(item(v) for v in text.split(",") if v.strip()),
+            type=s.value_from_text,
             default=s.default,
             help=f"{description} (comma-separated).",
         )

@@ -168,6 +168,24 @@ class Spec:
             return [float(v) for v in value] or None
         return self.type(value)
 
+    def value_from_text(self, text: str) -> Any:
+        """The field value written on a command line: an array comma-separated (empty items
+        dropped), a boolean ``true`` or ``false``, otherwise the spec's type of ``text``.
+
+        Raises
+        ------
+        ValueError
+            Text that is not of the spec's type.
+        """
+        if self.type in _ARRAYS:
+            item = str if self.type == tuple[str, ...] else float
+            return tuple(item(v) for v in text.split(",") if v.strip())
+        if self.type is bool:
+            if text.lower() not in ("true", "false"):
+                raise ValueError(f"{self.name} must be true or false, got {text!r}")
+            return text.lower() == "true"
+        return self.type(text)
+
     def field_value(self, value: Any) -> Any:
         """The field value of a parameter value (an unset parameter is None, or an empty tuple
         for an array whose default is not None)."""

@@ -19,19 +19,21 @@ def _yaw(angle):
     return np.array([np.cos(angle / 2), 0.0, 0.0, np.sin(angle / 2)])
 
 
-def _grasp_execution(settings):
+def _grasp_execution(settings, demonstrated=True):
     """A grasp of the bar from above, demonstrated with the bar (and the hand) at yaw 0."""
     t, path = minimum_jerk_path(BAR + GRASP + [0, 0, 0.2], [(BAR + GRASP, 2.0)])
     dmp = CartesianDMP(n_basis=10).fit(t, path, np.tile(DOWN, (t.size, 1)))
     grasp = GripperAction.GRASP
-    segment = ExecutionSegment(dmp, "bar", GRASP, DOWN, grasp, reference_demo_quaternion=_yaw(0))
+    demo = _yaw(0) if demonstrated else None  # an inline task may carry none
+    segment = ExecutionSegment(dmp, "bar", GRASP, DOWN, grasp, reference_demo_quaternion=demo)
     return TaskExecution([segment], 0.08, settings=settings)
 
 
+@pytest.mark.parametrize("demonstrated", [True, False])
 @pytest.mark.parametrize("half_turn, turn", [(True, 0.2), (False, np.pi - 0.2)])
-def test_the_reading_that_turns_the_hand_least_is_used(half_turn, turn):
+def test_the_reading_that_turns_the_hand_least_is_used(half_turn, turn, demonstrated):
     settings = ExecutionSettings(half_turn_objects=("bar",) if half_turn else ())
-    ex = _grasp_execution(settings)
+    ex = _grasp_execution(settings, demonstrated)
     ex.update_object("bar", BAR, _yaw(np.pi + 0.2), 0.0)  # turned by 0.2 rad, read the other way
     ex.start(0.0, BAR + GRASP + [0, 0, 0.2], DOWN)
     assert rotation_angle(ex.goal[1], DOWN) == pytest.approx(

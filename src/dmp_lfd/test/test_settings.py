@@ -415,3 +415,20 @@ class _StrayComma:
 def test_a_text_that_goes_on_after_its_unit_with_a_comma_is_refused():
     with pytest.raises(ValueError, match=r"_StrayComma.speed: the text after the units"):
         specs(_StrayComma)
+
+
+def test_a_value_written_on_a_command_line_is_read_by_its_spec():
+    policy, frame = specs(_Literals)
+    assert policy.value_from_text("reject") == "reject"
+    names = Spec("objects", (), tuple[str, ...], "Objects")
+    assert (
+        names.value_from_text("box,tray,") == ("box", "tray") and names.value_from_text("") == ()
+    )
+    gains = Spec("gains", (), tuple[float, ...], "Gains", "1")
+    assert gains.value_from_text("1, 2.5") == (1.0, 2.5)
+    flag = Spec("fast", False, bool, "Fast")
+    assert flag.value_from_text("True") is True and flag.value_from_text("false") is False
+    with pytest.raises(ValueError, match="true or false"):
+        flag.value_from_text("yes")
+    with pytest.raises(ValueError):
+        Spec("rate", 1.0, float, "Rate", "Hz").value_from_text("fast")

@@ -8,9 +8,14 @@ import math
 
 import numpy as np
 
+from dmp_lfd.transforms import quaternion_multiply
+
 #: [m/rad] a rotation counts as this lever times its angle when measuring the departure of a
 #: segment from its start (a point 10 cm from the tool centre).
 DEPARTURE_LEVER = 0.1
+
+#: Half a turn about z (wxyz).
+_HALF_TURN_Z = np.array([0.0, 0.0, 0.0, 1.0])
 
 __all__ = [
     "DEPARTURE_LEVER",
@@ -177,14 +182,11 @@ def nearest_half_turn(tracked_quaternion, reference_quaternion, offset_quaternio
         ``tracked_quaternion`` or ``tracked_quaternion (x) (0, 0, 0, 1)`` (turned by pi about the
         object's z).
     """
-    w, x, y, z = (float(v) for v in tracked_quaternion)
-    tracked = np.array([w, x, y, z])
-    turned = np.array([-z, y, -x, w])  # q (x) (0, 0, 0, 1)
+    tracked = np.asarray(tracked_quaternion, dtype=float)
+    turned = quaternion_multiply(tracked, _HALF_TURN_Z)
     reference = np.asarray(reference_quaternion, dtype=float)
-    if offset_quaternion is None:
-        goals = tracked, turned
-    else:
-        origin = np.zeros(3)
-        goals = (compose(origin, r, origin, offset_quaternion)[1] for r in (tracked, turned))
+    goals = (tracked, turned)
+    if offset_quaternion is not None:
+        goals = tuple(quaternion_multiply(r, offset_quaternion) for r in goals)
     near_tracked, near_turned = (rotation_angle(g, reference) for g in goals)
     return turned if near_turned < near_tracked else tracked

@@ -72,6 +72,7 @@ from dmp_lfd.execution.object_estimate import StillObjectEstimate
 from dmp_lfd.execution.segments import ExecutionCommand, ExecutionResult, ExecutionSegment
 from dmp_lfd.execution.settings import CARRY_RADIUS, ExecutionSettings
 from dmp_lfd.learning.segmentation import GripperAction
+from dmp_lfd.transforms import quaternion_multiply
 
 __all__ = ["TaskExecution"]
 
@@ -362,9 +363,7 @@ class TaskExecution:
         """The tracked orientation; the demonstration's for a symmetric object; of the two
         readings of a half-turn symmetric one, the one that turns the hand least."""
         demonstrated = seg.reference_demo_quaternion
-        if demonstrated is None:
-            return tracked_quaternion
-        if seg.reference_object in self.settings.symmetric_objects:
+        if seg.reference_object in self.settings.symmetric_objects and demonstrated is not None:
             return demonstrated
         if seg.reference_object in self.settings.half_turn_objects:
             # The reading whose goal turns the hand least: nearest the previous goal of the
@@ -373,9 +372,7 @@ class TaskExecution:
                 self._half_turn_goal if self._half_turn_goal is not None else self._target[1]
             )
             reading = nearest_half_turn(tracked_quaternion, reference, seg.goal_offset_quaternion)
-            self._half_turn_goal = compose(
-                np.zeros(3), reading, np.zeros(3), seg.goal_offset_quaternion
-            )[1]
+            self._half_turn_goal = quaternion_multiply(reading, seg.goal_offset_quaternion)
             return reading
         return tracked_quaternion
 
