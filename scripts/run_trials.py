@@ -56,7 +56,10 @@ ROOT = os.path.dirname(HERE)
 _worker = {}
 
 
-def learn(task: str, out_dir: str, seed: int = 0):
+def learn(task: str, out_dir: str, seed: int = 0, **segmentation):
+    """The task learned from the teacher's demonstration ``seed`` of kind ``task`` (recorded into
+    ``out_dir`` unless it is there), with the default segmentation parameters but the teacher's
+    roll axis and ``segmentation`` (field name -> value)."""
     from dmp_lfd.io.demonstration_reader import read_demonstration
     from dmp_lfd.kinematics.robots import ROBOTS
     from dmp_lfd.learning.parameters import SegmentationParameters
@@ -67,7 +70,8 @@ def learn(task: str, out_dir: str, seed: int = 0):
     if not os.path.exists(bag):
         bag, _ = record_demonstration(task, seed, out_dir)
     demo = read_demonstration(bag, "ur5e", "tcp", joint_names=ROBOTS["ur5e"].arm_joint_names)
-    return learn_task(demo, task, SegmentationParameters(roll_axis=ROLL_AXIS)).task
+    params = SegmentationParameters(**{"roll_axis": ROLL_AXIS, **segmentation})
+    return learn_task(demo, task, params).task
 
 
 def run_trial(args):

@@ -169,6 +169,7 @@ PARAMETERS = {
         "roll_angle_change_min_duration": (D, 0.5, False, (0.0, 60.0)),
         "roll_angle_change_threshold": (D, 0.2, False, (1e-06, 100.0)),
         "roll_axis": (INT, 2, False, (0, 2)),
+        "rotation_end_events": (B, True, False, None),
         "smoothing_sigma": (D, 0.05, False, (0.0, 10.0)),
     },
     "sim_node": {

@@ -111,7 +111,7 @@ def test_task_bag_round_trip(tmp_path):
     assert topic["type"] == "lfd_msgs/msg/DMPLfDTask" and topic["serialization_format"] == "cdr"
     task = bags.read_task(path)
     assert task.name == "pouring" and task.object_names == ["can", "cup"]
-    assert len(task.segments) == len(result.task.segments) == 5
+    assert len(task.segments) == len(result.task.segments) == 7
     for a, b in zip(result.task.segments, task.segments):
         assert (a.reference_object, a.gripper_action, a.event_kind, a.held_object) == (
             b.reference_object,
@@ -196,11 +196,14 @@ def test_learn_cli_bag_to_task_and_figures(tmp_path, robot, joint_demo, capsys):
     assert "'nope'" in capsys.readouterr().err
 
 
-def test_task_bag_records_roll_axis_and_put_back_reference(tmp_path):
-    params = SegmentationParameters(roll_axis=0, put_back_reference=False)
+def test_task_bag_records_roll_axis_put_back_reference_and_rotation_end_events(tmp_path):
+    params = SegmentationParameters(
+        roll_axis=0, put_back_reference=False, rotation_end_events=False
+    )
     result = learn_task(sd.coke_in_cup(rate=100.0).demonstration, "coke", params)
     task = bags.read_task(bags.write_task(result.task, tmp_path / "coke"))
-    assert (task.parameters.roll_axis, task.parameters.put_back_reference) == (0, False)
+    p = task.parameters
+    assert (p.roll_axis, p.put_back_reference, p.rotation_end_events) == (0, False, False)
 
 
 def test_a_task_bag_written_before_those_fields_still_reads():
@@ -212,3 +215,4 @@ def test_a_task_bag_written_before_those_fields_still_reads():
     assert [s.reference_object for s in task.segments] == ["can", "cup", "can", "cup", ""]
     assert task.parameters.roll_axis == SegmentationParameters.roll_axis
     assert task.parameters.min_segment_duration == SegmentationParameters.min_segment_duration
+    assert task.parameters.rotation_end_events is False  # its segmentation had no such rule

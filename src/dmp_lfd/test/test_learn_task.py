@@ -21,8 +21,10 @@ def test_segments_follow_the_events(pouring):
         (s.event_kind, s.gripper_action, s.reference_object, s.held_object) for s in task.segments
     ] == [
         (EventKind.GRIPPER, GripperAction.GRASP, "can", ""),
-        (EventKind.ROTATION, GripperAction.NONE, "cup", "can"),
-        (EventKind.ROTATION, GripperAction.NONE, "cup", "can"),
+        (EventKind.ROTATION, GripperAction.NONE, "cup", "can"),  # the pour starts
+        (EventKind.ROTATION, GripperAction.NONE, "cup", "can"),  # it stops
+        (EventKind.ROTATION, GripperAction.NONE, "cup", "can"),  # the roll back starts
+        (EventKind.ROTATION, GripperAction.NONE, "cup", "can"),  # it stops
         (EventKind.GRIPPER, GripperAction.RELEASE, "can", "can"),  # back where it was grasped
         (EventKind.END, GripperAction.NONE, "", ""),
     ]

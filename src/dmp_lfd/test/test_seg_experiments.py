@@ -12,9 +12,9 @@ TOLERANCE = 0.05  # [s]
 
 def _segment(demo, params=None):
     """Segment ``demo`` with ``params``; by default the thesis's rules (a release never refers to
-    the released object's place)."""
+    the released object's place, a rotation only starts a segment)."""
     if params is None:
-        params = SegmentationParameters(put_back_reference=False)
+        params = SegmentationParameters(put_back_reference=False, rotation_end_events=False)
     return segment_demonstration(
         demo.t,
         demo.positions,
@@ -103,6 +103,37 @@ def test_no_rotation_events_without_roll():
     assert all(e.kind != EventKind.ROTATION for e in seg.events)
 
 
+def _rotations(seg):
+    return [e for e in seg.events if e.kind == EventKind.ROTATION]
+
+
+def test_a_rotation_also_ends_a_segment_where_it_stops():
+    """``rotation_end_events`` (the default): the pour and the roll back each also end a segment
+    where the roll stops (1.8 s after it starts), referring to the cup; every other event stays
+    as the thesis finds it."""
+    truth = sd.pouring(noise=True, seed=3)
+    thesis = _segment(truth.demonstration)
+    seg = _segment(truth.demonstration, SegmentationParameters(put_back_reference=False))
+    starts = [e.time for e in _rotations(thesis)]
+    assert len(starts) == 2
+    ends = [e for e in _rotations(seg) if e.time not in starts]
+    assert [e.reference_object for e in ends] == ["cup", "cup"]
+    np.testing.assert_allclose([e.time for e in ends], np.add(starts, 1.8), atol=0.1)
+    others = [(e.time, e.kind) for e in seg.events if e not in ends]
+    assert others == [(e.time, e.kind) for e in thesis.events]
+
+
+def test_a_rotation_end_too_near_the_next_event_is_left_out():
+    """The pour stops 1.5 s before the roll back starts: with a 2 s ``min_segment_duration`` that
+    end is no event, the roll back's (5.5 s before the release) still is."""
+    truth = sd.pouring(noise=True, seed=3)
+    params = SegmentationParameters(put_back_reference=False, min_segment_duration=2.0)
+    rotations = _rotations(_segment(truth.demonstration, params))
+    starts = [e.time for e in _rotations(_segment(truth.demonstration))]
+    assert len(rotations) == 3
+    assert abs(rotations[2].time - (starts[1] + 1.8)) < 0.1
+
+
 def test_rotation_only_while_holding():
     """A roll with nothing in the gripper is no event (thesis section 3.3.2)."""
     b = sd._Builder(sd.HOME)
@@ -123,7 +154,7 @@ def test_put_back_refers_to_the_place_the_can_was_grasped_from():
     the thesis's references."""
     truth = sd.pouring(noise=True, seed=3)
     demo = truth.demonstration
-    seg = _segment(demo, SegmentationParameters())
+    seg = _segment(demo, SegmentationParameters(rotation_end_events=False))
     grasp, release = seg.events[0], seg.events[-1]
     assert (release.reference_object, release.held_object) == ("can", "can")
     np.testing.assert_allclose(

@@ -13,3 +13,4 @@ float64 smoothing_sigma                      # [s] standard deviation of the Gau
 uint8 roll_axis                              # end-effector axis whose rotation is the roll: 0 = x, 1 = y, 2 = z
 bool put_back_reference                      # a release may refer to the place the released object was grasped from (false: thesis rule)
 float64 put_back_radius                      # [m] a release this close to that place puts the object back
+bool rotation_end_events                     # a roll rotation also ends a segment where it stops (false: thesis rule)

@@ -330,6 +330,7 @@ def run_in_process(
     index: int = 0,
     frames: list | None = None,
     overrides: dict | None = None,
+    observe=None,
 ) -> dict:
     """Run ``scenario`` on ``sim`` (a :class:`sim_bridge.simulation.Simulation` of
     ``scenario.robot`` holding the kind's objects) in this process; returns
@@ -337,7 +338,8 @@ def run_in_process(
 
     ``tracking`` holds :class:`sim_bridge.in_process.SimulatedTracker`'s ``noise``, ``latency``
     and ``dropout``; ``frames`` (a list) collects rendered frames every 0.25 s; ``overrides``
-    change the execution settings (:func:`execution_settings`).
+    change the execution settings (:func:`execution_settings`); ``observe(sim, execution)`` is
+    called after every control tick.
     """
     from dmp_lfd.execution import segments_from_task
     from sim_bridge.in_process import SimulatedTracker, run_in_simulation
@@ -357,6 +359,8 @@ def run_in_process(
             name, position, quaternion, duration = push
             s.move_object(name, position, quaternion, duration=duration)
         judge.observe(s.object_poses())
+        if observe is not None:
+            observe(s, execution)
 
     tracker = SimulatedTracker(rate=30.0, seed=scenario.seed, **tracking)
     t0 = time.perf_counter()

@@ -404,18 +404,21 @@ def parameters_msg_from_parameters(params: SegmentationParameters, types: Messag
         roll_axis=int(params.roll_axis),
         put_back_reference=bool(params.put_back_reference),
         put_back_radius=float(params.put_back_radius),
+        rotation_end_events=bool(params.rotation_end_events),
     )
 
 
 def parameters_from_msg(msg) -> SegmentationParameters:
     """Task parameters from a message (from a task bag older than ``roll_axis``,
-    ``put_back_reference`` or ``put_back_radius``, which did not record them: their defaults)."""
+    ``put_back_reference`` or ``put_back_radius``, which did not record them: their defaults; older
+    than ``rotation_end_events``: false, the rule it was segmented by)."""
     d = SegmentationParameters
     return SegmentationParameters(
         **{k: float(getattr(msg, k)) for k in _MSG_PARAMETERS},
         roll_axis=int(getattr(msg, "roll_axis", d.roll_axis)),
         put_back_reference=bool(getattr(msg, "put_back_reference", d.put_back_reference)),
         put_back_radius=float(getattr(msg, "put_back_radius", d.put_back_radius)),
+        rotation_end_events=bool(getattr(msg, "rotation_end_events", False)),
     )
 
 

@@ -29,6 +29,11 @@ Defaults, and where they differ from Table 4.1
 - ``put_back_radius`` 0.05 m (not in the thesis): how close to its grasp place a released object
   must be set down to count as put back; the teacher's pouring put-backs land 0.9-1.4 cm from it
   (seeds 0-7), its coke-in-cup put-downs next to the cup 12-21 cm away (seeds 0-11).
+- ``rotation_end_events`` True (not in the thesis, whose rotation events mark only where a roll
+  starts): a roll also ends a segment where it stops. After a pour, the roll back then has its
+  own segment, its goal in the poured-into cup's frame, and the motion on to another object starts
+  upright. Learned together with the carry to a turned tray (task kind ``sequence``), the roll
+  back overshot upright by about 30 degrees on the way (see :mod:`dmp_lfd.learning.segmentation`).
 
 Limits of one learning request
 ------------------------------
@@ -169,6 +174,9 @@ class SegmentationParameters:
         A release within ``put_back_radius`` of the place the released object was grasped from
         may refer to that place; false: the thesis's rule, the nearest other object (the held
         object excluded).
+    rotation_end_events : bool
+        A roll rotation also ends a segment where it stops, unless another event is nearer than
+        ``min_segment_duration``; false: the thesis's rule, a rotation only starts one.
     """
 
     min_segment_duration: float = live_setting(1.0, 0.0, 60.0)
@@ -183,6 +191,7 @@ class SegmentationParameters:
     smoothing_sigma: float = live_setting(0.05, 0.0, 10.0)
     roll_axis: int = live_setting(2, 0, 2, choices=(0, 1, 2))
     put_back_reference: bool = live_setting(True)
+    rotation_end_events: bool = live_setting(True)
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first parameter outside its range."""

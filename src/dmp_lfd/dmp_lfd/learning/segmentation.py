@@ -13,6 +13,11 @@ Steps, in the order of thesis section 3.3.4, each a function here:
    manipulation intervals.
 3. :func:`detect_rotation_events`: the roll velocity :math:`\\dot\\Phi` of the end effector, the
    same smoothing and clustering (``roll_angle_change_*``), only while an object is held.
+   Each kept rotation starts a segment (the thesis's event) and, with ``rotation_end_events``
+   (an extension of the thesis), also ends one where it stops, unless the next rotation, the
+   release or the demonstration's end is nearer than ``min_segment_duration``: the roll back
+   after a pour is then learned apart from what follows, so that carrying the can on to another
+   object does not roll the tool past upright.
 4. :func:`detect_proximity_events`: the minimum of the distance to each object in every interval
    where it is below ``object_distance_threshold``; rejected while that object is manipulated, or
    when another event (or the demonstration's start or end) is nearer than
@@ -451,7 +456,8 @@ def held_object_at(index: int, manipulations: list) -> str:
 def detect_rotation_events(
     t: np.ndarray, quaternions: np.ndarray, manipulations: list, params: SegmentationParameters
 ) -> tuple[np.ndarray, np.ndarray, list, list, list]:
-    """Rotation events: starts of roll rotations while an object is held (thesis Fig. 3.5).
+    """Rotation events: starts of roll rotations while an object is held (thesis Fig. 3.5) and,
+    with ``params.rotation_end_events``, where each of them stops.
 
     Returns
     -------
@@ -459,7 +465,10 @@ def detect_rotation_events(
         Roll velocity :math:`\\dot\\Phi` [rad/s] about the end-effector ``roll_axis``, smoothed.
     clusters, rejected : list of Cluster
     events : list of int
-        Sample just before each kept rotation starts.
+        Sample just before each kept rotation starts and (``rotation_end_events``) the first
+        sample after it stops, in time order; an end nearer than ``min_segment_duration`` to the
+        next rotation's start, to the release of the held object or to the demonstration's end
+        is left out.
     """
     v = body_angular_velocity(t, quaternions)[:, params.roll_axis]
     band = (
@@ -469,13 +478,30 @@ def detect_rotation_events(
     )
     held = _held_mask(t.shape[0], manipulations)
     vs, kept, rejected = _smoothed_band_clusters(t, v, params.smoothing_sigma, band, held)
-    events = []
+    level = ONSET_FRACTION * params.roll_angle_change_threshold
+    starts, ends = [], []
     for c in kept:
         lower = max([m.start_index for m in manipulations if m.start_index <= c.first] + [0])
-        events.append(
-            _onset_index(vs, c.first, lower, ONSET_FRACTION * params.roll_angle_change_threshold)
-        )
-    return v, vs, kept, rejected, events
+        starts.append(_onset_index(vs, c.first, lower, level))
+        upper = min([m.end_index for m in manipulations if m.end_index >= c.last] + [len(t) - 1])
+        ends.append((_offset_index(vs, c.last, upper, level), upper))
+    if not params.rotation_end_events:
+        return v, vs, kept, rejected, starts
+    # The next event after an end: the next rotation's start, or the release (or the end).
+    following = [min(s, u) for s, (_, u) in zip(starts[1:] + [len(t) - 1], ends)]
+    kept_ends = [
+        e for (e, _), f in zip(ends, following) if t[f] - t[e] >= params.min_segment_duration
+    ]
+    return v, vs, kept, rejected, sorted(starts + kept_ends)
+
+
+def _offset_index(v: np.ndarray, last: int, upper: int, level: float) -> int:
+    """First sample after the motion whose cluster ends at ``last`` (not after ``upper``): the
+    mirror of :func:`_onset_index`."""
+    i = last
+    while i < upper and abs(v[i + 1]) > level and abs(v[i + 1]) < abs(v[i]):
+        i += 1
+    return min(i + 1, upper)
 
 
 def object_distances(positions_smooth: np.ndarray, tracks: dict, object_names: list) -> np.ndarray:

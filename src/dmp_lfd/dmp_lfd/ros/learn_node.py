@@ -13,7 +13,7 @@ problem; the node keeps serving.
 Parameters (:func:`dmp_lfd.ros.parameters.declare_settings` of the settings dataclasses): every
 entry of thesis Table 4.1 (:class:`~dmp_lfd.learning.parameters.SegmentationParameters`, read at
 each request, so ``ros2 param set`` applies to the next one), ``roll_axis``,
-``put_back_reference``, ``n_basis``, ``formulation``
+``put_back_reference``, ``rotation_end_events``, ``n_basis``, ``formulation``
 (:class:`~dmp_lfd.learning.parameters.DmpSettings`), the demonstration sources of
 :class:`~dmp_lfd.io.sources.DemonstrationSources` (``joint_states_topic``, ``gripper_joint``,
 ``objects_source``, ...), ``output_directory``, and ``robot_description`` and
