@@ -57,18 +57,16 @@ _worker = {}
 
 
 def learn(task: str, out_dir: str, seed: int = 0, **segmentation):
-    """The task learned from the teacher's demonstration ``seed`` of kind ``task`` (recorded into
-    ``out_dir`` unless it is there), with the default segmentation parameters but the teacher's
-    roll axis and ``segmentation`` (field name -> value)."""
+    """The task learned from the teacher's demonstration ``seed`` of kind ``task``, recorded into
+    ``out_dir`` (afresh: a kept bag may be from an older script), with the default segmentation
+    parameters but the teacher's roll axis and ``segmentation`` (field name -> value)."""
     from dmp_lfd.io.demonstration_reader import read_demonstration
     from dmp_lfd.kinematics.robots import ROBOTS
     from dmp_lfd.learning.parameters import SegmentationParameters
     from dmp_lfd.learning.task_learning import learn_task
     from sim_bridge.teacher import ROLL_AXIS, record_demonstration
 
-    bag = os.path.join(out_dir, f"{task}_seed{seed}")
-    if not os.path.exists(bag):
-        bag, _ = record_demonstration(task, seed, out_dir)
+    bag, _ = record_demonstration(task, seed, out_dir)
     demo = read_demonstration(bag, "ur5e", "tcp", joint_names=ROBOTS["ur5e"].arm_joint_names)
     params = SegmentationParameters(**{"roll_axis": ROLL_AXIS, **segmentation})
     return learn_task(demo, task, params).task

@@ -37,16 +37,18 @@ def test_every_execution_setting_is_a_declared_parameter(context):
         node.destroy_node()
 
 
-def test_learn_node_passes_roll_axis_and_put_back_reference(context):
+def test_learn_node_passes_roll_axis_put_back_reference_and_rotation_end_events(context):
     node = LearnNode(
         context=context,
         parameter_overrides=[
             Parameter("put_back_reference", Parameter.Type.BOOL, False),
             Parameter("roll_axis", Parameter.Type.INTEGER, 0),
+            Parameter("rotation_end_events", Parameter.Type.BOOL, False),
         ],
     )
     try:
         params = node._settings()[0]
         assert params.put_back_reference is False and params.roll_axis == 0
+        assert params.rotation_end_events is False
     finally:
         node.destroy_node()

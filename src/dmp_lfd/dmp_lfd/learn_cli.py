@@ -11,7 +11,8 @@ where each signal is in it is said by the demonstration source options (``--join
 project's three topics ``/joint_states``, ``/gripper_width`` and ``/tracked_objects``. List
 options take comma-separated values (``--object-frames can=can_tag,cup=cup_tag``). The task bag
 is an MCAP rosbag2 bag with one ``lfd_msgs/DMPLfDTask``.
-Segmentation parameters (thesis Table 4.1, ``--roll-axis``, ``--no-put-back-reference``), the
+Segmentation parameters (thesis Table 4.1, ``--roll-axis``, ``--no-put-back-reference``,
+``--no-rotation-end-events``), the
 DMP settings (``--n-basis``, ``--formulation``) and the demonstration limits (``--max-samples``,
 ``--min-sample-spacing``, ``--max-duration``, ``--max-joints``, ``--max-objects``,
 ``--max-gripper-width``) are options named like the node's parameters, made from the same

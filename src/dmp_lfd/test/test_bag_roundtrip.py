@@ -197,13 +197,14 @@ def test_learn_cli_bag_to_task_and_figures(tmp_path, robot, joint_demo, capsys):
 
 
 def test_task_bag_records_roll_axis_put_back_reference_and_rotation_end_events(tmp_path):
-    params = SegmentationParameters(
-        roll_axis=0, put_back_reference=False, rotation_end_events=False
-    )
-    result = learn_task(sd.coke_in_cup(rate=100.0).demonstration, "coke", params)
-    task = bags.read_task(bags.write_task(result.task, tmp_path / "coke"))
-    p = task.parameters
-    assert (p.roll_axis, p.put_back_reference, p.rotation_end_events) == (0, False, False)
+    for rule in (False, True):  # False is also the message's default: both must round-trip
+        params = SegmentationParameters(
+            roll_axis=0, put_back_reference=False, rotation_end_events=rule
+        )
+        result = learn_task(sd.coke_in_cup(rate=100.0).demonstration, "coke", params)
+        task = bags.read_task(bags.write_task(result.task, tmp_path / f"coke_{rule}"))
+        p = task.parameters
+        assert (p.roll_axis, p.put_back_reference, p.rotation_end_events) == (0, False, rule)
 
 
 def test_a_task_bag_written_before_those_fields_still_reads():

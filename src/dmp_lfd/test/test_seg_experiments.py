@@ -134,6 +134,15 @@ def test_a_rotation_end_too_near_the_next_event_is_left_out():
     assert abs(rotations[2].time - (starts[1] + 1.8)) < 0.1
 
 
+def test_a_rotation_end_too_near_the_release_is_left_out():
+    """With a 6 s ``min_segment_duration`` the roll back's end (5.5 s before the release, 10 s
+    before the demonstration's end) is no event either: only the thesis's starts remain."""
+    truth = sd.pouring(noise=True, seed=3)
+    params = SegmentationParameters(put_back_reference=False, min_segment_duration=6.0)
+    starts = [e.time for e in _rotations(_segment(truth.demonstration))]
+    assert [e.time for e in _rotations(_segment(truth.demonstration, params))] == starts
+
+
 def test_rotation_only_while_holding():
     """A roll with nothing in the gripper is no event (thesis section 3.3.2)."""
     b = sd._Builder(sd.HOME)

@@ -5,7 +5,7 @@ uint8 GRIPPER_GRASP = 1
 uint8 GRIPPER_RELEASE = 2
 
 uint8 EVENT_GRIPPER = 0       # ended by a grasp or release
-uint8 EVENT_ROTATION = 1      # ended by the start of a roll rotation of a held object
+uint8 EVENT_ROTATION = 1      # ended by the start (or, with rotation_end_events, the end) of a roll of a held object
 uint8 EVENT_PROXIMITY = 2     # ended at a distance minimum to an object
 uint8 EVENT_END = 3           # ended with the demonstration
 

@@ -184,7 +184,7 @@ def _roll_figure(result: LearningResult) -> Figure:
             color="r",
             ms=9,
             zorder=5,
-            label="rotation event (start)",
+            label="rotation event (start or end)",
         )
     else:
         ax.text(0.5, 0.08, "no rotation event", transform=ax.transAxes, ha="center", color="0.3")

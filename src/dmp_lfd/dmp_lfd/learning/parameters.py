@@ -175,8 +175,9 @@ class SegmentationParameters:
         may refer to that place; false: the thesis's rule, the nearest other object (the held
         object excluded).
     rotation_end_events : bool
-        A roll rotation also ends a segment where it stops, unless another event is nearer than
-        ``min_segment_duration``; false: the thesis's rule, a rotation only starts one.
+        A roll rotation also ends a segment where it stops, unless the next roll, the release of
+        the held object or the demonstration's end is nearer than ``min_segment_duration``;
+        false: the thesis's rule, a rotation only starts one.
     """
 
     min_segment_duration: float = live_setting(1.0, 0.0, 60.0)

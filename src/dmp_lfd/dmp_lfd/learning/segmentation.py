@@ -47,6 +47,7 @@ from scipy.signal import oaconvolve
 
 from dmp_lfd.errors import ErrorCode, LearningError
 from dmp_lfd.learning.clustering import cluster_band_exceedances
+from dmp_lfd.learning.demonstration import MIN_SEGMENT_SAMPLES
 from dmp_lfd.learning.parameters import SegmentationParameters
 from dmp_lfd.transforms import body_angular_velocity, pose_compose, pose_inverse
 
@@ -490,7 +491,9 @@ def detect_rotation_events(
     # The next event after an end: the next rotation's start, or the release (or the end).
     following = [min(s, u) for s, (_, u) in zip(starts[1:] + [len(t) - 1], ends)]
     kept_ends = [
-        e for (e, _), f in zip(ends, following) if t[f] - t[e] >= params.min_segment_duration
+        e
+        for (e, _), f in zip(ends, following)
+        if t[f] - t[e] >= params.min_segment_duration and f - e + 1 >= MIN_SEGMENT_SAMPLES
     ]
     return v, vs, kept, rejected, sorted(starts + kept_ends)
 
