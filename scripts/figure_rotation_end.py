@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -29,12 +28,10 @@ TASK = "sequence"
 def _run(task, robot: str, seed: int) -> tuple[dict, np.ndarray]:
     """One in-process trial of ``task``; returns its record and rows (time [s], roll about the
     tool's x axis since the grasp [deg], can moved in the grasp [mm]; nan when not held)."""
-    from run_trials import TRACKING_OPTIONS
-
     from sim_bridge.scene import SceneConfig
     from sim_bridge.simulation import Simulation
     from sim_bridge.tasks import task_kind
-    from sim_bridge.trials import run_in_process, sample_scenario
+    from sim_bridge.trials import DEFAULT_TRACKING, run_in_process, sample_scenario
 
     kind = task_kind(TASK)
     sim = Simulation(robot, scene=SceneConfig(dict(kind.objects), dict(kind.placements)))
@@ -54,8 +51,7 @@ def _run(task, robot: str, seed: int) -> tuple[dict, np.ndarray]:
         roll = np.degrees((grasp["hand"].inv() * hand).as_rotvec()[0])
         rows.append((s.time, roll, np.linalg.norm(in_hand - grasp["at"]) * 1e3))
 
-    tracking = {flag[2:]: default for flag, default, _ in TRACKING_OPTIONS}
-    record = run_in_process(task, scenario, sim, tracking, observe=observe)
+    record = run_in_process(task, scenario, sim, DEFAULT_TRACKING, observe=observe)
     return record, np.array(rows)
 
 
@@ -68,16 +64,16 @@ def main(argv=None) -> int:
     parser.add_argument("--demos", default=os.path.join(ROOT, "output", "trials", "demos"))
     parser.add_argument("--output", default=os.path.join(ROOT, "docs", "rotation_end_events.png"))
     args = parser.parse_args(argv)
-    sys.path.insert(0, HERE)
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from run_trials import learn
+
+    from sim_bridge.teacher import learned_task
 
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     for rule, colour in ((False, "tab:red"), (True, "tab:blue")):
-        task = learn(TASK, args.demos, rotation_end_events=rule)
+        task = learned_task(TASK, args.demos, rotation_end_events=rule)
         record, rows = _run(task, args.robot, args.seed)
         outcome = "success" if record["success"] else record["failure"]
         label = f"rotation_end_events={rule}: {len(task.segments)} segments, {outcome}"

@@ -49,27 +49,13 @@ import time
 import numpy as np
 
 from sim_bridge.tasks import TASKS
+from sim_bridge.teacher import learned_task
+from sim_bridge.trials import DEFAULT_TRACKING
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 
 _worker = {}
-
-
-def learn(task: str, out_dir: str, seed: int = 0, **segmentation):
-    """The task learned from the teacher's demonstration ``seed`` of kind ``task``, recorded into
-    ``out_dir`` (afresh: a kept bag may be from an older script), with the default segmentation
-    parameters but the teacher's roll axis and ``segmentation`` (field name -> value)."""
-    from dmp_lfd.io.demonstration_reader import read_demonstration
-    from dmp_lfd.kinematics.robots import ROBOTS
-    from dmp_lfd.learning.parameters import SegmentationParameters
-    from dmp_lfd.learning.task_learning import learn_task
-    from sim_bridge.teacher import ROLL_AXIS, record_demonstration
-
-    bag, _ = record_demonstration(task, seed, out_dir)
-    demo = read_demonstration(bag, "ur5e", "tcp", joint_names=ROBOTS["ur5e"].arm_joint_names)
-    params = SegmentationParameters(**{"roll_axis": ROLL_AXIS, **segmentation})
-    return learn_task(demo, task, params).task
 
 
 def run_trial(args):
@@ -160,11 +146,11 @@ def execution_overrides(assignments) -> dict:
     return out
 
 
-#: Options of the tracking imperfections: flag, default, help text.
+#: Options of the tracking imperfections (defaults: sim_bridge.trials.DEFAULT_TRACKING).
 TRACKING_OPTIONS = (
-    ("--noise", 0.001, "standard deviation of the tracked positions' noise [m]"),
-    ("--latency", 0.03, "tracking latency [s]"),
-    ("--dropout", 0.05, "probability that a tracked observation is lost"),
+    ("noise", "standard deviation of the tracked positions' noise [m]"),
+    ("latency", "tracking latency [s]"),
+    ("dropout", "probability that a tracked observation is lost"),
 )
 
 
@@ -183,8 +169,8 @@ def _parse_args(argv):
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=1000)
     parser.add_argument("--output", default=os.path.join(ROOT, "output", "trials"))
-    for flag, default, meaning in TRACKING_OPTIONS:
-        parser.add_argument(flag, type=float, default=default, help=meaning)
+    for name, meaning in TRACKING_OPTIONS:
+        parser.add_argument(f"--{name}", type=float, default=DEFAULT_TRACKING[name], help=meaning)
     parser.add_argument(
         "--set",
         action="append",
@@ -210,7 +196,8 @@ def _parse_args(argv):
 def _replay(args, tracking, overrides) -> int:
     """Run one trial again (``--replay TASK ROBOT SEED``) and write a GIF of it."""
     name, robot, seed = args.replay[0], args.replay[1], int(args.replay[2])
-    _init_worker({name: learn(name, os.path.join(args.output, "demos"))}, tracking, overrides)
+    task = learned_task(name, os.path.join(args.output, "demos"))
+    _init_worker({name: task}, tracking, overrides)
     _worker["frames"] = []
     res = run_trial((name, robot, 0, seed))
     print(json.dumps(res, indent=1))
@@ -236,7 +223,7 @@ def main(argv=None) -> int:
         return _replay(args, tracking, overrides)
     os.makedirs(args.output, exist_ok=True)
     t0 = time.perf_counter()
-    tasks = {name: learn(name, os.path.join(args.output, "demos")) for name in args.tasks}
+    tasks = {name: learned_task(name, os.path.join(args.output, "demos")) for name in args.tasks}
     print(
         f"learned {', '.join(f'{n}: {len(t.segments)} segments' for n, t in tasks.items())} "
         f"in {time.perf_counter() - t0:.0f} s",

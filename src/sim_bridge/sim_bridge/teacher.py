@@ -47,6 +47,7 @@ __all__ = [
     "TeacherScript",
     "demonstration_scene",
     "record_demonstration",
+    "learned_task",
     "perform",
     "main",
 ]
@@ -336,6 +337,27 @@ def record_demonstration(task: str, seed: int, out_dir: str, config: TeacherConf
     with open(bag_path + ".json", "w") as handle:
         json.dump(ground_truth, handle, indent=2)
     return bag_path, ground_truth
+
+
+def learned_task(task: str, out_dir: str, seed: int = 0, **segmentation):
+    """The task learned from the teacher's demonstration ``seed`` of kind ``task``, recorded into
+    ``out_dir`` afresh (:func:`record_demonstration`): learned with the default segmentation
+    parameters but :data:`ROLL_AXIS` and ``segmentation`` (field name -> value).
+
+    Returns
+    -------
+    dmp_lfd.learning.task_learning.Task
+    """
+    from dmp_lfd.io.demonstration_reader import read_demonstration
+    from dmp_lfd.kinematics.robots import ROBOTS
+    from dmp_lfd.learning.parameters import SegmentationParameters
+    from dmp_lfd.learning.task_learning import learn_task
+
+    bag, _ = record_demonstration(task, seed, out_dir)
+    joints = ROBOTS["ur5e"].arm_joint_names
+    demo = read_demonstration(bag, "ur5e", "tcp", joint_names=joints)
+    params = SegmentationParameters(**{"roll_axis": ROLL_AXIS, **segmentation})
+    return learn_task(demo, task, params).task
 
 
 def _write_lfd_bag(bag_path: str, sim: Simulation, rec) -> None:

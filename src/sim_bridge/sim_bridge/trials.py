@@ -30,6 +30,7 @@ from sim_bridge.scene import CUP, yaw_quaternion
 from sim_bridge.tasks import TaskJudge, TaskKind, task_kind
 
 __all__ = [
+    "DEFAULT_TRACKING",
     "PUSH_CLEARANCE",
     "Scenario",
     "PushPlan",
@@ -40,6 +41,8 @@ __all__ = [
     "trial_record",
 ]
 
+#: The trials' tracking: 1 mm noise [m], 30 ms latency [s], 5 % of observations lost.
+DEFAULT_TRACKING = {"noise": 0.001, "latency": 0.03, "dropout": 0.05}
 #: A person moves an object only while the tool is this far from it [m].
 PUSH_CLEARANCE = 0.15
 #: A pushed object's path keeps at least this far from other objects and reserved places [m]...
