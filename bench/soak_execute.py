@@ -41,15 +41,9 @@ def rss_mib(pid: int) -> float:
 def learn_task_bag(task_dir: str) -> str:
     """The teacher's demonstration learned into a task bag under ``task_dir``; its path."""
     from dmp_lfd.io.bags import write_task
-    from dmp_lfd.io.demonstration_reader import read_demonstration
-    from dmp_lfd.kinematics.robots import ROBOTS
-    from dmp_lfd.learning.parameters import SegmentationParameters
-    from dmp_lfd.learning.task_learning import learn_task
-    from sim_bridge.teacher import ROLL_AXIS, record_demonstration
+    from sim_bridge.teacher import learned_task
 
-    bag, _ = record_demonstration("coke_in_cup", 0, os.path.join(task_dir, "demos"))
-    demo = read_demonstration(bag, "ur5e", "tcp", joint_names=ROBOTS["ur5e"].arm_joint_names)
-    task = learn_task(demo, "coke_in_cup", SegmentationParameters(roll_axis=ROLL_AXIS)).task
+    task = learned_task("coke_in_cup", os.path.join(task_dir, "demos"))
     return write_task(task, os.path.join(task_dir, "coke_in_cup"))
 
 

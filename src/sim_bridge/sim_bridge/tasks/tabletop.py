@@ -116,9 +116,8 @@ STACK = TaskKind(
     summary="set a block on another block",
     objects={"block": BLOCK, "base": BASE_BLOCK},
     placements={"block": (0.45, -0.15, 0.2), "base": (0.42, 0.14, -0.3)},
-    # Released 1 cm above the lower brick: executed, the grasp sits up to 5 mm higher on the brick
-    # than the teacher's, and a brick set down 4 mm above (as at first) was pressed onto the light
-    # lower one, tipped it and fell off it on release (4 of 20 trials on the UR5e).
+    # Released 1 cm above the lower brick: an executed grasp sits up to 5 mm higher on the brick
+    # than the teacher's, so a smaller gap presses it onto the light lower brick, which tips.
     script=_put("block", "base", BASE_BLOCK.height + 0.01, below_top=0.02),
     at_end={
         "block_on_base": fact(judge.resting_on, "block", "base"),
